@@ -1,0 +1,101 @@
+cmake_minimum_required(VERSION 3.18)
+project(compacta VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+add_compile_options(-Wall -Wextra)
+# Debug builds check the collider against brute force at every rebuild.
+add_compile_definitions($<$<CONFIG:Debug>:COMPACTA_CHECK_COLLIDER>)
+
+# The module is built for Debian's interpreter: the pyenv python first on PATH has no numpy.
+set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter the module is built for")
+find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
+find_package(pybind11 CONFIG REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(CGAL REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(GTest REQUIRED)
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
+find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig REQUIRED)
+
+# ---- core: the kernel, no physics ----
+add_library(compacta_core STATIC
+  core/Errors.cpp
+  core/Scene.cpp
+  core/Wall.cpp
+)
+target_include_directories(compacta_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(compacta_core PUBLIC Eigen3::Eigen)
+
+# ---- pkg: physics, topology, solvers, loading, packing, recording ----
+add_library(compacta_pkg STATIC
+  pkg/contact/HertzElastic.cpp
+  pkg/contact/StorakersPlastic.cpp
+  pkg/contact/ContactModel.cpp
+  pkg/contact/ContactEvaluation.cpp
+  pkg/topology/RegularTriangulationCollider.cpp
+  pkg/topology/TriangulationNeighbours.cpp
+  pkg/topology/GridNeighbours.cpp
+  pkg/relax/EnergyModel.cpp
+  pkg/relax/LinearSolver.cpp
+  pkg/relax/QuasiStaticRelaxation.cpp
+  pkg/loading/DieMeasures.cpp
+  pkg/loading/PunchController.cpp
+  pkg/packing/BallisticDeposition.cpp
+  pkg/packing/DepositionGrid.cpp
+  pkg/packing/RollingPath.cpp
+  pkg/packing/SupportCone.cpp
+  pkg/record/Hdf5File.cpp
+  pkg/record/Hdf5Series.cpp
+  pkg/record/Hdf5Recorder.cpp
+)
+target_link_libraries(compacta_pkg PUBLIC compacta_core
+  PRIVATE CGAL::CGAL ${HDF5_C_LIBRARIES} ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
+target_include_directories(compacta_pkg SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS} ${CHOLMOD_INCLUDE_DIR})
+
+# ---- the Python module (top-level _compacta; the pure-Python package lives in py/compacta) ----
+pybind11_add_module(_compacta NO_EXTRAS
+  py/bindings/module.cpp
+  py/bindings/bind_core.cpp
+  py/bindings/bind_contact.cpp
+  py/bindings/bind_topology.cpp
+  py/bindings/bind_relax.cpp
+  py/bindings/bind_loading.cpp
+  py/bindings/bind_packing.cpp
+  py/bindings/bind_record.cpp
+)
+target_link_libraries(_compacta PRIVATE compacta_pkg)
+set_target_properties(_compacta PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
+
+# ---- build/bin/compacta: runs Debian's python with the built module and the source package ----
+set(COMPACTA_PYTHONPATH "${CMAKE_BINARY_DIR}/python:${CMAKE_CURRENT_SOURCE_DIR}/py")
+configure_file(py/compacta-launcher.in ${CMAKE_BINARY_DIR}/bin/compacta
+  FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE
+  @ONLY)
+
+# ---- tests ----
+enable_testing()
+add_executable(compacta_tests
+  tests/cpp/test_contact_laws.cpp
+  tests/cpp/test_scene.cpp
+  tests/cpp/test_collider.cpp
+  tests/cpp/test_relaxation.cpp
+  tests/cpp/test_punch.cpp
+  tests/cpp/test_packing.cpp
+  tests/cpp/test_recorder.cpp
+)
+target_link_libraries(compacta_tests PRIVATE compacta_pkg GTest::gtest_main ${HDF5_C_LIBRARIES})
+# test_recorder reopens recordings with the HDF5 C API.
+target_include_directories(compacta_tests SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS})
+target_compile_definitions(compacta_tests PRIVATE COMPACTA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/tests/data")
+include(GoogleTest)
+gtest_discover_tests(compacta_tests DISCOVERY_TIMEOUT 60)
+add_test(NAME pytest
+  COMMAND ${Python3_EXECUTABLE} -m pytest -q ${CMAKE_CURRENT_SOURCE_DIR}/tests/python)
+set_tests_properties(pytest PROPERTIES ENVIRONMENT "PYTHONPATH=${COMPACTA_PYTHONPATH};COMPACTA_BUILD=${CMAKE_BINARY_DIR}"
+  TIMEOUT 1200)

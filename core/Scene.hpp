@@ -1,0 +1,63 @@
+#pragma once
+#include "core/Engine.hpp"
+#include "core/Interaction.hpp"
+#include "core/RelaxationStats.hpp"
+#include "core/Sphere.hpp"
+#include "core/Wall.hpp"
+
+#include <any>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace compacta {
+
+// Everything a simulation is: bodies, walls, the interaction lists the engines maintain, and the engine
+// list that advances it. No global state: two scenes never share anything.
+class Scene {
+public:
+    std::vector<Sphere> spheres;
+    std::vector<Wall> walls;
+    std::vector<std::shared_ptr<Engine>> engines;
+
+    // Maintained by the collider.
+    std::vector<CandidatePair> candidates;
+    std::vector<WallCandidate> wallCandidates;
+    long colliderBuilds = 0;  // bumped on every rebuild so dependants know when lists changed
+
+    // Maintained by whoever evaluates the contact law (the relaxation, or the recorder on demand).
+    std::vector<PairContact> pairContacts;
+    std::vector<WallContact> wallContacts;
+    long contactsStep = -1;  // the step whose positions the contact lists describe; -1: never evaluated
+
+    RelaxationStats relaxation;
+
+    // The contact law. Core does not know law types: pkg/contact stores a ContactModel here.
+    std::any contactModel;
+
+    long step() const { return step_; }
+    // Runs `steps` passes of the engine list; stops early if an engine requests it.
+    void run(long steps);
+    // Runs steps until the predicate holds (checked before each step), an engine requests a stop, or
+    // maxSteps passes have run. Returns the number of steps run.
+    long runUntil(const std::function<bool(const Scene&)>& predicate, long maxSteps);
+    // One pass of the engine list. Returns false when an engine asked the run to stop.
+    bool advance();
+    // An engine calls this when the scene has nothing more to do (e.g. the punch reached its target).
+    void requestStop() { stopRequested_ = true; }
+    bool stopRequested() const { return stopRequested_; }
+
+    Engine* engine(const std::string& label) const;
+    template <class E> E* findEngine() const {
+        for (const auto& e : engines)
+            if (auto* typed = dynamic_cast<E*>(e.get())) return typed;
+        return nullptr;
+    }
+
+private:
+    long step_ = 0;
+    bool stopRequested_ = false;
+};
+
+}  // namespace compacta

@@ -1,0 +1,81 @@
+#include "pkg/loading/PunchController.hpp"
+
+#include "core/Errors.hpp"
+#include "core/Scene.hpp"
+#include "pkg/contact/ContactEvaluation.hpp"
+#include "pkg/loading/DieMeasures.hpp"
+
+#include <cmath>
+
+namespace compacta {
+
+namespace {
+Plane& planeOf(Scene& scene, int index) { return std::get<Plane>(scene.walls[index].shape); }
+
+// Relative tolerance on hitting the density target, so the shortened last step counts as reaching it.
+constexpr double kTargetSlack = 1e-12;
+}  // namespace
+
+PunchController::PunchController(Params p, std::string label) : Engine(std::move(label)), params_(p) {
+    const bool byStep = p.step > 0.0, byStrain = p.strain > 0.0;
+    if (byStep == byStrain)
+        throw InputError("PunchController: give exactly one of step (> 0, metres) or strain (> 0, per step)");
+    if (!std::isfinite(p.step) || !std::isfinite(p.strain) || p.strain >= 0.5)
+        throw InputError("PunchController: step must be finite and strain must lie in (0, 0.5)");
+    if (!(p.targetDensity >= 0.0 && p.targetDensity < 2.0))
+        throw InputError("PunchController: target density must lie in [0, 2)");
+    if (!(p.targetPressure >= 0.0) || !std::isfinite(p.targetPressure))
+        throw InputError("PunchController: target pressure must be a finite pressure >= 0 [Pa]");
+}
+
+bool PunchController::targetReached(Scene& scene) const {
+    if (params_.targetDensity <= 0.0 && params_.targetPressure <= 0.0) return false;
+    if (params_.targetPressure > 0.0) ensureContactsEvaluated(scene);
+    const DieMeasures m = measureDie(scene);
+    if (params_.targetDensity > 0.0 && m.density >= params_.targetDensity * (1.0 - kTargetSlack)) return true;
+    return params_.targetPressure > 0.0 && m.sigmaUpper >= params_.targetPressure;
+}
+
+double PunchController::increment(const Scene& scene, double gap) const {
+    double dh = params_.step > 0.0 ? params_.step : params_.strain * gap;
+    if (params_.targetDensity > 0.0) {
+        const DieWalls w = DieWalls::find(scene);
+        const double dieRadius = std::get<Cylinder>(scene.walls[w.die].shape).radius;
+        const double gapAtTarget = solidVolume(scene) / (M_PI * dieRadius * dieRadius * params_.targetDensity);
+        if (gap - dh < gapAtTarget) dh = gap - gapAtTarget;
+    }
+    return dh;
+}
+
+void PunchController::run(Scene& scene) {
+    const DieWalls w = DieWalls::find(scene);
+    if (!w.hasPunches())
+        throw InputError("PunchController: the scene has no 'lower_punch' and 'upper_punch' planes");
+    if (params_.targetDensity > 0.0 && w.die < 0)
+        throw InputError("PunchController: a density target needs a die wall (a cylinder named 'die')");
+    if (targetReached(scene)) {
+        done_ = true;
+        scene.requestStop();
+        return;
+    }
+    Plane& lower = planeOf(scene, w.lowerPunch);
+    Plane& upper = planeOf(scene, w.upperPunch);
+    const double gap = upper.point.z() - lower.point.z();
+    const double dh = increment(scene, gap);
+    if (!(dh < gap)) throw InputError("PunchController: the increment would close the die completely");
+
+    const double lowerOld = lower.point.z();
+    if (params_.doubleEnded) {
+        lower.point.z() += 0.5 * dh;
+        upper.point.z() -= 0.5 * dh;
+    } else {
+        upper.point.z() -= dh;
+    }
+    if (params_.affinePredictor) {
+        const double ratio = (gap - dh) / gap;
+        for (Sphere& s : scene.spheres) s.position.z() = lower.point.z() + (s.position.z() - lowerOld) * ratio;
+    }
+    done_ = false;
+}
+
+}  // namespace compacta

@@ -1,0 +1,36 @@
+#pragma once
+#include "core/Engine.hpp"
+
+namespace compacta {
+
+class Scene;
+
+// Moves the upper punch (or both punches) towards the other by one increment per step, maps every
+// particle's axial coordinate affinely with the punch gap (the predictor of SPEC 3), and stops the run once
+// the target density or punch pressure is reached. The last increment is shortened so the density target
+// is hit exactly.
+class PunchController final : public Engine {
+public:
+    struct Params {
+        double step = 0.0;             // [m] punch displacement per step (the gap shrinks by this much)
+        double strain = 0.0;           // alternatively the gap shrinks by strain x H each step (log strain)
+        bool doubleEnded = false;      // move both punches, each by half the increment
+        double targetDensity = 0.0;    // stop at this relative density (0: none)
+        double targetPressure = 0.0;   // [Pa] stop when the upper punch pressure reaches this (0: none)
+        bool affinePredictor = true;   // map axial coordinates with the gap before the solve
+    };
+    explicit PunchController(Params p, std::string label = "");
+    void run(Scene& scene) override;
+    const char* typeName() const override { return "PunchController"; }
+    bool done() const { return done_; }
+    const Params& params() const { return params_; }
+    // Whether the scene's current state meets a target.
+    bool targetReached(Scene& scene) const;
+
+private:
+    double increment(const Scene& scene, double gap) const;
+    Params params_;
+    bool done_ = false;
+};
+
+}  // namespace compacta

@@ -1,0 +1,144 @@
+#include "pkg/record/Hdf5File.hpp"
+
+#include "core/Errors.hpp"
+
+namespace compacta {
+
+namespace {
+// HDF5 prints its own error stack by default; compacta reports errors as exceptions instead.
+void silenceHdf5() {
+    static const bool silenced = [] {
+        H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+        return true;
+    }();
+    (void)silenced;
+}
+
+hid_t variableString() {
+    hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, H5T_VARIABLE);
+    H5Tset_cset(t, H5T_CSET_UTF8);
+    return t;
+}
+}  // namespace
+
+Hdf5File Hdf5File::create(const std::string& path) {
+    silenceHdf5();
+    const hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    if (id < 0) throw CompactaError("cannot create HDF5 file '" + path + "' (missing folder or no permission?)");
+    return Hdf5File(id, path);
+}
+
+Hdf5File::Hdf5File(Hdf5File&& other) noexcept : id_(other.id_), path_(std::move(other.path_)) { other.id_ = -1; }
+
+Hdf5File& Hdf5File::operator=(Hdf5File&& other) noexcept {
+    if (this != &other) {
+        if (id_ >= 0) H5Fclose(id_);
+        id_ = other.id_;
+        path_ = std::move(other.path_);
+        other.id_ = -1;
+    }
+    return *this;
+}
+
+Hdf5File::~Hdf5File() {
+    if (id_ >= 0) H5Fclose(id_);
+}
+
+void Hdf5File::check(long status, const std::string& what) const {
+    if (status < 0) throw CompactaError("HDF5 error in '" + path_ + "': " + what);
+}
+
+void Hdf5File::createGroup(const std::string& group) {
+    const hid_t g = H5Gcreate2(id_, group.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    check(g, "cannot create group " + group);
+    H5Gclose(g);
+}
+
+hid_t Hdf5File::openObject(const std::string& object) const {
+    const hid_t o = H5Oopen(id_, object.c_str(), H5P_DEFAULT);
+    check(o, "cannot open " + object);
+    return o;
+}
+
+void Hdf5File::writeAttribute(const std::string& object, const std::string& name, hid_t type, hid_t space,
+                              const void* data) {
+    const hid_t o = openObject(object);
+    if (H5Aexists(o, name.c_str()) > 0) H5Adelete(o, name.c_str());
+    const hid_t a = H5Acreate2(o, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT);
+    const herr_t status = a < 0 ? -1 : H5Awrite(a, type, data);
+    if (a >= 0) H5Aclose(a);
+    H5Oclose(o);
+    check(status, "cannot write attribute " + object + "@" + name);
+}
+
+void Hdf5File::setAttribute(const std::string& object, const std::string& name, double value) {
+    const hid_t space = H5Screate(H5S_SCALAR);
+    writeAttribute(object, name, H5T_NATIVE_DOUBLE, space, &value);
+    H5Sclose(space);
+}
+
+void Hdf5File::setAttribute(const std::string& object, const std::string& name, long value) {
+    const hid_t space = H5Screate(H5S_SCALAR);
+    const long long v = value;
+    writeAttribute(object, name, H5T_NATIVE_LLONG, space, &v);
+    H5Sclose(space);
+}
+
+void Hdf5File::setAttribute(const std::string& object, const std::string& name, const std::string& value) {
+    const hid_t space = H5Screate(H5S_SCALAR);
+    const hid_t type = variableString();
+    const char* text = value.c_str();
+    writeAttribute(object, name, type, space, &text);
+    H5Tclose(type);
+    H5Sclose(space);
+}
+
+void Hdf5File::setAttribute(const std::string& object, const std::string& name,
+                            const std::vector<std::string>& values) {
+    const hsize_t n = values.size();
+    const hid_t space = H5Screate_simple(1, &n, nullptr);
+    const hid_t type = variableString();
+    std::vector<const char*> text;
+    for (const auto& v : values) text.push_back(v.c_str());
+    writeAttribute(object, name, type, space, text.data());
+    H5Tclose(type);
+    H5Sclose(space);
+}
+
+void Hdf5File::setAttribute(const std::string& object, const std::string& name, const std::vector<long>& values) {
+    const hsize_t n = values.size();
+    const hid_t space = H5Screate_simple(1, &n, nullptr);
+    const std::vector<long long> v(values.begin(), values.end());
+    writeAttribute(object, name, H5T_NATIVE_LLONG, space, v.data());
+    H5Sclose(space);
+}
+
+void Hdf5File::writeDoubles(const std::string& dataset, const std::vector<double>& values, const std::string& unit) {
+    const hsize_t n = values.size();
+    const hid_t space = H5Screate_simple(1, &n, nullptr);
+    const hid_t d = H5Dcreate2(id_, dataset.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    const herr_t status = d < 0 ? -1 : H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
+    if (d >= 0) H5Dclose(d);
+    H5Sclose(space);
+    check(status, "cannot write dataset " + dataset);
+    setAttribute(dataset, "unit", unit);
+}
+
+void Hdf5File::writeStrings(const std::string& dataset, const std::vector<std::string>& values) {
+    const hsize_t n = values.size();
+    const hid_t space = H5Screate_simple(1, &n, nullptr);
+    const hid_t type = variableString();
+    std::vector<const char*> text;
+    for (const auto& v : values) text.push_back(v.c_str());
+    const hid_t d = H5Dcreate2(id_, dataset.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    const herr_t status = d < 0 ? -1 : (n ? H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, text.data()) : 0);
+    if (d >= 0) H5Dclose(d);
+    H5Tclose(type);
+    H5Sclose(space);
+    check(status, "cannot write dataset " + dataset);
+}
+
+void Hdf5File::flush() { check(H5Fflush(id_, H5F_SCOPE_GLOBAL), "cannot flush"); }
+
+}  // namespace compacta

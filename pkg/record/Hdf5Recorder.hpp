@@ -1,0 +1,46 @@
+#pragma once
+#include "core/Engine.hpp"
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace compacta {
+
+class Scene;
+
+// Writes the requested fields of every step it runs on to an HDF5 file in the layout of
+// doc/file-format.md, flushing after each record so a killed run keeps every completed step. Fields:
+// "positions", "contacts" (pair contacts), "walls" (wall contacts), "punch" (density, pressures, die
+// reaction), "solver" (relaxation statistics). Only requested fields are computed or written.
+class Hdf5Recorder final : public Engine {
+public:
+    struct Params {
+        std::string path;                               // output file, truncated on the first record
+        std::vector<std::string> fields{"positions", "contacts", "walls", "punch", "solver"};
+        std::map<std::string, double> numbers;          // extra /parameters attributes from the script
+        std::map<std::string, std::string> texts;
+    };
+    static const std::vector<std::string>& knownFields();
+
+    explicit Hdf5Recorder(Params p, std::string label = "", Trigger when = Trigger::always());
+    ~Hdf5Recorder() override;
+    void run(Scene& scene) override;
+    const char* typeName() const override { return "Hdf5Recorder"; }
+    long records() const { return records_; }
+    const Params& params() const { return params_; }
+    // Closes the file; a later run starts a new file.
+    void close();
+
+private:
+    struct Output;
+    bool wants(const std::string& field) const;
+    void open(const Scene& scene);
+
+    Params params_;
+    std::unique_ptr<Output> out_;
+    long records_ = 0;
+};
+
+}  // namespace compacta

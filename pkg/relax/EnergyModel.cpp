@@ -1,0 +1,199 @@
+#include "pkg/relax/EnergyModel.hpp"
+
+#include "core/Scene.hpp"
+#include "pkg/contact/ContactModel.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace compacta {
+
+namespace {
+using Block = Eigen::Matrix3d;
+
+// Adds the 3x3 block b to a lower-triangular CSC matrix, given the value index where each of the block's
+// columns starts (its rows are contiguous in each column). A diagonal block stores rows k..2 of column k.
+inline void addBlock(double* values, const int* columnStart, const Block& b, bool diagonalBlock) {
+    for (int k = 0; k < 3; ++k) {
+        const int first = diagonalBlock ? k : 0;
+        for (int r = first; r < 3; ++r) values[columnStart[k] + r - first] += b(r, k);
+    }
+}
+
+struct PairGeometry {
+    Eigen::Vector3d normal;  // from i to j
+    double distance;
+    double overlap;
+};
+
+inline PairGeometry pairGeometry(const Sphere& a, const Sphere& b) {
+    const Eigen::Vector3d d = b.position - a.position;
+    const double dist = d.norm();
+    return {dist > 0.0 ? Eigen::Vector3d(d / dist) : Eigen::Vector3d::UnitZ(), dist, a.radius + b.radius - dist};
+}
+}  // namespace
+
+bool EnergyModel::isBoundTo(const Scene& scene) const {
+    return boundBuild_ == scene.colliderBuilds && boundParticles_ == scene.spheres.size();
+}
+
+void EnergyModel::bind(const Scene& scene, const ContactModel& model) {
+    const auto& s = scene.spheres;
+    bool uniform = true;
+    for (const Sphere& sp : s) uniform = uniform && sp.radius == s.front().radius;
+    pairLaws_.resize(scene.candidates.size());
+    if (uniform && !s.empty()) {
+        std::fill(pairLaws_.begin(), pairLaws_.end(), model.pair(s.front().radius, s.front().radius));
+    } else {
+        for (std::size_t k = 0; k < scene.candidates.size(); ++k)
+            pairLaws_[k] = model.pair(s[scene.candidates[k].i].radius, s[scene.candidates[k].j].radius);
+    }
+    wallLaws_.resize(scene.wallCandidates.size());
+    for (std::size_t k = 0; k < scene.wallCandidates.size(); ++k) {
+        const auto& c = scene.wallCandidates[k];
+        wallLaws_[k] = model.wall(s[c.particle].radius, scene.walls[c.wall]);
+    }
+    buildPattern(scene);
+    boundBuild_ = scene.colliderBuilds;
+    boundParticles_ = s.size();
+}
+
+void EnergyModel::buildPattern(const Scene& scene) {
+    // Every particle's diagonal block plus the block of every candidate pair, present whether or not the
+    // pair touches, so one symbolic factorization lasts until the next collider rebuild. Lower triangle only.
+    const int n = static_cast<int>(scene.spheres.size());
+    std::vector<Eigen::Triplet<double>> entries;
+    entries.reserve(6 * n + 9 * scene.candidates.size());
+    for (int p = 0; p < n; ++p)
+        for (int c = 0; c < 3; ++c)
+            for (int r = c; r < 3; ++r) entries.emplace_back(3 * p + r, 3 * p + c, 0.0);
+    for (const auto& c : scene.candidates)
+        for (int col = 0; col < 3; ++col)
+            for (int row = 0; row < 3; ++row) entries.emplace_back(3 * c.j + row, 3 * c.i + col, 0.0);
+    hessian_.resize(3 * n, 3 * n);
+    hessian_.setFromTriplets(entries.begin(), entries.end());
+    hessian_.makeCompressed();
+
+    diagonal_.resize(3 * n);
+    for (int d = 0; d < 3 * n; ++d) diagonal_[d] = entryIndex(d, d);
+    pairOffset_.resize(3 * scene.candidates.size());
+    for (std::size_t k = 0; k < scene.candidates.size(); ++k) {
+        const auto& c = scene.candidates[k];
+        for (int col = 0; col < 3; ++col) pairOffset_[3 * k + col] = entryIndex(3 * c.j, 3 * c.i + col);
+    }
+    ++patternVersion_;
+}
+
+int EnergyModel::entryIndex(int row, int col) const {
+    const int* outer = hessian_.outerIndexPtr();
+    const int* inner = hessian_.innerIndexPtr();
+    const int* found = std::lower_bound(inner + outer[col], inner + outer[col + 1], row);
+    return static_cast<int>(found - inner);
+}
+
+EnergyModel::Evaluation EnergyModel::evaluate(const Scene& scene, Eigen::VectorXd& gradient) const {
+    const auto& s = scene.spheres;
+    const int n = static_cast<int>(s.size());
+    gradient.setZero(3 * n);
+    Evaluation ev;
+    double forceSum = 0.0;
+    for (std::size_t k = 0; k < scene.candidates.size(); ++k) {
+        const auto& c = scene.candidates[k];
+        const PairGeometry g = pairGeometry(s[c.i], s[c.j]);
+        if (g.overlap <= 0.0) continue;
+        const PowerLaw& law = pairLaws_[k];
+        const double f = law.force(g.overlap);
+        ev.energy += law.energy(g.overlap);
+        gradient.segment<3>(3 * c.i) += f * g.normal;
+        gradient.segment<3>(3 * c.j) -= f * g.normal;
+        const double relative = g.overlap / (s[c.i].radius + s[c.j].radius);
+        ev.maxRelativeOverlap = std::max(ev.maxRelativeOverlap, relative);
+        ev.maxOverlapRatio = std::max(ev.maxOverlapRatio, 2.0 * relative);
+        if (relative > forceThreshold_) {
+            forceSum += f;
+            ++ev.forceContacts;
+        }
+    }
+    for (std::size_t k = 0; k < scene.wallCandidates.size(); ++k) {
+        const auto& c = scene.wallCandidates[k];
+        const WallGap g = wallGap(scene.walls[c.wall], s[c.particle].position);
+        const double delta = s[c.particle].radius - g.gap;
+        if (delta <= 0.0) continue;
+        const PowerLaw& law = wallLaws_[k];
+        const double f = law.force(2.0 * delta);
+        ev.energy += 0.5 * law.energy(2.0 * delta);
+        gradient.segment<3>(3 * c.particle) -= f * g.normal;
+        const double relative = delta / s[c.particle].radius;
+        ev.maxRelativeOverlap = std::max(ev.maxRelativeOverlap, relative);
+        if (relative > forceThreshold_) {
+            forceSum += f;
+            ++ev.forceContacts;
+        }
+    }
+    ev.meanForce = ev.forceContacts > 0 ? forceSum / ev.forceContacts : 0.0;
+    double worst2 = 0.0;
+    for (int p = 0; p < n; ++p) worst2 = std::max(worst2, gradient.segment<3>(3 * p).squaredNorm());
+    ev.maxResidual = std::sqrt(worst2);
+    ev.finite = std::isfinite(ev.energy) && std::isfinite(ev.maxResidual);
+    return ev;
+}
+
+double EnergyModel::energy(const Scene& scene) const {
+    const auto& s = scene.spheres;
+    double e = 0.0;
+    for (std::size_t k = 0; k < scene.candidates.size(); ++k) {
+        const auto& c = scene.candidates[k];
+        const double overlap = s[c.i].radius + s[c.j].radius - (s[c.j].position - s[c.i].position).norm();
+        if (overlap > 0.0) e += pairLaws_[k].energy(overlap);
+    }
+    for (std::size_t k = 0; k < scene.wallCandidates.size(); ++k) {
+        const auto& c = scene.wallCandidates[k];
+        const double delta = s[c.particle].radius - wallGap(scene.walls[c.wall], s[c.particle].position).gap;
+        if (delta > 0.0) e += 0.5 * wallLaws_[k].energy(2.0 * delta);
+    }
+    return e;
+}
+
+void EnergyModel::assembleHessian(const Scene& scene, bool psdOnly) {
+    const auto& s = scene.spheres;
+    double* values = hessian_.valuePtr();
+    std::fill(values, values + hessian_.nonZeros(), 0.0);
+    int diag[3];
+    auto diagonalOf = [&](int p) {
+        for (int k = 0; k < 3; ++k) diag[k] = diagonal_[3 * p + k];
+        return diag;
+    };
+    for (std::size_t k = 0; k < scene.candidates.size(); ++k) {
+        const auto& c = scene.candidates[k];
+        const PairGeometry g = pairGeometry(s[c.i], s[c.j]);
+        if (g.overlap <= 0.0) continue;
+        double f, stiffness;
+        pairLaws_[k].forceAndStiffness(g.overlap, f, stiffness);
+        const Block nn = g.normal * g.normal.transpose();
+        // d2W/dx_j^2 = F' n n^T - (F/d)(I - n n^T): the second, geometric term is negative.
+        Block b = stiffness * nn;
+        if (!psdOnly) b -= (f / g.distance) * (Block::Identity() - nn);
+        addBlock(values, diagonalOf(c.i), b, true);
+        addBlock(values, diagonalOf(c.j), b, true);
+        addBlock(values, &pairOffset_[3 * k], -b, false);
+    }
+    for (std::size_t k = 0; k < scene.wallCandidates.size(); ++k) {
+        const auto& c = scene.wallCandidates[k];
+        const WallGap g = wallGap(scene.walls[c.wall], s[c.particle].position);
+        const double delta = s[c.particle].radius - g.gap;
+        if (delta <= 0.0) continue;
+        double f, stiffness;
+        wallLaws_[k].forceAndStiffness(2.0 * delta, f, stiffness);
+        const Block nn = g.normal * g.normal.transpose();
+        // W(2 delta)/2 has second derivative 2 F'(2 delta); a concave die adds a positive curvature term.
+        Block b = 2.0 * stiffness * nn;
+        if (g.curvature > 0.0) {
+            Block transverse = Block::Zero();
+            transverse(0, 0) = transverse(1, 1) = 1.0;
+            b += f * g.curvature * (transverse - nn);
+        }
+        addBlock(values, diagonalOf(c.particle), b, true);
+    }
+}
+
+}  // namespace compacta

@@ -1,0 +1,61 @@
+#pragma once
+#include "pkg/contact/PowerLaw.hpp"
+
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+#include <vector>
+
+namespace compacta {
+
+class Scene;
+struct ContactModel;
+
+// The total energy of SPEC 3 over the collider's candidates: Pi(x) = sum W(gamma_ij) + sum W(2 delta)/2,
+// its gradient (minus the residual forces) and its sparse Hessian. Laws are resolved once per collider
+// rebuild, so evaluation is a tight loop over plain arrays.
+class EnergyModel {
+public:
+    struct Evaluation {
+        double energy = 0.0;            // [J]
+        double maxResidual = 0.0;       // [N] max over particles of |net force|
+        double meanForce = 0.0;         // [N] mean force of force-carrying contacts
+        int forceContacts = 0;          // contacts with gamma/(2R) above the force threshold
+        double maxRelativeOverlap = 0.0;  // max gamma/(2R), walls with gamma_w = 2 delta
+        double maxOverlapRatio = 0.0;   // max gamma/R over pair contacts
+        bool finite = true;
+    };
+
+    // A contact carries force (counts in f_mean, makes the bed jammed) when gamma/(2R) exceeds this.
+    explicit EnergyModel(double forceThreshold) : forceThreshold_(forceThreshold) {}
+
+    // Resolves laws and the Hessian pattern for the scene's current candidate lists.
+    void bind(const Scene& scene, const ContactModel& model);
+    bool isBoundTo(const Scene& scene) const;
+
+    // Energy, gradient (size 3N) and contact statistics at the scene's current positions.
+    Evaluation evaluate(const Scene& scene, Eigen::VectorXd& gradient) const;
+    double energy(const Scene& scene) const;
+    // Hessian (lower triangle, fixed pattern) at the current positions. With psdOnly the negative geometric
+    // term of pair contacts is dropped (Gauss-Newton part).
+    void assembleHessian(const Scene& scene, bool psdOnly);
+    Eigen::SparseMatrix<double>& hessian() { return hessian_; }
+    // Value index of each diagonal entry, to shift the matrix in place.
+    const std::vector<int>& diagonal() const { return diagonal_; }
+    long patternVersion() const { return patternVersion_; }
+
+private:
+    void buildPattern(const Scene& scene);
+    int entryIndex(int row, int col) const;
+
+    double forceThreshold_;
+    std::vector<PowerLaw> pairLaws_;
+    std::vector<PowerLaw> wallLaws_;
+    std::vector<int> pairOffset_;  // per pair, per column k of block (j, i): value index of row 3j
+    std::vector<int> diagonal_;
+    Eigen::SparseMatrix<double> hessian_;
+    long boundBuild_ = -1;
+    std::size_t boundParticles_ = 0;
+    long patternVersion_ = 0;
+};
+
+}  // namespace compacta

@@ -1,0 +1,49 @@
+#pragma once
+#include "core/Engine.hpp"
+#include "pkg/relax/EnergyModel.hpp"
+#include "pkg/relax/LinearSolver.hpp"
+
+#include <Eigen/Core>
+#include <memory>
+
+namespace compacta {
+
+class Collider;
+class Scene;
+
+// Brings the bed to static equilibrium at the walls' current positions: minimizes the total energy by
+// Newton's method on the sparse Hessian with a Levenberg-Marquardt shift (SPEC 3). The shift makes every
+// step a descent step, whatever the indefinite geometric term, the rattlers' empty rows, the zero stiffness
+// of contacts at onset and the rotation zero mode do to the Hessian; a trust-region style ratio test
+// accepts or rejects each step. Converged when |r|_inf / f_mean <= tol, or, with no contact carrying
+// force, when no overlap exceeds the force threshold. An unconverged solve throws ConvergenceError.
+class QuasiStaticRelaxation final : public Engine {
+public:
+    struct Params {
+        double tol = 1e-9;              // |r|_inf / f_mean at convergence
+        int maxIterations = 1000;       // Newton iterations per step before giving up (jamming onset needs hundreds)
+        double forceThreshold = 5e-5;   // gamma/(2R) above which a contact carries force: SPEC 5 eps_tol
+        double maxStep = 0.05;          // [R] largest displacement of any particle in one iteration
+        std::string linearSolver = "cholmod";  // "cholmod" or "cg"
+        bool gaussNewton = false;       // drop the negative geometric Hessian term (PSD model)
+        double minShift = 1e-10;        // smallest LM shift, relative to the mean Hessian diagonal
+        bool lineSearch = true;         // backtrack along the Newton step (else: LM ratio test only)
+    };
+    explicit QuasiStaticRelaxation(Params p, std::string label = "");
+    void run(Scene& scene) override;
+    const char* typeName() const override { return "QuasiStaticRelaxation"; }
+    const Params& params() const { return params_; }
+
+private:
+    struct Trial;
+    double residualOf(const EnergyModel::Evaluation& ev) const;
+    bool converged(const EnergyModel::Evaluation& ev) const;
+    void bindIfStale(Scene& scene);
+
+    Params params_;
+    EnergyModel energy_;
+    LinearSolver linear_;
+    double shift_;  // relative LM shift, carried over from step to step
+};
+
+}  // namespace compacta

@@ -1,0 +1,153 @@
+#include "pkg/topology/RegularTriangulationCollider.hpp"
+
+#include "core/Errors.hpp"
+#include "core/Scene.hpp"
+#include "pkg/topology/GridNeighbours.hpp"
+#include "pkg/topology/TriangulationNeighbours.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace compacta {
+
+namespace {
+double now() {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// A scalar that changes when a wall moves: its offset along its normal, or its radius.
+double wallOffset(const Wall& w) {
+    if (const auto* p = std::get_if<Plane>(&w.shape)) return p->point.dot(p->normal);
+    const auto& c = std::get<Cylinder>(w.shape);
+    return c.radius + std::abs(c.axis.x()) + std::abs(c.axis.y());
+}
+
+double largestOverlap(const std::vector<Sphere>& s, const std::vector<CandidatePair>& pairs) {
+    double worst = 0.0;
+    for (const auto& c : pairs) {
+        const double overlap = s[c.i].radius + s[c.j].radius - (s[c.i].position - s[c.j].position).norm();
+        worst = std::max(worst, overlap);
+    }
+    return worst;
+}
+
+bool samePairs(std::vector<CandidatePair> a, const std::vector<CandidatePair>& b) {
+    if (a.size() != b.size()) return false;
+    for (std::size_t k = 0; k < a.size(); ++k)
+        if (a[k].i != b[k].i || a[k].j != b[k].j) return false;
+    return true;
+}
+}  // namespace
+
+RegularTriangulationCollider::RegularTriangulationCollider(Params p, std::string label)
+    : Collider(std::move(label)), params_(p) {
+    if (!(p.skin >= 0.0) || !std::isfinite(p.skin))
+        throw InputError("RegularTriangulationCollider: skin must be a finite length >= 0 [m]");
+#ifdef COMPACTA_CHECK_COLLIDER
+    params_.checkBruteForce = true;
+#endif
+}
+
+double RegularTriangulationCollider::overlapBound() const {
+    // A third centre inside the ball of diameter ij overlaps i or j by >= 0.586 R - 0.707 d_extra, with
+    // d_extra <= skin for a candidate; keep a 10 % margin.
+    if (minRadius_ <= 0.0) return 0.0;
+    return 0.9 * (0.586 - 0.707 * skin_ / minRadius_);
+}
+
+bool RegularTriangulationCollider::needsRebuild(const Scene& scene) const {
+    if (sceneBuiltFor_ != scene.colliderBuilds) return true;
+    if (positionsAtBuild_.size() != scene.spheres.size()) return true;
+    const double limit2 = 0.25 * skin_ * skin_;
+    for (std::size_t i = 0; i < positionsAtBuild_.size(); ++i)
+        if ((scene.spheres[i].position - positionsAtBuild_[i]).squaredNorm() > limit2) return true;
+    return false;
+}
+
+bool RegularTriangulationCollider::wallsMoved(const Scene& scene) const {
+    if (wallOffsetsAtBuild_.size() != scene.walls.size()) return true;
+    for (std::size_t w = 0; w < scene.walls.size(); ++w)
+        if (std::abs(wallOffset(scene.walls[w]) - wallOffsetsAtBuild_[w]) > 0.5 * skin_) return true;
+    return false;
+}
+
+bool RegularTriangulationCollider::refresh(Scene& scene) {
+    const double start = now();
+    bool rebuilt = false;
+    if (needsRebuild(scene)) {
+        rebuildPairs(scene);
+        rebuildWalls(scene);
+        rebuilt = true;
+    } else if (wallsMoved(scene)) {
+        rebuildWalls(scene);
+        rebuilt = true;
+    }
+    if (rebuilt) {
+        ++scene.colliderBuilds;
+        sceneBuiltFor_ = scene.colliderBuilds;
+        stats_.lastBuildSeconds = now() - start;
+    }
+    stats_.totalSeconds += now() - start;
+    return rebuilt;
+}
+
+void RegularTriangulationCollider::rebuildPairs(Scene& scene) {
+    const auto& spheres = scene.spheres;
+    double sumRadius = 0.0;
+    minRadius_ = spheres.empty() ? 0.0 : spheres[0].radius;
+    for (const Sphere& s : spheres) {
+        if (!(s.radius > 0.0) || !s.position.allFinite())
+            throw InputError("RegularTriangulationCollider: a sphere has a non-positive radius or a non-finite "
+                             "position");
+        sumRadius += s.radius;
+        minRadius_ = std::min(minRadius_, s.radius);
+    }
+    skin_ = params_.skin > 0.0 ? params_.skin : (spheres.empty() ? 0.0 : 0.1 * sumRadius / spheres.size());
+
+    stats_.lastUsedGrid = false;
+    stats_.lastFallbackReason.clear();
+    if (params_.forceGrid) {
+        stats_.lastFallbackReason = "grid forced by parameter";
+    } else {
+        TriangulationPairs tri = triangulationPairs(spheres, skin_);
+        stats_.hiddenPoints = tri.hiddenPoints;
+        stats_.duplicatePoints = tri.duplicatePoints;
+        stats_.maxOverlapRatio = minRadius_ > 0.0 ? largestOverlap(spheres, tri.pairs) / minRadius_ : 0.0;
+        if (tri.hiddenPoints > 0 || tri.duplicatePoints > 0)
+            stats_.lastFallbackReason = "triangulation hid or merged points";
+        else if (stats_.maxOverlapRatio > overlapBound())
+            stats_.lastFallbackReason = "overlap beyond the triangulation completeness bound";
+        else
+            scene.candidates = std::move(tri.pairs);
+    }
+    if (!stats_.lastFallbackReason.empty()) {
+        scene.candidates = gridPairs(spheres, skin_);
+        stats_.maxOverlapRatio = minRadius_ > 0.0 ? largestOverlap(spheres, scene.candidates) / minRadius_ : 0.0;
+        stats_.lastUsedGrid = true;
+        ++stats_.gridBuilds;
+    }
+    if (params_.checkBruteForce && !samePairs(bruteForcePairs(spheres, skin_), scene.candidates))
+        throw CompactaError("RegularTriangulationCollider: candidate pairs differ from brute force (bug)");
+
+    positionsAtBuild_.resize(spheres.size());
+    for (std::size_t i = 0; i < spheres.size(); ++i) positionsAtBuild_[i] = spheres[i].position;
+    ++stats_.builds;
+}
+
+void RegularTriangulationCollider::rebuildWalls(Scene& scene) {
+    scene.wallCandidates.clear();
+    // Until the next wall refresh a wall moves by less than skin/2, and a particle by less than skin from
+    // where it is now (skin/2 since the pair rebuild, which may have been up to skin/2 ago): two skins of
+    // margin keep the list complete.
+    for (int w = 0; w < static_cast<int>(scene.walls.size()); ++w)
+        for (int i = 0; i < static_cast<int>(scene.spheres.size()); ++i) {
+            const Sphere& s = scene.spheres[i];
+            if (wallGap(scene.walls[w], s.position).gap < s.radius + 2.0 * skin_) scene.wallCandidates.push_back({i, w});
+        }
+    wallOffsetsAtBuild_.resize(scene.walls.size());
+    for (std::size_t w = 0; w < scene.walls.size(); ++w) wallOffsetsAtBuild_[w] = wallOffset(scene.walls[w]);
+    ++stats_.wallBuilds;
+}
+
+}  // namespace compacta

@@ -1,0 +1,71 @@
+#include "pkg/topology/TriangulationNeighbours.hpp"
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Regular_triangulation_3.h>
+#include <CGAL/Regular_triangulation_vertex_base_3.h>
+#include <CGAL/Triangulation_vertex_base_with_info_3.h>
+
+#include <algorithm>
+#include <unordered_map>
+
+namespace compacta {
+
+namespace {
+using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+using VertexBase = CGAL::Triangulation_vertex_base_with_info_3<int, Kernel,
+                                                               CGAL::Regular_triangulation_vertex_base_3<Kernel>>;
+using CellBase = CGAL::Regular_triangulation_cell_base_3<Kernel>;
+using Tds = CGAL::Triangulation_data_structure_3<VertexBase, CellBase>;
+using Triangulation = CGAL::Regular_triangulation_3<Kernel, Tds>;
+using WeightedPoint = Triangulation::Weighted_point;
+using BarePoint = Kernel::Point_3;
+
+struct PointKey {
+    double x, y, z;
+    bool operator==(const PointKey& o) const { return x == o.x && y == o.y && z == o.z; }
+};
+struct PointKeyHash {
+    std::size_t operator()(const PointKey& k) const {
+        const std::hash<double> h;
+        return h(k.x) ^ (h(k.y) * 31u) ^ (h(k.z) * 131u);
+    }
+};
+}  // namespace
+
+TriangulationPairs triangulationPairs(const std::vector<Sphere>& spheres, double skin) {
+    TriangulationPairs out;
+    const int n = static_cast<int>(spheres.size());
+    if (n < 2) return out;
+
+    // Duplicates are data, not an error here: the caller falls back to a search that handles them.
+    std::unordered_map<PointKey, int, PointKeyHash> seen;
+    seen.reserve(n);
+    std::vector<std::pair<WeightedPoint, int>> points;
+    points.reserve(n);
+    for (int i = 0; i < n; ++i) {
+        const auto& p = spheres[i].position;
+        if (!seen.emplace(PointKey{p.x(), p.y(), p.z()}, i).second) {
+            ++out.duplicatePoints;
+            continue;
+        }
+        const double r = spheres[i].radius;
+        points.emplace_back(WeightedPoint(BarePoint(p.x(), p.y(), p.z()), r * r), i);
+    }
+    Triangulation tri(points.begin(), points.end());
+    out.hiddenPoints = static_cast<int>(points.size()) - static_cast<int>(tri.number_of_vertices());
+
+    out.pairs.reserve(tri.number_of_finite_edges());
+    for (auto e = tri.finite_edges_begin(); e != tri.finite_edges_end(); ++e) {
+        int i = e->first->vertex(e->second)->info();
+        int j = e->first->vertex(e->third)->info();
+        if (i > j) std::swap(i, j);
+        const double cutoff = spheres[i].radius + spheres[j].radius + skin;
+        if ((spheres[i].position - spheres[j].position).squaredNorm() < cutoff * cutoff) out.pairs.push_back({i, j});
+    }
+    // A fixed order makes the Hessian pattern, and so every run, reproducible.
+    std::sort(out.pairs.begin(), out.pairs.end(),
+              [](const CandidatePair& a, const CandidatePair& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; });
+    return out;
+}
+
+}  // namespace compacta

@@ -1,0 +1,124 @@
+#include "bindings.hpp"
+
+#include "core/Errors.hpp"
+#include "core/Scene.hpp"
+#include "pkg/contact/ContactEvaluation.hpp"
+#include "pkg/contact/ContactModel.hpp"
+
+#include <pybind11/numpy.h>
+#include <pybind11/stl.h>
+
+namespace py = pybind11;
+using namespace compacta;
+
+namespace {
+template <class Contact, class Fill>
+py::dict contactColumns(const std::vector<Contact>& contacts, Fill fill) {
+    const auto n = static_cast<py::ssize_t>(contacts.size());
+    py::array_t<int> a(n), b(n);
+    py::array_t<double> overlap(n), force(n), radius(n), normal({n, py::ssize_t{3}});
+    auto av = a.mutable_unchecked<1>();
+    auto bv = b.mutable_unchecked<1>();
+    auto ov = overlap.mutable_unchecked<1>();
+    auto fv = force.mutable_unchecked<1>();
+    auto rv = radius.mutable_unchecked<1>();
+    auto nv = normal.mutable_unchecked<2>();
+    for (py::ssize_t k = 0; k < n; ++k) {
+        fill(contacts[k], av(k), bv(k), ov(k), rv(k));
+        fv(k) = contacts[k].force;
+        for (int d = 0; d < 3; ++d) nv(k, d) = contacts[k].normal[d];
+    }
+    py::dict out;
+    out["first"] = a;
+    out["second"] = b;
+    out["overlap"] = overlap;
+    out["force"] = force;
+    out["contact_radius"] = radius;
+    out["normal"] = normal;
+    return out;
+}
+
+py::dict pairContacts(Scene& s) {
+    ensureContactsEvaluated(s);
+    const ContactModel& model = contactModelOf(s);
+    py::dict d = contactColumns(s.pairContacts, [&](const PairContact& c, int& i, int& j, double& o, double& a) {
+        i = c.i;
+        j = c.j;
+        o = c.overlap;
+        a = model.pair(s.spheres[c.i].radius, s.spheres[c.j].radius).contactRadius(c.overlap);
+    });
+    d["i"] = d.attr("pop")("first");
+    d["j"] = d.attr("pop")("second");
+    return d;
+}
+
+py::dict wallContacts(Scene& s) {
+    ensureContactsEvaluated(s);
+    const ContactModel& model = contactModelOf(s);
+    py::dict d = contactColumns(s.wallContacts, [&](const WallContact& c, int& i, int& w, double& o, double& a) {
+        i = c.particle;
+        w = c.wall;
+        o = 2.0 * c.delta;
+        a = model.wall(s.spheres[c.particle].radius, s.walls[c.wall]).contactRadius(2.0 * c.delta);
+    });
+    d["particle"] = d.attr("pop")("first");
+    d["wall"] = d.attr("pop")("second");
+    return d;
+}
+}  // namespace
+
+void bind_contact(py::module_& m) {
+    py::class_<PowerLaw>(m, "PowerLaw", "F = C gamma^p, a^2 = A gamma: one contact kind of a law")
+        .def_readonly("coefficient", &PowerLaw::coefficient)
+        .def_readonly("exponent", &PowerLaw::exponent)
+        .def_readonly("area_factor", &PowerLaw::areaFactor)
+        .def("force", py::vectorize(&PowerLaw::force), py::arg("gamma"))
+        .def("stiffness", py::vectorize(&PowerLaw::stiffness), py::arg("gamma"))
+        .def("energy", py::vectorize(&PowerLaw::energy), py::arg("gamma"))
+        .def("contact_radius", py::vectorize(&PowerLaw::contactRadius), py::arg("gamma"));
+
+    py::class_<HertzElastic>(m, "HertzElastic")
+        .def(py::init([](double E, double nu) { return HertzElastic({E, nu}); }), py::arg("E"), py::arg("nu"))
+        .def_property_readonly("E", [](const HertzElastic& h) { return h.params().youngModulus; })
+        .def_property_readonly("nu", [](const HertzElastic& h) { return h.params().poissonRatio; })
+        .def("pair", &HertzElastic::pair, py::arg("r_i"), py::arg("r_j"))
+        .def("__repr__", [](const HertzElastic& h) {
+            return "HertzElastic(E=" + std::to_string(h.params().youngModulus) +
+                   ", nu=" + std::to_string(h.params().poissonRatio) + ")";
+        });
+
+    py::class_<StorakersPlastic>(m, "StorakersPlastic")
+        .def(py::init([](double kappa, double mExp) { return StorakersPlastic({kappa, mExp}); }),
+             py::arg("kappa"), py::arg("m"))
+        .def_property_readonly("kappa", [](const StorakersPlastic& s) { return s.params().kappa; })
+        .def_property_readonly("m", [](const StorakersPlastic& s) { return s.params().m; })
+        .def_property_readonly("k", &StorakersPlastic::k)
+        .def_property_readonly("c2", &StorakersPlastic::c2)
+        .def("pair", &StorakersPlastic::pair, py::arg("r_i"), py::arg("r_j"))
+        .def("__repr__", [](const StorakersPlastic& s) {
+            return "StorakersPlastic(kappa=" + std::to_string(s.params().kappa) +
+                   ", m=" + std::to_string(s.params().m) + ")";
+        });
+
+    // One overload per law: pybind11's variant caster needs default-constructible alternatives.
+    m.def(
+        "set_contact_law",
+        [](Scene& s, const HertzElastic& law, bool dieCurvature) { s.contactModel = ContactModel{law, dieCurvature}; },
+        py::arg("scene"), py::arg("law"), py::arg("die_curvature") = false);
+    m.def(
+        "set_contact_law",
+        [](Scene& s, const StorakersPlastic& law, bool dieCurvature) {
+            s.contactModel = ContactModel{law, dieCurvature};
+        },
+        py::arg("scene"), py::arg("law"), py::arg("die_curvature") = false);
+    m.def(
+        "wall_law",
+        [](const Scene& s, double radius, int wall) {
+            if (wall < 0 || wall >= static_cast<int>(s.walls.size())) throw InputError("no such wall");
+            return contactModelOf(s).wall(radius, s.walls[wall]);
+        },
+        py::arg("scene"), py::arg("radius"), py::arg("wall"));
+    m.def("evaluate_contacts", &evaluateContacts, py::arg("scene"));
+    m.def("pair_contacts", &pairContacts, py::arg("scene"));
+    m.def("wall_contacts", &wallContacts, py::arg("scene"));
+}

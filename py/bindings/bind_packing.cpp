@@ -1,0 +1,70 @@
+#include "bindings.hpp"
+
+#include "pkg/packing/BallisticDeposition.hpp"
+
+#include <pybind11/numpy.h>
+
+namespace py = pybind11;
+using compacta::BallisticDeposition;
+using compacta::Support;
+
+namespace {
+// Support codes in the (N, 3) array: a sphere index, or one of these; unused slots hold kNone.
+constexpr int kFloor = -1;
+constexpr int kWall = -2;
+constexpr int kNone = -3;
+
+int supportCode(const Support& s) {
+    switch (s.kind) {
+    case Support::Kind::Sphere: return s.sphere;
+    case Support::Kind::Floor: return kFloor;
+    case Support::Kind::Wall: return kWall;
+    }
+    return kNone;
+}
+
+py::dict deposit(int count, double dieDiameter, double radius, std::uint64_t seed) {
+    const BallisticDeposition deposition({count, dieDiameter, radius, seed});  // validates: InputError
+    BallisticDeposition::Result result;
+    {
+        py::gil_scoped_release release;  // campaign workers may deposit from threads
+        result = deposition.run();
+    }
+    const auto n = static_cast<py::ssize_t>(result.centres.size());
+    py::array_t<double> positions({n, py::ssize_t{3}});
+    py::array_t<int> supports({n, py::ssize_t{3}});
+    py::array_t<int> supportCount(n);
+    auto pv = positions.mutable_unchecked<2>();
+    auto sv = supports.mutable_unchecked<2>();
+    auto cv = supportCount.mutable_unchecked<1>();
+    for (py::ssize_t i = 0; i < n; ++i) {
+        const auto& kept = result.supports[i];
+        cv(i) = static_cast<int>(kept.size());
+        for (int d = 0; d < 3; ++d) {
+            pv(i, d) = result.centres[i][d];
+            sv(i, d) = d < static_cast<int>(kept.size()) ? supportCode(kept[d]) : kNone;
+        }
+    }
+    py::dict out;
+    out["positions"] = positions;
+    out["supports"] = supports;
+    out["support_count"] = supportCount;
+    out["redraws"] = result.redraws;
+    out["segments"] = result.segments;
+    out["max_segments"] = result.maxSegments;
+    return out;
+}
+}  // namespace
+
+void bind_packing(py::module_& m) {
+    m.attr("SUPPORT_FLOOR") = kFloor;
+    m.attr("SUPPORT_WALL") = kWall;
+    m.attr("SUPPORT_NONE") = kNone;
+    m.def("ballistic_deposition", &deposit, py::arg("count"), py::arg("die_diameter"), py::arg("radius"),
+          py::arg("seed") = 1,
+          R"doc(Drop-and-roll deposition of `count` spheres of radius `radius` [m] in a die of diameter
+`die_diameter` [m] (axis x = y = 0, floor z = 0), seeded. Returns a dict: positions (N, 3) [m] in
+deposition order; supports (N, 3) int, each row what that sphere rests on: a sphere index, SUPPORT_FLOOR or
+SUPPORT_WALL, padded with SUPPORT_NONE; support_count (N,); redraws, segments, max_segments (work done).
+Raises InputError (a ValueError) on bad parameters.)doc");
+}

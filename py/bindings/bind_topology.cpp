@@ -1,0 +1,37 @@
+#include "bindings.hpp"
+
+#include "core/Scene.hpp"
+#include "pkg/topology/GridNeighbours.hpp"
+#include "pkg/topology/RegularTriangulationCollider.hpp"
+
+#include <pybind11/stl.h>
+
+namespace py = pybind11;
+using namespace compacta;
+
+void bind_topology(py::module_& m) {
+    using C = RegularTriangulationCollider;
+    py::class_<C, Collider, std::shared_ptr<C>>(m, "RegularTriangulationCollider")
+        .def(py::init([](double skin, bool forceGrid, bool check, std::string label) {
+                 return std::make_shared<C>(C::Params{skin, forceGrid, check}, std::move(label));
+             }),
+             py::arg("skin") = 0.0, py::arg("force_grid") = false, py::arg("check_brute_force") = false,
+             py::arg("label") = "")
+        .def_property_readonly("skin", &C::skin)
+        .def_property_readonly("overlap_bound", &C::overlapBound)
+        .def_property_readonly("stats", [](const C& c) {
+            const auto& s = c.stats();
+            py::dict d;
+            d["builds"] = s.builds;
+            d["grid_builds"] = s.gridBuilds;
+            d["wall_builds"] = s.wallBuilds;
+            d["hidden_points"] = s.hiddenPoints;
+            d["duplicate_points"] = s.duplicatePoints;
+            d["max_overlap_ratio"] = s.maxOverlapRatio;
+            d["last_build_seconds"] = s.lastBuildSeconds;
+            d["total_seconds"] = s.totalSeconds;
+            d["last_used_grid"] = s.lastUsedGrid;
+            d["last_fallback_reason"] = s.lastFallbackReason;
+            return d;
+        });
+}

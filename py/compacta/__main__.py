@@ -1,0 +1,3 @@
+from compacta.cli import main
+
+raise SystemExit(main())

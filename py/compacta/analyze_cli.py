@@ -1,0 +1,96 @@
+"""`compacta analyze RUN.h5 --json OUT.json --plots DIR`: the statistics of doc/statistics.md.
+
+cli.py registers it with add_parser(subparsers); `python -m compacta.analyze_cli` runs it alone.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+from .recording import RecordingError
+
+
+def _states(text: str):
+    if text in ("auto", "all"):
+        return text
+    try:
+        return [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--states: 'auto', 'all' or comma-separated record indices, got {text!r}")
+
+
+def configure(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    parser.add_argument("recording", metavar="RUN.h5", help="a compacta recording")
+    parser.add_argument("--json", metavar="OUT.json", help="write the statistics here (schema in doc/statistics.md)")
+    parser.add_argument("--plots", metavar="DIR", help="write PNG figures into this directory")
+    parser.add_argument("--eps-tol", type=float, default=5e-5,
+                        help="a contact is non-zero when gamma/(2R) exceeds this (default 5e-5)")
+    parser.add_argument("--gap", type=float, default=4.0,
+                        help="bulk particles are at least this many radii from every wall (default 4)")
+    parser.add_argument("--rho-c", choices=("jamming", "free"), default="jamming",
+                        help="pressure fit at the jamming fit's rho_c (default) or with rho_c free")
+    parser.add_argument("--pressure", choices=("upper", "lower", "die"), default="upper",
+                        help="the pressure that is fitted (default: upper punch)")
+    parser.add_argument("--jamming-z", choices=("all", "non_rattlers"), default="all",
+                        help="coordination number of the jamming fit (default: all bulk particles)")
+    parser.add_argument("--states", type=_states, default="auto",
+                        help="records for distributions and fabric: auto (8 loaded states), all, or e.g. 5,10,-1")
+    parser.add_argument("--bins", type=int, default=18, help="bins in |cos theta| for the fabric fits (default 18)")
+    parser.add_argument("--state-figures", type=int, default=4,
+                        help="draw per-state figures for at most this many of the states (default 4)")
+    parser.set_defaults(func=main)
+    return parser
+
+
+def add_parser(subparsers):
+    parser = subparsers.add_parser("analyze", help="microstructure statistics and fits of a recording",
+                                   description=__doc__.splitlines()[0])
+    return configure(parser)
+
+
+def main(args) -> int:
+    from . import stats          # scipy is imported only when the command runs
+    started = time.perf_counter()
+    try:
+        result = stats.analyze(args.recording, eps_tol=args.eps_tol, gap_in_radii=args.gap,
+                               rho_c_mode=args.rho_c, states=args.states, pressure=args.pressure,
+                               jamming_z=args.jamming_z, bins=args.bins)
+    except (RecordingError, ValueError) as err:
+        print(f"compacta analyze: error: {err}", file=sys.stderr)
+        return 2
+    if args.json:
+        with open(args.json, "w") as out:
+            json.dump(result.json, out, indent=1, allow_nan=False)
+    paths = stats.write_plots(result, args.plots) if args.plots else []
+    j = result.json
+    print(_summary(j, time.perf_counter() - started, len(paths)))
+    return 0
+
+
+def _fmt(entry):
+    if entry is None:
+        return "n/a"
+    low, high = entry["ci95"]
+    show = lambda v: "?" if v is None else f"{v:.4g}"  # noqa: E731
+    return f"{show(entry['value'])} [{show(low)}, {show(high)}]"
+
+
+def _summary(j, seconds, n_figures) -> str:
+    lines = [f"{j['source']['path']}: {j['source']['records']} records, {len(j['settings']['states'])} states analysed"]
+    jam, pr = j["jamming"], j["pressure"]
+    if "error" in jam:
+        lines.append(f"  jamming fit: {jam['error']}")
+    else:
+        lines.append("  jamming: " + ", ".join(f"{n} = {_fmt(jam[n])}" for n in ("rho_c", "Z_c", "Z_0", "theta")))
+    if "error" in pr:
+        lines.append(f"  pressure fit: {pr['error']}")
+    else:
+        lines.append(f"  pressure: K = {_fmt(pr['K'])} Pa, beta = {_fmt(pr['beta'])}")
+    lines.append(f"  {n_figures} figures, {seconds:.1f} s")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    sys.exit(main(configure(argparse.ArgumentParser(prog="compacta analyze")).parse_args()))

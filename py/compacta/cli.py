@@ -1,0 +1,92 @@
+"""The compacta command line: run a scene script, deposit a bed, compact a die, analyze a recording."""
+from __future__ import annotations
+
+import argparse
+import os
+import runpy
+import sys
+
+DEFAULT_N, DEFAULT_DIAMETER, DEFAULT_RADIUS = 1000, 5.4e-3, 220e-6  # the 6k die's aspect at 1000 spheres
+
+
+def _run(args) -> int:
+    if not os.path.isfile(args.scene):
+        raise SystemExit(f"compacta run: no such scene script: {args.scene}")
+    sys.argv = [args.scene, *args.scene_args]
+    runpy.run_path(args.scene, run_name="__main__")
+    return 0
+
+
+def add_compact_parser(sub):
+    p = sub.add_parser("compact", help="compact a deposited bed in the die and record it",
+                       description="A die compaction: deposit (cached) or load a bed, push the upper punch to "
+                                   "the target density, print the compaction curve and write an HDF5 recording.")
+    p.add_argument("--preset", choices=["6k", "20k", "40k"], help="the study's bed (overrides --n/--diameter/--radius)")
+    p.add_argument("--bed", metavar="BED.h5", help="start from a bed file written by 'compacta deposit'")
+    p.add_argument("--n", type=int, default=DEFAULT_N, help=f"number of spheres (default {DEFAULT_N})")
+    p.add_argument("--diameter", type=float, default=DEFAULT_DIAMETER, help="die diameter D [m]")
+    p.add_argument("--radius", type=float, default=DEFAULT_RADIUS, help="sphere radius R [m]")
+    p.add_argument("--seed", type=int, default=1, help="deposition seed")
+    p.add_argument("--law", choices=["hertz", "storakers"], default="storakers")
+    p.add_argument("--m", type=float, default=5.0, help="Storakers hardening exponent m >= 1")
+    p.add_argument("--kappa", type=float, default=245e9, help="Storakers plastic stiffness [Pa]")
+    p.add_argument("--E", type=float, default=10e9, help="Hertz Young's modulus [Pa]")
+    p.add_argument("--nu", type=float, default=0.3, help="Hertz Poisson's ratio")
+    p.add_argument("--rho-max", type=float, default=0.85, help="stop at this relative density")
+    p.add_argument("--increment", type=float, default=2e-3, help="punch strain per step (fraction of the gap)")
+    p.add_argument("--tol", type=float, default=1e-9, help="equilibrium tolerance |r|_inf / f_mean")
+    p.add_argument("--linear-solver", choices=["cholmod", "cg"], default="cholmod")
+    p.add_argument("--double-ended", action="store_true", help="move both punches")
+    p.add_argument("--die-curvature", action="store_true", help="concave die wall radius correction")
+    p.add_argument("--out", default="compaction.h5", help="recording to write (default compaction.h5)")
+    p.add_argument("--quiet", action="store_true", help="do not print the compaction curve")
+    p.set_defaults(func=_compact)
+
+
+def bed_for(args):
+    """The bed a compact-like command names: a bed file, a preset or explicit N, D, R (cached)."""
+    from . import presets
+    if args.bed:
+        return presets.bed_file_load(args.bed)
+    if args.preset:
+        return presets.bed(args.preset, seed=args.seed)
+    return presets.cached_deposit(args.n, args.diameter, args.radius, seed=args.seed)
+
+
+def _compact(args) -> int:
+    from .compaction import CompactionSettings, build_scene, law_from, run_compaction
+    law = law_from(args.law, m=args.m, kappa=args.kappa, E=args.E, nu=args.nu)
+    bed = bed_for(args)
+    settings = CompactionSettings(strain=args.increment, rho_max=args.rho_max, tol=args.tol,
+                                  linear_solver=args.linear_solver, double_ended=args.double_ended,
+                                  die_curvature=args.die_curvature)
+    print(f"bed: N = {bed.n}, D = {bed.die_diameter:g} m, R = {bed.radius:g} m, rho0 = {bed.relative_density():.4f}; "
+          f"law {law!r}")
+    scene = build_scene(bed, law, settings, out=args.out, parameters={"preset": args.preset or "custom"})
+    summary = run_compaction(scene, echo=None if args.quiet else sys.stdout)
+    final = summary["final"]
+    print(f"done: {summary['steps']} steps in {summary['seconds']:.1f} s, rho = {final['density']:.4f}, "
+          f"sigma_up = {final['sigma_upper']:.4e} Pa; recording: {args.out}")
+    return 0
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="compacta", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run a Python scene script")
+    run.add_argument("scene", help="scene script, e.g. scenes/die_compaction.py")
+    run.add_argument("scene_args", nargs=argparse.REMAINDER, help="arguments passed to the script")
+    run.set_defaults(func=_run)
+    add_compact_parser(sub)
+    from . import analyze_cli, deposit_cli
+    deposit_cli.add_parser(sub)
+    analyze_cli.add_parser(sub)
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args) or 0
+    except KeyboardInterrupt:
+        print("interrupted: every completed step is in the recording", file=sys.stderr)
+        return 130
+    except (ValueError, OSError) as err:  # bad input: a clear message, not a traceback
+        print(f"compacta {args.command}: error: {err}", file=sys.stderr)
+        return 2

@@ -1,0 +1,81 @@
+"""A die compaction from a bed to a target density: what `compacta compact` and the scenes run."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+import sys
+import time
+
+import _compacta
+
+from .bed import Bed
+from .engines import Hdf5Recorder, PunchController, QuasiStaticRelaxation, RegularTriangulationCollider, density
+from .scene import Scene
+
+CURVE_HEADER = (f"{'step':>5} {'rho':>7} {'sigma_up[Pa]':>12} {'sigma_low[Pa]':>13} {'die_p[Pa]':>10} "
+                f"{'iter':>4} {'residual':>9} {'time[s]':>8}")
+
+
+@dataclass
+class CompactionSettings:
+    strain: float = 2e-3          # punch increment as a fraction of the current gap
+    rho_max: float = 0.85         # stop at this relative density
+    tol: float = 1e-9             # |r|_inf / f_mean
+    linear_solver: str = "cholmod"
+    double_ended: bool = False
+    die_curvature: bool = False
+    fields: tuple = ("positions", "contacts", "walls", "punch", "solver")
+    record_every: int = 1
+
+
+def law_from(name: str, *, m: float = 5.0, kappa: float = 245e9, E: float = 10e9, nu: float = 0.3):
+    """The contact law a CLI or campaign names: 'hertz' (E, nu) or 'storakers' (kappa, m)."""
+    if name == "hertz":
+        return _compacta.HertzElastic(E=E, nu=nu)
+    if name == "storakers":
+        return _compacta.StorakersPlastic(kappa=kappa, m=m)
+    raise ValueError(f"unknown law {name!r}: choose 'hertz' or 'storakers'")
+
+
+def build_scene(bed: Bed, law, settings: CompactionSettings | None = None, out: str | None = None,
+                parameters: dict | None = None) -> Scene:
+    """The reference engine list: punch, collider, relaxation, recorder (if out is given)."""
+    settings = settings or CompactionSettings()
+    scene = Scene.die(bed, law, die_curvature=settings.die_curvature)
+    engines = [
+        PunchController(strain=settings.strain, until=density(settings.rho_max),
+                        double_ended=settings.double_ended, label="punch"),
+        RegularTriangulationCollider(label="collider"),
+        QuasiStaticRelaxation(tol=settings.tol, linear_solver=settings.linear_solver, label="relax"),
+    ]
+    if out is not None:
+        attrs = {"strain_increment": settings.strain, "rho_max": settings.rho_max, "tolerance": settings.tol,
+                 "linear_solver": settings.linear_solver, "double_ended": settings.double_ended,
+                 "radius": bed.radius, "die_diameter": bed.die_diameter, "bed_method": bed.method}
+        if bed.seed is not None:
+            attrs["seed"] = bed.seed
+        attrs.update(parameters or {})
+        engines.append(Hdf5Recorder(out, list(settings.fields), every=settings.record_every, parameters=attrs,
+                                    label="recorder"))
+    scene.engines = engines
+    return scene
+
+
+
+
+def run_compaction(scene: Scene, *, echo=sys.stdout, max_steps: int = 1_000_000) -> dict:
+    """Runs the scene until the punch is done, printing the compaction curve; returns a summary."""
+    start = time.perf_counter()
+    if echo:
+        print(CURVE_HEADER, file=echo, flush=True)
+    steps = 0
+    while not scene["punch"].done and steps < max_steps:
+        if not scene.advance():
+            break
+        steps += 1
+        if echo:
+            m, r = scene.measure(), scene.relaxation
+            print(f"{scene.step:5d} {m['density']:7.4f} {m['sigma_upper']:12.4e} {m['sigma_lower']:13.4e} "
+                  f"{m['die_pressure']:10.3e} {r['iterations']:4d} {r['residual']:9.2e} {r['seconds']:8.3f}",
+                  file=echo, flush=True)
+    return {"steps": steps, "seconds": time.perf_counter() - start, "final": scene.measure(),
+            "collider": scene["collider"].stats}

@@ -1,0 +1,110 @@
+"""The engines a scene script puts in scene.engines, with Python-side argument checks.
+
+Each class is the compiled engine with keyword arguments that read like a script; numeric ranges are
+checked again in C++, which raises compacta.InputError (a ValueError) naming the parameter."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+import numbers
+
+import _compacta
+
+FIELDS = list(_compacta.RECORDER_FIELDS)
+
+
+@dataclass(frozen=True)
+class StopAt:
+    """A compaction target: relative density or upper-punch pressure [Pa]."""
+    kind: str
+    value: float
+
+
+def density(value: float) -> StopAt:
+    """Stop when the relative density reaches `value`."""
+    _positive("density target", value)
+    return StopAt("density", float(value))
+
+
+def pressure(value: float) -> StopAt:
+    """Stop when the upper punch pressure reaches `value` [Pa]."""
+    _positive("pressure target", value)
+    return StopAt("pressure", float(value))
+
+
+def _positive(name, value):
+    if not isinstance(value, numbers.Real) or isinstance(value, bool) or not value > 0:
+        raise ValueError(f"{name} must be a positive number, got {value!r}")
+
+
+def _label(label):
+    if not isinstance(label, str):
+        raise TypeError(f"label must be a string, got {type(label).__name__}")
+    return label
+
+
+class PunchController(_compacta.PunchController):
+    """Moves the upper punch (or both) by `step` metres, or by `strain` x the punch gap, per step."""
+
+    def __init__(self, step: float = 0.0, *, strain: float = 0.0, until: StopAt | list | None = None,
+                 double_ended: bool = False, affine_predictor: bool = True, label: str = ""):
+        targets = [] if until is None else (list(until) if isinstance(until, (list, tuple)) else [until])
+        rho = p = 0.0
+        for t in targets:
+            if not isinstance(t, StopAt):
+                raise TypeError("until= takes compacta.density(x) or compacta.pressure(x) (or a list of them)")
+            if t.kind == "density":
+                rho = t.value
+            else:
+                p = t.value
+        super().__init__(step=float(step), strain=float(strain), double_ended=bool(double_ended),
+                         target_density=rho, target_pressure=p, affine_predictor=bool(affine_predictor),
+                         label=_label(label))
+
+
+class RegularTriangulationCollider(_compacta.RegularTriangulationCollider):
+    """Candidate pairs from CGAL's regular triangulation; `skin` [m] defaults to 0.1 R."""
+
+    def __init__(self, skin: float = 0.0, *, force_grid: bool = False, check_brute_force: bool = False,
+                 label: str = ""):
+        super().__init__(skin=float(skin), force_grid=bool(force_grid), check_brute_force=bool(check_brute_force),
+                         label=_label(label))
+
+
+class QuasiStaticRelaxation(_compacta.QuasiStaticRelaxation):
+    """Newton static solver: converged when |r|_inf / f_mean <= tol."""
+
+    def __init__(self, tol: float = 1e-9, *, max_iterations: int = 1000, force_threshold: float = 5e-5,
+                 max_step: float = 0.05, linear_solver: str = "cholmod", gauss_newton: bool = False,
+                 min_shift: float = 1e-10, line_search: bool = True, label: str = ""):
+        if linear_solver not in ("cholmod", "cg"):
+            raise ValueError(f"linear_solver must be 'cholmod' or 'cg', got {linear_solver!r}")
+        if not isinstance(max_iterations, numbers.Integral):
+            raise TypeError("max_iterations must be an integer")
+        super().__init__(tol=float(tol), max_iterations=int(max_iterations), force_threshold=float(force_threshold),
+                         max_step=float(max_step), linear_solver=linear_solver, gauss_newton=bool(gauss_newton),
+                         min_shift=float(min_shift), line_search=bool(line_search), label=_label(label))
+
+
+class Hdf5Recorder(_compacta.Hdf5Recorder):
+    """Records the requested fields every `every` steps; extra keyword `parameters` become file attributes."""
+
+    def __init__(self, path, fields=None, *, every: int = 1, parameters: dict | None = None, label: str = ""):
+        import os
+        fields = FIELDS if fields is None else list(fields)
+        unknown = [f for f in fields if f not in FIELDS]
+        if unknown:
+            raise ValueError(f"Hdf5Recorder: unknown field(s) {unknown}; known fields: {FIELDS}")
+        folder = os.path.dirname(os.path.abspath(os.fspath(path)))
+        if not os.path.isdir(folder):
+            raise ValueError(f"Hdf5Recorder: folder {folder} does not exist")
+        numbers_, texts = {}, {}
+        for key, value in (parameters or {}).items():
+            if isinstance(value, bool):
+                numbers_[key] = float(value)
+            elif isinstance(value, numbers.Real):
+                numbers_[key] = float(value)
+            else:
+                texts[key] = str(value)
+        if not isinstance(every, numbers.Integral) or every < 1:
+            raise ValueError("Hdf5Recorder: every must be an integer >= 1")
+        super().__init__(os.fspath(path), fields, numbers_, texts, int(every), _label(label))

@@ -1,0 +1,190 @@
+"""The study's three beds (SPEC 1), deposited once and cached on disk.
+
+    bed = compacta.presets.bed("6k", seed=1)     # N = 6512, D = 10 mm, R = 220 um
+
+A campaign asks for the same bed from many workers: the first builds it under a file lock, the others wait
+and read it. The cache directory is `cache_dir`, else $COMPACTA_CACHE, else ~/.cache/compacta/beds; a file
+is keyed by method, N, D, R, seed and the deposition's algorithm version.
+
+Bed file format (version 1), HDF5:
+
+    /compacta        group, attrs: format = "compacta-bed", format_version = 1, method (str, "ballistic", ...),
+                     n (int), radius [m], die_diameter [m], seed (int, -1 when there is none)
+    /positions       float64 [N, 3], attr unit = "m": sphere centres; die axis x = y = 0, floor z = 0
+    /info            group: bed.info; scalars (numbers, strings) as attrs, arrays as datasets. For ballistic
+                     beds: supports int32 [N, 3] (sphere index, -1 floor, -2 die wall, -3 none),
+                     support_count int32 [N], seconds, redraws, segments, max_segments, algorithm_version
+"""
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import hashlib
+import os
+import tempfile
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from . import packing
+from .bed import Bed
+
+PRESETS = {
+    "6k": dict(n=6512, die_diameter=10e-3, radius=220e-6),
+    "20k": dict(n=22180, die_diameter=15e-3, radius=220e-6),
+    "40k": dict(n=39914, die_diameter=10e-3, radius=125e-6),
+}
+
+FORMAT_NAME = "compacta-bed"
+FORMAT_VERSION = 1
+
+
+class BedFileError(ValueError):
+    """A file that is not a readable compacta bed."""
+
+
+def preset(name: str) -> dict:
+    """Parameters (n, die_diameter, radius) of a preset; ValueError naming the presets for another name."""
+    try:
+        return dict(PRESETS[name])
+    except (KeyError, TypeError):
+        raise ValueError(f"unknown bed preset {name!r}; presets are {', '.join(PRESETS)}") from None
+
+
+def default_cache_dir() -> Path:
+    env = os.environ.get("COMPACTA_CACHE")
+    return Path(env) if env else Path.home() / ".cache" / "compacta" / "beds"
+
+
+def cache_path(n, die_diameter, radius, seed=1, cache_dir=None) -> Path:
+    """Where the cached ballistic bed with these parameters lives (a readable name plus a digest of the exact
+    values, so beds whose sizes print alike never share a file)."""
+    n, die_diameter, radius, seed = packing.validate(n, die_diameter, radius, seed)
+    exact = f"ballistic|{n}|{die_diameter.hex()}|{radius.hex()}|{seed}|{packing.ALGORITHM_VERSION}"
+    digest = hashlib.sha1(exact.encode()).hexdigest()[:10]
+    name = (f"ballistic-n{n}-D{die_diameter * 1e3:.6g}mm-R{radius * 1e6:.6g}um-seed{seed}"
+            f"-v{packing.ALGORITHM_VERSION}-{digest}.h5")
+    return (Path(cache_dir) if cache_dir is not None else default_cache_dir()) / name
+
+
+def bed(name: str, seed: int = 1, cache_dir=None) -> Bed:
+    """The preset bed `name` ("6k", "20k", "40k") deposited with `seed`, built once and then read from the cache."""
+    return cached_deposit(**preset(name), seed=seed, cache_dir=cache_dir)
+
+
+def cached_deposit(n, die_diameter, radius, seed=1, cache_dir=None) -> Bed:
+    """packing.deposit with an on-disk cache; info["cache"] says whether it was "built" or "loaded"."""
+    path = cache_path(n, die_diameter, radius, seed, cache_dir)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with _locked(path.with_name(path.name + ".lock")):
+        if path.exists():
+            try:
+                loaded = bed_file_load(path)
+                if _matches(loaded, n, die_diameter, radius, seed):
+                    loaded.info["cache"] = "loaded"
+                    return loaded
+            except BedFileError:
+                pass  # a damaged cache entry is rebuilt below
+        built = packing.deposit(n, die_diameter, radius, seed)
+        bed_file_save(built, path)
+        built.info["cache"] = "built"
+        return built
+
+
+def _matches(b: Bed, n, die_diameter, radius, seed) -> bool:
+    return (b.method == "ballistic" and b.n == n and b.die_diameter == float(die_diameter)
+            and b.radius == float(radius) and b.seed == seed
+            and b.info.get("algorithm_version") == packing.ALGORITHM_VERSION)
+
+
+@contextlib.contextmanager
+def _locked(lock_path: Path):
+    # One builder per bed: the others block here, then find the finished file.
+    with open(lock_path, "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def bed_file_save(b: Bed, path) -> None:
+    """Write `b` to `path` in the bed format above, atomically: a temporary file in the same directory is
+    renamed over `path`, so readers never see a half-written bed."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=path.name + ".", suffix=".tmp")
+    os.close(fd)
+    try:
+        with h5py.File(tmp, "w") as f:
+            meta = f.create_group("compacta")
+            meta.attrs.update(format=FORMAT_NAME, format_version=FORMAT_VERSION, method=b.method, n=b.n,
+                              radius=b.radius, die_diameter=b.die_diameter,
+                              seed=-1 if b.seed is None else int(b.seed))
+            f.create_dataset("positions", data=b.positions).attrs["unit"] = "m"
+            info = f.create_group("info")
+            for key, value in b.info.items():
+                if key == "cache":
+                    continue
+                if isinstance(value, np.ndarray):
+                    info.create_dataset(key, data=value)
+                elif isinstance(value, (bool, int, float, str, np.generic)):
+                    info.attrs[key] = value
+        os.chmod(tmp, 0o644)  # mkstemp makes it private; a shared cache must be readable
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def _scalar(value):
+    if isinstance(value, bytes):
+        return value.decode()
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def bed_file_load(path) -> Bed:
+    """Read a bed file; BedFileError names what is wrong with a missing, foreign or damaged file."""
+    path = Path(path)
+    if not path.exists():
+        raise BedFileError(f"{path}: no such file")
+    try:
+        f = h5py.File(path, "r", locking=False)
+    except OSError as err:
+        raise BedFileError(f"{path}: not an HDF5 file ({err})") from None
+    with f:
+        meta = f.get("compacta")
+        if not isinstance(meta, h5py.Group) or _scalar(meta.attrs.get("format", "")) != FORMAT_NAME:
+            raise BedFileError(f"{path}: not a compacta bed (no /compacta group with format = '{FORMAT_NAME}')")
+        version = _scalar(meta.attrs.get("format_version", -1))
+        if version != FORMAT_VERSION:
+            raise BedFileError(f"{path}: bed format version {version}, this reader reads version {FORMAT_VERSION}")
+        missing = [k for k in ("radius", "die_diameter", "seed", "method") if k not in meta.attrs]
+        if missing:
+            raise BedFileError(f"{path}: /compacta lacks attribute(s) {', '.join(missing)}")
+        data = f.get("positions")
+        if not isinstance(data, h5py.Dataset):
+            raise BedFileError(f"{path}: no /positions dataset")
+        if data.ndim != 2 or data.shape[1] != 3:
+            raise BedFileError(f"{path}: /positions has shape {data.shape}, expected (N, 3)")
+        if "n" in meta.attrs and int(meta.attrs["n"]) != data.shape[0]:
+            raise BedFileError(f"{path}: /compacta says n = {int(meta.attrs['n'])} but /positions has "
+                               f"{data.shape[0]} rows")
+        try:
+            positions = np.asarray(data[()], dtype=float)
+        except (OSError, ValueError) as err:
+            raise BedFileError(f"{path}: /positions cannot be read ({err})") from None
+        info = {}
+        group = f.get("info")
+        if isinstance(group, h5py.Group):
+            info.update({k: _scalar(v) for k, v in group.attrs.items()})
+            info.update({k: np.asarray(v[()]) for k, v in group.items() if isinstance(v, h5py.Dataset)})
+        seed = int(_scalar(meta.attrs["seed"]))
+        try:
+            return Bed(positions, float(meta.attrs["radius"]), float(meta.attrs["die_diameter"]),
+                       seed=None if seed < 0 else seed, method=str(_scalar(meta.attrs["method"])), info=info)
+        except ValueError as err:
+            raise BedFileError(f"{path}: {err}") from None

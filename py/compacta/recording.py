@@ -1,0 +1,157 @@
+"""Read a compacta recording (doc/file-format.md) back as numpy arrays."""
+from __future__ import annotations
+
+import os
+
+import h5py
+import numpy as np
+
+FORMAT_NAME = "compacta-recording"
+FORMAT_VERSION = 1
+
+
+class RecordingError(ValueError):
+    """A file that is not a readable compacta recording, or lacks what the caller asked for."""
+
+
+def _text(value):
+    return value.decode() if isinstance(value, bytes) else value
+
+
+def _attribute_value(value):
+    if isinstance(value, bytes):
+        return value.decode()
+    if isinstance(value, np.ndarray):
+        if value.dtype.kind in "SO":
+            return [_text(v) for v in value]
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def _open_hdf5(path):
+    # Without locking we can read a file that a running or killed writer in another process still holds.
+    # When this process itself holds it open (a recorder not yet closed), HDF5 insists on that handle's
+    # locking flags, so fall back to the default.
+    try:
+        return h5py.File(path, "r", locking=False)
+    except OSError as err:
+        if "locking flag" not in str(err):
+            raise
+        return h5py.File(path, "r")
+
+
+class Recording:
+    """One recorded compaction: `len(rec)` complete records, each a converged state."""
+
+    def __init__(self, path: str | os.PathLike):
+        self.path = os.fspath(path)
+        if not os.path.exists(self.path):
+            raise RecordingError(f"{self.path}: no such file")
+        try:
+            self._file = _open_hdf5(self.path)
+        except OSError as err:
+            raise RecordingError(f"{self.path}: not an HDF5 file ({err})") from None
+        meta = self._file.get("compacta")
+        if meta is None or _text(meta.attrs.get("format", "")) != FORMAT_NAME:
+            self.close()
+            raise RecordingError(f"{self.path}: not a compacta recording (no /compacta group with "
+                                 f"format = '{FORMAT_NAME}')")
+        version = int(meta.attrs.get("format_version", -1))
+        if version != FORMAT_VERSION:
+            self.close()
+            raise RecordingError(f"{self.path}: recording format version {version}, this reader reads "
+                                 f"version {FORMAT_VERSION}")
+        self._records = int(meta.attrs.get("records", 0))
+        self.parameters = {k: _attribute_value(v) for k, v in self._require("parameters").attrs.items()}
+        params = self._file["parameters"]
+        self.wall_names = [_text(v) for v in params["wall_names"][()]] if "wall_names" in params else []
+        self.wall_kinds = [_text(v) for v in params["wall_kinds"][()]] if "wall_kinds" in params else []
+        self.radii = np.asarray(self._require("particles/all/radius")[()])
+        self.observables = {}
+        if "observables" in self._file:
+            for name, group in self._file["observables"].items():
+                self.observables[name] = np.asarray(group["value"][: self._records])
+        self.steps = self._find_steps()
+
+    # -- context manager / cleanup
+    def close(self):
+        if getattr(self, "_file", None) is not None:
+            self._file.close()
+            self._file = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __len__(self):
+        return self._records
+
+    def __repr__(self):
+        return f"Recording({self.path!r}, records={self._records}, particles={self.n_particles})"
+
+    @property
+    def n_particles(self) -> int:
+        return int(self.radii.shape[0])
+
+    @property
+    def fields(self) -> list[str]:
+        return list(self.parameters.get("fields", []))
+
+    def has(self, field: str) -> bool:
+        return field in self.fields
+
+    # -- per-record data
+    def positions(self, k: int) -> np.ndarray:
+        k = self._index(k)
+        return np.asarray(self._require("particles/all/position/value", "positions")[k])
+
+    def pair_contacts(self, k: int) -> dict:
+        return self._contacts("pair", k, "contacts", ("i", "j", "overlap", "force", "contact_radius", "normal"))
+
+    def wall_contacts(self, k: int) -> dict:
+        return self._contacts("wall", k, "walls",
+                              ("particle", "wall", "delta", "overlap", "force", "contact_radius", "normal"))
+
+    def observable(self, name: str) -> np.ndarray:
+        if name not in self.observables:
+            raise RecordingError(f"{self.path}: no observable '{name}' (recorded: {sorted(self.observables)})")
+        return self.observables[name]
+
+    # -- internals
+    def _require(self, path: str, field: str | None = None):
+        if path not in self._file:
+            what = f" (record it with the '{field}' field)" if field else ""
+            raise RecordingError(f"{self.path}: missing /{path}{what}")
+        return self._file[path]
+
+    def _index(self, k: int) -> int:
+        if k < 0:
+            k += self._records
+        if not 0 <= k < self._records:
+            raise IndexError(f"record {k} out of range: the recording has {self._records} records")
+        return k
+
+    def _find_steps(self) -> np.ndarray:
+        for path in ("observables/density/step", "particles/all/position/step", "contacts/pair/step",
+                     "contacts/wall/step"):
+            if path in self._file:
+                return np.asarray(self._file[path][: self._records])
+        for group in self.observables:
+            return np.asarray(self._file[f"observables/{group}/step"][: self._records])
+        return np.zeros(0, dtype=np.int64)
+
+    def _contacts(self, kind: str, k: int, field: str, names) -> dict:
+        k = self._index(k)
+        group = self._require(f"contacts/{kind}", field)
+        start = int(group["start"][k])
+        count = int(group["count"][k])
+        return {name: np.asarray(group[name][start:start + count]) for name in names}
+
+
+def open(path) -> Recording:  # noqa: A001 - mirrors h5py.File / builtins.open on purpose
+    """Open a compacta recording for reading."""
+    return Recording(path)

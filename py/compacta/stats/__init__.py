@@ -1,0 +1,31 @@
+"""Microstructure statistics of compaction recordings (SPEC section 5, doc/statistics.md).
+
+    from compacta import stats
+    result = stats.analyze("run.h5")            # AnalysisResult; result.json is the documented dict
+    stats.write_plots(result, "plots/")         # PNG figures (imports matplotlib on first use)
+
+The fitting pieces are usable on their own: fit_jamming, fit_pressure, fit_beta_of_m, fit_k_of_m
+(compaction-curve and campaign fits with profile-likelihood intervals), fit_forces, fit_radii (maximum
+likelihood) and the fabric functions. Nothing here needs the compiled module.
+"""
+from .analysis import AnalysisResult, analyze, select_states
+from .coordination import bulk_mask, non_rattlers, nonzero_pairs, nonzero_walls
+from .distributions import fit_distribution, fit_forces, fit_radii, force_model, hardening_q, radius_model
+from .estimate import Estimate
+from .fabric import fabric_summary, fit_expansion, projection
+from .jamming import fit_beta_of_m, fit_jamming, fit_k_of_m, fit_pressure, pressure_envelope
+from .lsq import FitError
+from .schema import SCHEMA_NAME, SCHEMA_VERSION
+
+
+def write_plots(result, directory):
+    """Write every figure of plots.py into directory; returns the paths."""
+    from . import plots        # matplotlib is imported only when figures are wanted
+    return plots.write_all(result, directory)
+
+
+__all__ = ["AnalysisResult", "analyze", "select_states", "bulk_mask", "non_rattlers",
+           "nonzero_pairs", "nonzero_walls", "fit_distribution", "fit_forces", "fit_radii", "force_model",
+           "hardening_q", "radius_model", "Estimate", "fabric_summary", "fit_expansion", "projection",
+           "fit_beta_of_m", "fit_jamming", "fit_k_of_m", "fit_pressure", "pressure_envelope", "FitError",
+           "SCHEMA_NAME", "SCHEMA_VERSION", "write_plots"]

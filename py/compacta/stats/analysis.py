@@ -1,0 +1,310 @@
+"""The per-recording analysis: every statistic of SPEC section 5 for one compaction, as a JSON-ready dict.
+
+    result = analyze("run.h5")               # or analyze(recording)
+    result.json                              # the dict of schema.py / doc/statistics.md
+    compacta.stats.plots.write_all(result, "plots/")
+"""
+from __future__ import annotations
+
+import math
+import os
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import recording as recording_module
+from ..recording import RecordingError
+from . import coordination, distributions, fabric, jamming
+from .estimate import Estimate, finite_or_none
+from .lsq import FitError
+from .schema import SCHEMA_NAME, SCHEMA_VERSION
+
+DEFAULT_EPS_TOL = 5e-5
+DEFAULT_GAP_IN_RADII = 4.0
+DEFAULT_AUTO_STATES = 8
+DEFAULT_BINS = 18
+REQUIRED_OBSERVABLES = ("density", "sigma_upper", "sigma_lower", "die_pressure", "upper_punch_z",
+                        "lower_punch_z")
+PRESSURES = {"upper": "sigma_upper", "lower": "sigma_lower", "die": "die_pressure"}
+
+
+@dataclass
+class StateSamples:
+    """What the plots need beyond the JSON: normalised samples and fitted objects of one state."""
+
+    record: int
+    rho: float
+    forces: dict = field(default_factory=dict)      # "pp"/"pw" -> DistributionFit or None
+    radii: dict = field(default_factory=dict)
+    force_samples: dict = field(default_factory=dict)   # f / f_av
+    radius_samples: dict = field(default_factory=dict)  # a / a_av
+    axial_cosine: np.ndarray | None = None
+    pair_forces: np.ndarray | None = None
+    fabric: dict | None = None
+    bins: int = DEFAULT_BINS
+
+
+@dataclass
+class AnalysisResult:
+    json: dict
+    curves: dict                       # per-record arrays (the "steps" entry, as numpy)
+    jamming_fit: object = None         # jamming.PowerLawFit or None
+    pressure_fit: object = None
+    pressure_rho_c: float | None = None
+    states: list = field(default_factory=list)     # StateSamples of the selected states
+
+
+def hardening_exponent(parameters: dict) -> float:
+    law = parameters.get("law")
+    if law is None:
+        raise RecordingError("recording parameters lack 'law' (needed for the force-distribution exponent)")
+    if law == "hertz":
+        return 1.0
+    if law == "storakers":
+        if "m" not in parameters:
+            raise RecordingError("recording parameters lack 'm' (the Storakers hardening exponent)")
+        return float(parameters["m"])
+    raise RecordingError(f"unknown contact law '{law}' in the recording parameters")
+
+
+def _check_recording(rec) -> None:
+    missing = [name for name in REQUIRED_OBSERVABLES if name not in rec.observables]
+    if missing:
+        raise RecordingError(f"{rec.path}: missing observable(s) {', '.join(missing)} "
+                             f"(record the 'punch' field)")
+    if "die_radius" not in rec.parameters:
+        raise RecordingError(f"{rec.path}: recording parameters lack 'die_radius'")
+    for field_name, path in (("positions", "particles/all/position/value"), ("contacts", "contacts/pair"),
+                             ("walls", "contacts/wall")):
+        rec._require(path, field_name)        # raises RecordingError naming the missing group
+
+
+def select_states(states, loaded: np.ndarray, n_records: int, auto: int = DEFAULT_AUTO_STATES) -> list:
+    """Records for the per-state statistics: "auto" (up to `auto` loaded states evenly spread),
+    "all" (every loaded state) or a list of record indices (negative counts from the end)."""
+    loaded_records = np.flatnonzero(loaded)
+    if states is None or states == "auto":
+        if loaded_records.size <= auto:
+            return [int(k) for k in loaded_records]
+        picks = np.unique(np.round(np.linspace(0, loaded_records.size - 1, auto)).astype(int))
+        return [int(loaded_records[p]) for p in picks]
+    if states == "all":
+        return [int(k) for k in loaded_records]
+    chosen = []
+    for k in states:
+        k = int(k)
+        if k < 0:
+            k += n_records
+        if not 0 <= k < n_records:
+            raise ValueError(f"state {k} out of range: the recording has {n_records} records")
+        chosen.append(k)
+    return sorted(set(chosen))
+
+
+def analyze(source, eps_tol: float = DEFAULT_EPS_TOL, gap_in_radii: float = DEFAULT_GAP_IN_RADII,
+            rho_c_mode: str = "jamming", states="auto", pressure: str = "upper", jamming_z: str = "all",
+            bins: int = DEFAULT_BINS, auto_states: int = DEFAULT_AUTO_STATES) -> AnalysisResult:
+    """Analyse a recording (path or open Recording).
+
+    rho_c_mode: "jamming" (pressure fit at the jamming fit's rho_c) or "free"; pressure: which stress is
+    fitted ("upper", "lower" or "die"); jamming_z: the coordination fitted ("all" bulk particles or
+    "non_rattlers").
+    """
+    if rho_c_mode not in ("jamming", "free"):
+        raise ValueError(f"rho_c_mode must be 'jamming' or 'free', got {rho_c_mode!r}")
+    if pressure not in PRESSURES:
+        raise ValueError(f"pressure must be one of {sorted(PRESSURES)}, got {pressure!r}")
+    if jamming_z not in ("all", "non_rattlers"):
+        raise ValueError(f"jamming_z must be 'all' or 'non_rattlers', got {jamming_z!r}")
+    started = time.perf_counter()
+    owned = not hasattr(source, "pair_contacts")
+    rec = recording_module.open(source) if owned else source
+    try:
+        return _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z, bins,
+                        auto_states, started)
+    finally:
+        if owned:
+            rec.close()
+
+
+def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z, bins, auto_states, started):
+    _check_recording(rec)
+    m = hardening_exponent(rec.parameters)
+    n_records = len(rec)
+    if n_records == 0:
+        raise RecordingError(f"{rec.path}: the recording has no complete records")
+    radii = rec.radii
+    radius = float(radii.mean()) if radii.size else 0.0
+    gap = gap_in_radii * radius
+    die_radius = float(rec.parameters["die_radius"])
+    obs = rec.observables
+
+    # ---- per-record coordination
+    rows = []
+    for k in range(n_records):
+        rows.append(coordination.coordination(
+            rec.positions(k), radii, rec.pair_contacts(k), rec.wall_contacts(k), die_radius,
+            float(obs["lower_punch_z"][k]), float(obs["upper_punch_z"][k]), eps_tol, gap))
+    curves = {
+        "record": np.arange(n_records),
+        "step": np.asarray(rec.steps, np.int64)[:n_records] if len(rec.steps) else np.arange(n_records),
+        "rho": np.asarray(obs["density"], float),
+        "sigma_upper": np.asarray(obs["sigma_upper"], float),
+        "sigma_lower": np.asarray(obs["sigma_lower"], float),
+        "die_pressure": np.asarray(obs["die_pressure"], float),
+        "Z": np.array([r.z for r in rows]),
+        "Z_non_rattlers": np.array([r.z_non_rattlers for r in rows]),
+        "n_bulk": np.array([r.n_bulk for r in rows]),
+        "n_bulk_non_rattlers": np.array([r.n_bulk_non_rattlers for r in rows]),
+        "n_rattlers": np.array([r.n_rattlers for r in rows]),
+        "n_pp_nonzero": np.array([r.n_pp_nonzero for r in rows]),
+        "n_pw_nonzero": np.array([r.n_pw_nonzero for r in rows]),
+    }
+    # A state carries load when the solver says it is jammed (or, without that observable, when the
+    # driven punch feels a force) and it has force-carrying contacts.
+    jammed = obs["jammed"] > 0.5 if "jammed" in obs else curves["sigma_upper"] > 0
+    curves["loaded"] = np.asarray(jammed, bool) & (curves["n_pp_nonzero"] > 0)
+    t_coordination = time.perf_counter() - started
+
+    result = AnalysisResult(json={}, curves=curves)
+    loaded = curves["loaded"]
+
+    # ---- jamming fit
+    z_fit = curves["Z"] if jamming_z == "all" else curves["Z_non_rattlers"]
+    try:
+        jam = jamming.fit_jamming(curves["rho"][loaded], z_fit[loaded])
+        result.jamming_fit = jam
+        jamming_json = {name: jam[name].to_json() for name in jamming.JAMMING_PARAMETERS}
+        jamming_json["fit"] = jam.fit.summary_json()
+        jamming_json["coordination"] = jamming_z
+    except FitError as err:
+        jam = None
+        jamming_json = {"error": str(err)}
+
+    # ---- pressure fit
+    sigma = curves[PRESSURES[pressure]]
+    pressure_json = {"sigma": PRESSURES[pressure], "rho_c_mode": rho_c_mode}
+    try:
+        if rho_c_mode == "jamming":
+            if jam is None:
+                raise FitError("pressure fit at the jamming rho_c: the jamming fit failed "
+                               f"({jamming_json['error']}); a free rho_c (--rho-c free) does not need it")
+            rho_c_est = jam["rho_c"]
+            pfit = jamming.fit_pressure(curves["rho"][loaded], sigma[loaded], float(rho_c_est.value))
+            pressure_json["rho_c"] = rho_c_est.to_json()
+            envelope = jamming.pressure_envelope(curves["rho"][loaded], sigma[loaded], rho_c_est)
+        else:
+            pfit = jamming.fit_pressure(curves["rho"][loaded], sigma[loaded], None)
+            rho_c_est = pfit["rho_c"]
+            pressure_json["rho_c"] = rho_c_est.to_json()
+            envelope = {}
+        result.pressure_fit = pfit
+        result.pressure_rho_c = float(rho_c_est.value)
+        for name in ("K", "beta"):
+            pressure_json[name] = pfit[name].to_json()
+            if name in envelope:
+                pressure_json[name]["ci95_including_rho_c"] = [finite_or_none(v) for v in envelope[name]]
+        if rec.parameters.get("law") == "storakers" and rec.parameters.get("kappa"):
+            kappa = float(rec.parameters["kappa"])
+            pressure_json["K_over_kappa"] = pfit["K"].mapped(lambda v: v / kappa).to_json()
+        pressure_json["fit"] = pfit.fit.summary_json()
+        pressure_json["fit"]["space"] = "log sigma"
+    except FitError as err:
+        pressure_json["error"] = str(err)
+    t_fits = time.perf_counter() - started - t_coordination
+
+    # ---- per-state distributions and fabric
+    chosen = select_states(states, loaded, n_records, auto_states)
+    forces_states, radii_states, fabric_states = [], [], []
+    for k in chosen:
+        sample = _state_statistics(rec, k, radii, eps_tol, m, bins)
+        sample.rho = float(curves["rho"][k])
+        result.states.append(sample)
+        head = {"record": k, "step": int(curves["step"][k]), "rho": sample.rho}
+        forces_states.append({**head, **{c: _fit_json(sample.forces[c]) for c in ("pp", "pw")}})
+        radii_states.append({**head, **{c: _fit_json(sample.radii[c]) for c in ("pp", "pw")}})
+        fabric_states.append({**head, **_fabric_json(sample.fabric)})
+    t_states = time.perf_counter() - started - t_coordination - t_fits
+
+    result.json = {
+        "schema": SCHEMA_NAME,
+        "schema_version": SCHEMA_VERSION,
+        "source": {"path": os.path.abspath(rec.path), "records": n_records,
+                   "format_version": recording_module.FORMAT_VERSION},
+        "parameters": _json_clean(rec.parameters),
+        "settings": {"eps_tol": eps_tol, "gap_in_radii": gap_in_radii, "gap": gap, "radius": radius,
+                     "rho_c_mode": rho_c_mode, "pressure": pressure, "jamming_z": jamming_z,
+                     "states": chosen, "bins": bins, "m": m, "q": distributions.hardening_q(m)},
+        "steps": {name: _json_clean(values.tolist()) for name, values in curves.items()},
+        "jamming": jamming_json,
+        "pressure": pressure_json,
+        "forces": {"form": "P(f/f_av) ~ x^(q(gamma-1)) exp[-(lambda |x^q - f_0|)^alpha], SPEC 5",
+                   "states": forces_states},
+        "radii": {"form": "P(a/a_av) ~ x^(3(gamma-1)) exp[-(lambda |x^3 - a_0|)^alpha], SPEC 5",
+                  "states": radii_states},
+        "fabric": {"bins": bins, "contacts": "non-zero particle-particle contacts of the whole bed",
+                   "states": fabric_states},
+        "timing": {"seconds": time.perf_counter() - started, "coordination_seconds": t_coordination,
+                   "fits_seconds": t_fits, "states_seconds": t_states},
+    }
+    return result
+
+
+def _state_statistics(rec, k, radii, eps_tol, m, bins) -> StateSamples:
+    pairs = rec.pair_contacts(k)
+    walls = rec.wall_contacts(k)
+    pp = coordination.nonzero_pairs(pairs, radii, eps_tol)
+    pw = coordination.nonzero_walls(walls, radii, eps_tol)
+    sample = StateSamples(record=k, rho=float("nan"), bins=bins)
+    for contact, group, mask in (("pp", pairs, pp), ("pw", walls, pw)):
+        f = group["force"][mask]
+        a = group["contact_radius"][mask]
+        sample.forces[contact] = _try_fit(lambda: distributions.fit_forces(f, m, contact))
+        sample.radii[contact] = _try_fit(lambda: distributions.fit_radii(a))
+        sample.force_samples[contact] = f / f.mean() if f.size else f
+        sample.radius_samples[contact] = a / a.mean() if a.size else a
+    sample.pair_forces = pairs["force"][pp]
+    sample.axial_cosine = fabric.axial_cosine(pairs["normal"][pp])
+    sample.fabric = fabric.fabric_summary(pairs["normal"][pp], sample.pair_forces, bins)
+    return sample
+
+
+def _try_fit(make):
+    try:
+        return make()
+    except FitError as err:
+        return str(err)
+
+
+def _fit_json(fit):
+    return {"error": fit} if isinstance(fit, str) else _json_clean(fit.to_json())
+
+
+def _fabric_json(summary: dict) -> dict:
+    def convert(value):
+        if isinstance(value, Estimate):
+            return value.to_json()
+        if isinstance(value, dict):
+            return {k: convert(v) for k, v in value.items()}
+        return _json_clean(value)
+    return convert(summary)
+
+
+def _json_clean(value):
+    """Plain JSON types; NaN and infinity -> null."""
+    if isinstance(value, dict):
+        return {str(k): _json_clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_clean(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, np.ndarray):
+        return _json_clean(value.tolist())
+    if value is None or isinstance(value, str):
+        return value
+    return str(value)

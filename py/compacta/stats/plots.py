@@ -1,0 +1,260 @@
+"""PNG figures of an analysis (matplotlib, Agg backend: no display needed).
+
+write_all(result, directory) writes
+  coordination.png               Z(rho), with and without rattlers, and the jamming fit
+  pressure.png                   punch and die-wall pressures against rho - rho_c (log-log), pressure fit
+  distributions_record<k>.png    force and contact-radius PDFs against histograms, one per chosen state
+  fabric_record<k>.png           polar plots of the normal density with the fitted expansions
+  parameters_vs_density.png      distribution and fabric parameters (with 95 % intervals) against rho
+and returns the list of paths.
+"""
+from __future__ import annotations
+
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from . import fabric, jamming  # noqa: E402
+
+DPI = 120
+
+
+def write_all(result, directory, max_state_figures: int = 4) -> list:
+    """All figures; the per-state ones for at most max_state_figures of the analysed states (first,
+    last and evenly between), since each costs about a second to draw."""
+    os.makedirs(directory, exist_ok=True)
+    paths = [plot_coordination(result, os.path.join(directory, "coordination.png")),
+             plot_pressure(result, os.path.join(directory, "pressure.png"))]
+    for state in figure_states(result.states, max_state_figures):
+        paths.append(plot_distributions(state, os.path.join(directory, f"distributions_record{state.record}.png")))
+        paths.append(plot_fabric(state, os.path.join(directory, f"fabric_record{state.record}.png")))
+    if result.states:
+        paths.append(plot_parameters(result, os.path.join(directory, "parameters_vs_density.png")))
+    return [p for p in paths if p]
+
+
+def figure_states(states, limit):
+    if len(states) <= limit:
+        return list(states)
+    picks = np.unique(np.round(np.linspace(0, len(states) - 1, limit)).astype(int))
+    return [states[p] for p in picks]
+
+
+def _save(fig, path):
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
+def _ci_text(est, digits=3):
+    low, high = est.ci95
+    fmt = f"{{:.{digits}g}}"
+    ends = ", ".join("–" if v is None else fmt.format(v) for v in (low, high))
+    return f"{fmt.format(est.value)} [{ends}]"
+
+
+def plot_coordination(result, path):
+    c = result.curves
+    fig, ax = plt.subplots(figsize=(7, 5))
+    fig.subplots_adjust(left=0.11, right=0.97, bottom=0.11, top=0.93)
+    loaded = c["loaded"]
+    if loaded.any():
+        ax.plot(c["rho"][loaded], c["Z"][loaded], "o", ms=4, label="Z̄, bulk particles")
+        ax.plot(c["rho"][loaded], c["Z_non_rattlers"][loaded], "s", ms=4, mfc="none",
+                label="Z̄, bulk without rattlers")
+    if (~loaded).any():
+        ax.plot(c["rho"][~loaded], c["Z"][~loaded], "x", color="grey", label="unloaded states")
+    fit = result.jamming_fit
+    if fit is not None:
+        rho_c = fit["rho_c"]
+        grid = np.linspace(rho_c.value, c["rho"][loaded].max(), 300)
+        label = (f"fit: ρ_c = {_ci_text(rho_c, 4)}\n     Z̄_c = {_ci_text(fit['Z_c'])}, "
+                 f"Z̄_0 = {_ci_text(fit['Z_0'])}\n     θ = {_ci_text(fit['theta'])}")
+        ax.plot(grid, jamming.jamming_curve(fit, grid), "-", color="C3", label=label)
+        low, high = rho_c.ci95
+        if low is not None and high is not None:
+            ax.axvspan(low, high, color="C3", alpha=0.12, label="ρ_c 95 % interval")
+    ax.set_xlabel("relative density ρ (–)")
+    ax.set_ylabel("mean coordination number Z̄ (contacts per particle)")
+    ax.set_title("Coordination number and jamming fit  Z̄ − Z̄_c = Z̄_0 (ρ − ρ_c)^θ", fontsize=10)
+    ax.legend(fontsize=8, loc="lower right")
+    ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def plot_pressure(result, path):
+    c = result.curves
+    fit = result.pressure_fit
+    rho_c = result.pressure_rho_c
+    fig, ax = plt.subplots(figsize=(7, 5))
+    fig.subplots_adjust(left=0.11, right=0.97, bottom=0.11, top=0.93)
+    if rho_c is None:
+        # no fit: still show the measured pressures, against rho
+        for key, label, marker in (("sigma_upper", "σ_up, upper punch", "o"),
+                                   ("sigma_lower", "σ_low, lower punch", "s"), ("die_pressure", "die-wall pressure", "^")):
+            keep = c[key] > 0
+            if keep.any():
+                ax.semilogy(c["rho"][keep], c[key][keep] / 1e6, marker, ms=3, mfc="none", label=label)
+        ax.set_title("Pressures (no pressure fit: " + result.json["pressure"].get("error", "?")[:60] + "…)",
+                     fontsize=9)
+        ax.set_xlabel("relative density ρ (–)")
+        ax.set_ylabel("pressure (MPa)")
+        if ax.lines:
+            ax.legend(fontsize=8)
+        ax.grid(alpha=0.3, which="both")
+        return _save(fig, path)
+    x = c["rho"] - rho_c
+    x_fit = fit.rho - rho_c
+    # states much closer to rho_c than the fitted ones (one may sit on rho_c itself) would stretch the
+    # log axis over decades of nothing: they are left out of the figure, and counted in the legend
+    shown = c["loaded"] & (x >= x_fit.min() / 2)
+    hidden = int(np.sum(c["loaded"] & ~shown))
+    for key, label, marker in (("sigma_upper", "σ_up, upper punch", "o"), ("sigma_lower", "σ_low, lower punch", "s"),
+                               ("die_pressure", "die-wall pressure", "^")):
+        keep = shown & (c[key] > 0)
+        ax.loglog(x[keep], c[key][keep] / 1e6, marker, ms=4, mfc="none" if marker != "o" else None, label=label)
+    if hidden:
+        ax.plot([], [], " ", label=f"({hidden} loaded state(s) at ρ − ρ_c < {x_fit.min() / 2:.2g} not shown)")
+    grid = np.geomspace(x_fit.min(), x_fit.max(), 200)
+    ax.loglog(grid, jamming.pressure_curve(fit, rho_c + grid, rho_c) / 1e6, "-", color="C3",
+              label=f"fit to {result.json['pressure']['sigma']}: K = {_ci_text(fit['K'])} Pa\n"
+                    f"     β = {_ci_text(fit['beta'])}")
+    ax.set_xlabel(f"ρ − ρ_c (–),  ρ_c = {rho_c:.4f}")
+    ax.set_ylabel("pressure (MPa)")
+    ax.set_title("Pressure fit  σ = K (ρ − ρ_c)^β", fontsize=10)
+    ax.legend(fontsize=8, loc="upper left")
+    ax.grid(alpha=0.3, which="both")
+    return _save(fig, path)
+
+
+def _histogram_panel(ax, samples, fit, xlabel, title, log_y):
+    if samples is None or len(samples) == 0:
+        ax.text(0.5, 0.5, "no non-zero contacts", ha="center", transform=ax.transAxes)
+    else:
+        top = np.quantile(samples, 0.999)
+        edges = np.linspace(0.0, top, 41)
+        ax.hist(samples, bins=edges, density=True, histtype="stepfilled", alpha=0.35, color="C0",
+                label=f"histogram (n = {len(samples)})")
+        if not isinstance(fit, str) and fit is not None:
+            grid = np.linspace(top / 2000, top, 400)
+            ax.plot(grid, fit.pdf(grid), "-", color="C3",
+                    label="ML fit: " + ", ".join(f"{n} = {e.value:.3g}" for n, e in fit.parameters.items()))
+        elif isinstance(fit, str):
+            ax.text(0.5, 0.6, "no fit: " + fit, ha="center", transform=ax.transAxes, fontsize=7, wrap=True)
+        if log_y:
+            ax.set_yscale("log")
+            positive = np.histogram(samples, edges, density=True)[0]
+            positive = positive[positive > 0]
+            if positive.size:
+                ax.set_ylim(positive.min() / 3, positive.max() * 3)
+        ax.legend(fontsize=7, loc="upper right")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("probability density (–)")
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+
+
+def plot_distributions(state, path):
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8))
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.07, top=0.92, wspace=0.2, hspace=0.3)
+    for col, contact, name in ((0, "pp", "particle–particle"), (1, "pw", "particle–wall")):
+        _histogram_panel(axes[0, col], state.force_samples.get(contact), state.forces.get(contact),
+                         "normalised contact force f / f_av (–)", f"forces, {name}", log_y=True)
+        _histogram_panel(axes[1, col], state.radius_samples.get(contact), state.radii.get(contact),
+                         "normalised contact radius a / a_av (–)", f"contact radii, {name}", log_y=False)
+    fig.suptitle(f"Record {state.record}, ρ = {state.rho:.4f}", fontsize=11)
+    return _save(fig, path)
+
+
+def plot_fabric(state, path):
+    fig, axes = plt.subplots(2, 2, figsize=(10, 11), subplot_kw={"projection": "polar"})
+    fig.subplots_adjust(left=0.06, right=0.94, bottom=0.1, top=0.9, wspace=0.35, hspace=0.55)
+    theta = np.linspace(0, 2 * np.pi, 721)
+    x_line = np.abs(np.cos(theta))
+    for row, subset in enumerate(("all", "strong")):
+        for col, weighting in enumerate(("count", "force")):
+            ax = axes[row, col]
+            ax.set_theta_zero_location("N")          # die axis vertical: theta from the axis
+            ax.set_theta_direction(-1)
+            entry = state.fabric[subset][weighting]
+            title = (f"{'all non-zero' if subset == 'all' else 'strong (f > f_av)'} contacts, "
+                     f"{weighting}-weighted (n = {entry['n']})")
+            ax.set_title(title, fontsize=9, pad=14)
+            if "error" in entry:
+                ax.text(0, 0, entry["error"], ha="center", fontsize=7)
+                continue
+            xs = state.axial_cosine if subset == "all" else state.axial_cosine[state.pair_forces > state.pair_forces.mean()]
+            w = None
+            if weighting == "force":
+                w = state.pair_forces if subset == "all" else state.pair_forces[state.pair_forces > state.pair_forces.mean()]
+            edges, y, _ = fabric.histogram(xs, w, bins=state.bins)
+            centres = 0.5 * (edges[1:] + edges[:-1])
+            polar = np.arccos(centres)               # 0..pi/2 from the axis, mirrored to the other quadrants
+            angles = np.concatenate([polar, np.pi - polar, np.pi + polar, 2 * np.pi - polar])
+            ax.plot(angles, np.tile(y, 4), "o", ms=3, color="k", label="histogram 4πξ")
+            for order, style in zip(fabric.ORDERS, ("--", "-.", "-")):
+                fit = entry["fit"][f"order{order}"]
+                coefficients = [fit[n].value for n in fabric.COEFFICIENTS[:order]]
+                ax.plot(theta, fabric.density(x_line, coefficients), style,
+                        label=f"order {order}: χ²/dof = {fit['chi2'] / fit['dof']:.2f}")
+            ax.plot(theta, np.ones_like(theta), ":", color="grey", lw=1, label="isotropic")
+            ax.set_rlabel_position(135)
+            ax.tick_params(labelsize=7)
+            ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(-0.12, -0.1), ncol=2)
+    fig.suptitle(f"Contact-normal density 4πξ(θ) (–), θ from the die axis; record {state.record}, "
+                 f"ρ = {state.rho:.4f}", fontsize=11)
+    return _save(fig, path)
+
+
+def plot_parameters(result, path):
+    states = result.states
+    rho = np.array([s.rho for s in states])
+    panels = [("forces, particle–particle", [("forces", "pp", n) for n in ("alpha", "gamma")]),
+              ("forces, particle–wall", [("forces", "pw", n) for n in ("alpha", "lambda")]),
+              ("contact radii, particle–particle", [("radii", "pp", n) for n in ("alpha", "a_0", "gamma", "lambda")]),
+              ("contact radii, particle–wall", [("radii", "pw", n) for n in ("alpha", "a_0", "gamma", "lambda")]),
+              ("fabric, all contacts (projection, count)", [("fabric", "all", n) for n in fabric.COEFFICIENTS]),
+              ("fabric, strong contacts (projection, count)", [("fabric", "strong", n) for n in fabric.COEFFICIENTS])]
+    fig, axes = plt.subplots(2, 3, figsize=(14, 8))
+    fig.subplots_adjust(left=0.06, right=0.98, bottom=0.08, top=0.91, wspace=0.25, hspace=0.35)
+    for ax, (title, series) in zip(axes.ravel(), panels):
+        for k, (what, key, name) in enumerate(series):
+            values, low, high = [], [], []
+            for s in states:
+                est = _state_estimate(s, what, key, name)
+                values.append(np.nan if est is None else est.value)
+                low.append(np.nan if est is None or est.ci95[0] is None else est.ci95[0])
+                high.append(np.nan if est is None or est.ci95[1] is None else est.ci95[1])
+            values, low, high = map(np.asarray, (values, low, high))
+            if np.all(np.isnan(values)):
+                continue
+            err = np.abs(np.vstack([values - low, high - values]))
+            ax.errorbar(rho + 0.0006 * (k - len(series) / 2) * np.ptp(rho), values,
+                        yerr=np.nan_to_num(err), fmt="o-", ms=3, capsize=2, label=_symbol(name))
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("relative density ρ (–)")
+        ax.set_ylabel("parameter value (–)")
+        ax.grid(alpha=0.3)
+        if ax.lines:
+            ax.legend(fontsize=7)
+    fig.suptitle("Distribution and fabric parameters with 95 % intervals", fontsize=11)
+    return _save(fig, path)
+
+
+def _state_estimate(state, what, key, name):
+    if what == "fabric":
+        entry = state.fabric[key]["count"]
+        return entry["projection"][name] if "projection" in entry else None
+    fit = (state.forces if what == "forces" else state.radii).get(key)
+    if fit is None or isinstance(fit, str):
+        return None
+    return fit.parameters.get(name)
+
+
+def _symbol(name):
+    return {"alpha": "α", "gamma": "γ", "lambda": "λ", "a_0": "a₀", "a20": "a₂₀", "a40": "a₄₀",
+            "a60": "a₆₀"}.get(name, name)

@@ -1,0 +1,206 @@
+// PunchController (SPEC 4): the punch moves by its increment, the affine predictor maps z, the last
+// increment is clipped to hit the density target exactly, the run stops when a target is reached.
+#include <gtest/gtest.h>
+
+#include "core/Errors.hpp"
+#include "core/Scene.hpp"
+#include "pkg/contact/ContactModel.hpp"
+#include "pkg/loading/DieMeasures.hpp"
+#include "pkg/loading/PunchController.hpp"
+#include "pkg/relax/QuasiStaticRelaxation.hpp"
+#include "pkg/topology/RegularTriangulationCollider.hpp"
+
+#include <cmath>
+#include <memory>
+#include <vector>
+
+using namespace compacta;
+
+namespace {
+
+constexpr double R = 1.0 / 4096.0;
+constexpr double RD = 5.0 * R;
+constexpr double H0 = 10.0 * R;
+
+Scene dieScene(std::vector<Sphere> spheres, double lowerZ = 0.0, double upperZ = H0, bool withDie = true) {
+    Scene s;
+    s.spheres = std::move(spheres);
+    s.walls.push_back({"lower_punch", Plane{Eigen::Vector3d(0, 0, lowerZ), Eigen::Vector3d::UnitZ()}});
+    s.walls.push_back({"upper_punch", Plane{Eigen::Vector3d(0, 0, upperZ), -Eigen::Vector3d::UnitZ()}});
+    if (withDie) s.walls.push_back({"die", Cylinder{{0.0, 0.0}, RD}});
+    return s;
+}
+
+std::vector<Sphere> fewSpheres() {
+    return {{Eigen::Vector3d(0, 0, 1.5 * R), R}, {Eigen::Vector3d(2 * R, 0.5 * R, 4 * R), R},
+            {Eigen::Vector3d(-R, -2 * R, 8.5 * R), R}};
+}
+
+double upperZ(const Scene& s) { return std::get<Plane>(s.walls[1].shape).point.z(); }
+double lowerZ(const Scene& s) { return std::get<Plane>(s.walls[0].shape).point.z(); }
+
+PunchController::Params byStep(double step) {
+    PunchController::Params p;
+    p.step = step;
+    return p;
+}
+
+class Counter final : public Engine {
+public:
+    using Engine::Engine;
+    void run(Scene&) override { ++runs; }
+    const char* typeName() const override { return "Counter"; }
+    int runs = 0;
+};
+
+}  // namespace
+
+TEST(PunchController, MovesTheUpperPunchByItsStepAndMapsZAffinely) {
+    Scene scene = dieScene(fewSpheres());
+    const std::vector<Sphere> before = scene.spheres;
+    const double step = 0.1 * R;
+    PunchController punch(byStep(step));
+    punch.run(scene);
+    EXPECT_DOUBLE_EQ(upperZ(scene), H0 - step);
+    EXPECT_EQ(lowerZ(scene), 0.0);
+    const double ratio = (H0 - step) / H0;
+    for (std::size_t i = 0; i < before.size(); ++i) {
+        EXPECT_NEAR(scene.spheres[i].position.z(), before[i].position.z() * ratio, 1e-15 * H0);
+        EXPECT_EQ(scene.spheres[i].position.head<2>(), before[i].position.head<2>());  // x, y untouched
+    }
+    punch.run(scene);
+    EXPECT_NEAR(upperZ(scene), H0 - 2 * step, 1e-15 * H0);
+    EXPECT_FALSE(punch.done());
+}
+
+TEST(PunchController, WithoutThePredictorParticlesStay) {
+    Scene scene = dieScene(fewSpheres());
+    const std::vector<Sphere> before = scene.spheres;
+    PunchController::Params p = byStep(0.2 * R);
+    p.affinePredictor = false;
+    PunchController(p).run(scene);
+    EXPECT_DOUBLE_EQ(upperZ(scene), H0 - 0.2 * R);
+    for (std::size_t i = 0; i < before.size(); ++i) EXPECT_EQ(scene.spheres[i].position, before[i].position);
+}
+
+TEST(PunchController, DoubleEndedMovesBothPunchesByHalf) {
+    const double z0 = 1.0 * R;  // a lower punch off z = 0 exercises the predictor's origin
+    Scene scene = dieScene(fewSpheres(), z0, z0 + H0);
+    for (Sphere& s : scene.spheres) s.position.z() += z0;
+    const std::vector<Sphere> before = scene.spheres;
+    PunchController::Params p = byStep(0.4 * R);
+    p.doubleEnded = true;
+    PunchController(p).run(scene);
+    EXPECT_DOUBLE_EQ(lowerZ(scene), z0 + 0.2 * R);
+    EXPECT_DOUBLE_EQ(upperZ(scene), z0 + H0 - 0.2 * R);
+    const double ratio = (H0 - 0.4 * R) / H0;
+    for (std::size_t i = 0; i < before.size(); ++i)
+        EXPECT_NEAR(scene.spheres[i].position.z(), z0 + 0.2 * R + (before[i].position.z() - z0) * ratio, 1e-15 * H0);
+    // The mid-plane stays put.
+    EXPECT_NEAR(0.5 * (lowerZ(scene) + upperZ(scene)), z0 + 0.5 * H0, 1e-15 * H0);
+}
+
+TEST(PunchController, StrainShrinksTheGapGeometrically) {
+    Scene scene = dieScene(fewSpheres());
+    PunchController::Params p;
+    p.strain = 0.01;
+    PunchController punch(p);
+    for (int k = 0; k < 5; ++k) punch.run(scene);
+    EXPECT_NEAR(upperZ(scene) - lowerZ(scene), H0 * std::pow(0.99, 5), 1e-14 * H0);
+}
+
+TEST(PunchController, LastIncrementIsClippedToTheDensityTargetAndTheRunStops) {
+    Scene scene = dieScene(fewSpheres());
+    const double step = 0.5 * R, gapAtTarget = H0 - 3.5 * step;
+    const double target = solidVolume(scene) / (M_PI * RD * RD * gapAtTarget);
+    // The target is what SPEC 4 calls the relative density: N (4/3) pi R^3 / (pi R_D^2 H).
+    EXPECT_NEAR(target, 3.0 * 4.0 / 3.0 * R * R * R / (RD * RD * gapAtTarget), 1e-14);
+    PunchController::Params p = byStep(step);
+    p.targetDensity = target;
+    auto punch = std::make_shared<PunchController>(p, "punch");
+    auto after = std::make_shared<Counter>("after");
+    scene.engines = {punch, after};
+    scene.run(100);
+    EXPECT_TRUE(punch->done());
+    // Three full steps and one half step; the fifth pass found the target and stopped before "after" ran.
+    EXPECT_EQ(scene.step(), 4);
+    EXPECT_EQ(after->runs, 4);
+    EXPECT_NEAR(upperZ(scene) - lowerZ(scene), gapAtTarget, 1e-14 * H0);
+    EXPECT_NEAR(measureDie(scene).density, target, 1e-12 * target);
+    EXPECT_TRUE(punch->targetReached(scene));
+    // Running again does not move the punch past the target.
+    const double z = upperZ(scene);
+    scene.run(10);
+    EXPECT_EQ(upperZ(scene), z);
+    EXPECT_EQ(scene.step(), 4);
+}
+
+TEST(PunchController, TargetPressureStopsAtTheFirstStateAboveIt) {
+    // One sphere on the axis, touching both punches at the start; per step the gap closes by `step`.
+    const double step = 1e-3 * R;
+    Scene scene = dieScene({{Eigen::Vector3d(0, 0, R), R}}, 0.0, 2.0 * R);
+    scene.contactModel = ContactModel{StorakersPlastic({245e9, 5.0}), false};
+    const PowerLaw law = contactModelOf(scene).pair(R, R);
+    // Pressure after k steps: F(k step) / (pi R_D^2) (the sphere sits in the middle, 2 delta = k step).
+    auto sigma = [&](int k) { return law.force(k * step) / (M_PI * RD * RD); };
+    const double target = 0.5 * (sigma(3) + sigma(4));
+    PunchController::Params p = byStep(step);
+    p.targetPressure = target;
+    auto punch = std::make_shared<PunchController>(p, "punch");
+    scene.engines = {punch, std::make_shared<RegularTriangulationCollider>(RegularTriangulationCollider::Params{}),
+                     std::make_shared<QuasiStaticRelaxation>(QuasiStaticRelaxation::Params{})};
+    scene.run(100);
+    EXPECT_TRUE(punch->done());
+    EXPECT_EQ(scene.step(), 4);
+    EXPECT_NEAR(upperZ(scene), 2.0 * R - 4 * step, 1e-14 * R);
+    const DieMeasures m = measureDie(scene);
+    EXPECT_GE(m.sigmaUpper, target);
+    EXPECT_NEAR(m.sigmaUpper, sigma(4), 1e-7 * sigma(4));
+    EXPECT_NEAR(m.sigmaLower, sigma(4), 1e-7 * sigma(4));
+}
+
+TEST(PunchController, BadParametersThrowInputError) {
+    auto bad = [](PunchController::Params p) { EXPECT_THROW(PunchController(p, ""), InputError); };
+    PunchController::Params none;
+    bad(none);  // neither step nor strain
+    PunchController::Params both = byStep(1e-6);
+    both.strain = 1e-3;
+    bad(both);
+    bad(byStep(-1e-6));
+    bad(byStep(std::nan("")));
+    bad(byStep(INFINITY));
+    PunchController::Params strain;
+    strain.strain = 0.5;
+    bad(strain);
+    strain.strain = -0.1;
+    bad(strain);
+    for (double rho : {-0.1, 2.0, std::nan("")}) {
+        PunchController::Params p = byStep(1e-6);
+        p.targetDensity = rho;
+        bad(p);
+    }
+    for (double sigma : {-1.0, double(INFINITY), std::nan("")}) {
+        PunchController::Params p = byStep(1e-6);
+        p.targetPressure = sigma;
+        bad(p);
+    }
+    EXPECT_NO_THROW(PunchController(byStep(1e-6), ""));
+}
+
+TEST(PunchController, SceneErrorsThrowInputError) {
+    // No punches.
+    Scene noPunch;
+    noPunch.spheres = fewSpheres();
+    EXPECT_THROW(PunchController(byStep(R)).run(noPunch), InputError);
+    // A density target needs the die to measure density.
+    Scene noDie = dieScene(fewSpheres(), 0.0, H0, false);
+    PunchController::Params p = byStep(R);
+    p.targetDensity = 0.5;
+    EXPECT_THROW(PunchController(p).run(noDie), InputError);
+    // Without a target, no die is needed.
+    EXPECT_NO_THROW(PunchController(byStep(R)).run(noDie));
+    // An increment that closes the die.
+    Scene scene = dieScene(fewSpheres());
+    EXPECT_THROW(PunchController(byStep(H0)).run(scene), InputError);
+    EXPECT_EQ(upperZ(scene), H0);  // and nothing moved
+}

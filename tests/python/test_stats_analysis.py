@@ -1,0 +1,188 @@
+"""The per-recording driver and `compacta analyze` end to end on a synthetic recording, and the errors
+for files that are not (complete) compacta recordings."""
+import argparse
+import json
+
+import h5py
+import numpy as np
+import pytest
+
+import synthetic_recording as sr
+from compacta import analyze_cli
+from compacta.recording import RecordingError
+from compacta.stats import SCHEMA_VERSION, analyze
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory):
+    return sr.make_compaction(tmp_path_factory.mktemp("rec") / "synthetic.h5")
+
+
+@pytest.fixture(scope="module")
+def result(recording):
+    return analyze(recording, states=[6, -1])
+
+
+def is_estimate(entry):
+    return set(entry) >= {"value", "ci95"} and len(entry["ci95"]) == 2
+
+
+def test_json_schema_top_level(result):
+    j = result.json
+    assert j["schema"] == "compacta-analysis" and j["schema_version"] == SCHEMA_VERSION
+    for key in ("parameters", "settings", "steps", "jamming", "pressure", "forces", "radii", "fabric"):
+        assert key in j
+    assert j["parameters"]["law"] == "storakers" and j["parameters"]["m"] == 3.0
+    for name in ("rho_c", "Z_c", "Z_0", "theta"):
+        assert is_estimate(j["jamming"][name])
+    for name in ("K", "beta", "rho_c"):
+        assert is_estimate(j["pressure"][name])
+    json.dumps(j, allow_nan=False)                  # strict JSON: no NaN
+
+
+def test_per_step_quantities(result):
+    steps = result.json["steps"]
+    n = 14
+    for key in ("rho", "sigma_upper", "sigma_lower", "die_pressure", "Z", "Z_non_rattlers", "n_pp_nonzero",
+                "n_pw_nonzero", "loaded"):
+        assert len(steps[key]) == n
+    loaded = np.array(steps["loaded"])
+    assert not loaded[:2].any() and loaded[2:].all()      # rho <= rho_c = 0.60 for the first two
+    # sub-threshold contacts are not counted: the nonzero count is the designed Z N / 2
+    z = np.array([v if v is not None else np.nan for v in steps["Z"]])
+    assert np.all(np.diff(z[loaded]) > -0.5)              # grows with rho (up to sampling noise)
+    assert np.all(np.array(steps["Z_non_rattlers"], dtype=float)[loaded] >= z[loaded] - 1e-9)
+
+
+def test_fits_are_near_the_synthetic_truth(result):
+    t = sr.TRUTH
+    j = result.json
+    assert abs(j["jamming"]["rho_c"]["value"] - t["rho_c"]) < 0.02
+    assert abs(j["pressure"]["beta"]["value"] - t["beta"]) < 0.5
+    assert "K_over_kappa" in j["pressure"]
+
+
+def test_per_state_entries(result):
+    j = result.json
+    assert j["settings"]["states"] == [6, 13]
+    for key in ("forces", "radii"):
+        assert [s["record"] for s in j[key]["states"]] == [6, 13]
+    state = j["forces"]["states"][1]
+    assert set(state["pp"]) >= {"alpha", "gamma", "derived", "n"}
+    assert set(state["pw"]) >= {"alpha", "lambda", "derived", "n"}
+    assert is_estimate(state["pp"]["alpha"]) and is_estimate(state["pw"]["lambda"])
+    radii = j["radii"]["states"][1]["pp"]
+    assert all(is_estimate(radii[n]) for n in ("alpha", "a_0", "gamma", "lambda"))
+    fab = j["fabric"]["states"][1]
+    for subset in ("all", "strong"):
+        for weighting in ("count", "force"):
+            entry = fab[subset][weighting]
+            assert all(is_estimate(entry["projection"][n]) for n in ("a20", "a40", "a60"))
+            assert is_estimate(entry["fit"]["order3"]["a60"])
+    # the driver uses exactly the non-zero pair contacts of that record
+    from compacta import recording as rec_module
+    from compacta.stats import fabric, nonzero_pairs
+    with rec_module.open(result.json["source"]["path"]) as rec:
+        pairs = rec.pair_contacts(13)
+        keep = nonzero_pairs(pairs, rec.radii, 5e-5)
+    direct = fabric.projection(fabric.axial_cosine(pairs["normal"][keep]))
+    assert fab["all"]["count"]["n"] == int(keep.sum()) < pairs["i"].size
+    assert fab["all"]["count"]["projection"]["a20"]["value"] == pytest.approx(direct["a20"].value)
+
+
+def test_default_states_are_spread_over_loaded_records(recording):
+    j = analyze(recording).json
+    states = j["settings"]["states"]
+    assert len(states) == 8 and states[0] == 2 and states[-1] == 13
+
+
+def test_free_rho_c_mode(recording):
+    j = analyze(recording, states=[], rho_c_mode="free").json
+    assert j["pressure"]["rho_c_mode"] == "free"
+    assert is_estimate(j["pressure"]["rho_c"])
+
+
+def run_cli(argv):
+    parser = argparse.ArgumentParser(prog="compacta")
+    analyze_cli.add_parser(parser.add_subparsers())
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+def test_cli_writes_json_and_plots(recording, tmp_path, capsys):
+    out = tmp_path / "out.json"
+    plots = tmp_path / "plots"
+    assert run_cli(["analyze", str(recording), "--json", str(out), "--plots", str(plots), "--states", "-1",
+                    "--eps-tol", "1e-4", "--gap", "3"]) == 0
+    j = json.loads(out.read_text())
+    assert j["settings"]["eps_tol"] == 1e-4 and j["settings"]["gap_in_radii"] == 3.0
+    names = sorted(p.name for p in plots.iterdir())
+    assert names == ["coordination.png", "distributions_record13.png", "fabric_record13.png",
+                     "parameters_vs_density.png", "pressure.png"]
+    assert "jamming: rho_c" in capsys.readouterr().out
+
+
+def test_foreign_hdf5_file_is_a_clear_error(tmp_path, capsys):
+    path = tmp_path / "foreign.h5"
+    with h5py.File(path, "w") as f:
+        f["data"] = np.arange(3)
+    with pytest.raises(RecordingError, match="not a compacta recording"):
+        analyze(path)
+    assert run_cli(["analyze", str(path)]) == 2
+    assert "not a compacta recording" in capsys.readouterr().err
+
+
+def test_text_file_is_a_clear_error(tmp_path):
+    path = tmp_path / "notes.h5"
+    path.write_text("hello")
+    with pytest.raises(RecordingError, match="not an HDF5 file"):
+        analyze(path)
+
+
+def small_record(observables=None):
+    radii = np.full(2, 1.0)
+    record = {"step": 0, "positions": np.array([[0, 0, 5.0], [0, 0, 7.0]]), "pairs": sr.empty_pairs(),
+              "walls": sr.empty_walls(),
+              "observables": observables or {"density": 0.5, "sigma_upper": 0.0, "sigma_lower": 0.0,
+                                             "die_pressure": 0.0, "upper_punch_z": 12.0, "lower_punch_z": 0.0}}
+    return radii, [record]
+
+
+@pytest.mark.parametrize("omit, message", [
+    ("observables/sigma_upper", "sigma_upper"),
+    ("observables/upper_punch_z", "upper_punch_z"),
+    ("contacts/wall", "contacts/wall"),
+    ("contacts/pair", "contacts/pair"),
+    ("particles/all/position", "position"),
+])
+def test_missing_field_names_what_is_missing(tmp_path, omit, message):
+    path = tmp_path / "partial.h5"
+    radii, records = small_record()
+    sr.write_recording(path, radii, records, {"law": "hertz", "die_radius": 10.0}, omit=(omit,))
+    with pytest.raises(RecordingError, match=message):
+        analyze(path)
+
+
+def test_missing_parameters_are_named(tmp_path):
+    radii, records = small_record()
+    path = tmp_path / "nolaw.h5"
+    sr.write_recording(path, radii, records, {"die_radius": 10.0})
+    with pytest.raises(RecordingError, match="'law'"):
+        analyze(path)
+    path = tmp_path / "nom.h5"
+    sr.write_recording(path, radii, records, {"law": "storakers", "kappa": 1e9, "die_radius": 10.0})
+    with pytest.raises(RecordingError, match="'m'"):
+        analyze(path)
+    path = tmp_path / "nodie.h5"
+    sr.write_recording(path, radii, records, {"law": "hertz"})
+    with pytest.raises(RecordingError, match="die_radius"):
+        analyze(path)
+
+
+def test_unloaded_recording_reports_fit_errors_not_crashes(tmp_path):
+    radii, records = small_record()
+    path = tmp_path / "loose.h5"
+    sr.write_recording(path, radii, records, {"law": "hertz", "die_radius": 10.0})
+    j = analyze(path).json
+    assert "error" in j["jamming"] and "error" in j["pressure"]
+    assert j["settings"]["states"] == [] and j["forces"]["states"] == []
