@@ -22,7 +22,7 @@ public:
     struct Params {
         double tol = 1e-9;              // |r|_inf / f_mean at convergence
         int maxIterations = 1000;       // Newton iterations per step before giving up (jamming onset needs hundreds)
-        double forceThreshold = 5e-5;   // gamma/(2R) above which a contact carries force: SPEC 5 eps_tol
+        double forceThreshold = 1e-9;   // gamma/(2R) above which a contact counts in f_mean; none: unjammed
         double maxStep = 0.05;          // [R] largest displacement of any particle in one iteration
         std::string linearSolver = "cholmod";  // "cholmod" or "cg"
         bool gaussNewton = false;       // drop the negative geometric Hessian term (PSD model)

@@ -17,7 +17,7 @@ void bind_relax(py::module_& m) {
                                lineSearch},
                      std::move(label));
              }),
-             py::arg("tol") = 1e-9, py::arg("max_iterations") = 1000, py::arg("force_threshold") = 5e-5,
+             py::arg("tol") = 1e-9, py::arg("max_iterations") = 1000, py::arg("force_threshold") = 1e-9,
              py::arg("max_step") = 0.05, py::arg("linear_solver") = "cholmod", py::arg("gauss_newton") = false,
              py::arg("min_shift") = 1e-10, py::arg("line_search") = true, py::arg("label") = "")
         .def_property_readonly("tol", [](const Q& q) { return q.params().tol; })

@@ -73,7 +73,7 @@ class RegularTriangulationCollider(_compacta.RegularTriangulationCollider):
 class QuasiStaticRelaxation(_compacta.QuasiStaticRelaxation):
     """Newton static solver: converged when |r|_inf / f_mean <= tol."""
 
-    def __init__(self, tol: float = 1e-9, *, max_iterations: int = 1000, force_threshold: float = 5e-5,
+    def __init__(self, tol: float = 1e-9, *, max_iterations: int = 1000, force_threshold: float = 1e-9,
                  max_step: float = 0.05, linear_solver: str = "cholmod", gauss_newton: bool = False,
                  min_shift: float = 1e-10, line_search: bool = True, label: str = ""):
         if linear_solver not in ("cholmod", "cg"):
