@@ -6,7 +6,7 @@ import os
 import runpy
 import sys
 
-DEFAULT_N, DEFAULT_DIAMETER, DEFAULT_RADIUS = 1000, 5.4e-3, 220e-6  # the 6k die's aspect at 1000 spheres
+DEFAULT_N, DEFAULT_DIAMETER, DEFAULT_RADIUS = 300, 3.5e-3, 220e-6  # a small die the main job runs in about a minute
 
 
 def _run(args) -> int:
