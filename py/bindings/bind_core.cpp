@@ -4,10 +4,11 @@
 #include "core/Errors.hpp"
 #include "core/Scene.hpp"
 
-#include <pybind11/eigen.h>
 #include <pybind11/functional.h>
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
+
+#include <array>
 
 namespace py = pybind11;
 using namespace compacta;
@@ -59,6 +60,11 @@ void addSpheres(Scene& s, const py::array_t<double, py::array::c_style | py::arr
     }
 }
 
+// Plain arrays at the Python boundary: the Eigen casters trip a GCC -Wmaybe-uninitialized false positive.
+using Xyz = std::array<double, 3>;
+Eigen::Vector3d vec(const Xyz& a) { return {a[0], a[1], a[2]}; }
+py::tuple tup(const Eigen::Vector3d& v) { return py::make_tuple(v.x(), v.y(), v.z()); }
+
 Eigen::Vector3d unitNormal(const Eigen::Vector3d& n) {
     const double len = n.norm();
     if (!(len > 0.0) || !n.allFinite()) throw InputError("a plane normal must be a finite non-zero vector");
@@ -88,12 +94,12 @@ py::dict wallDict(const Wall& w) {
     d["name"] = w.name;
     if (const auto* p = std::get_if<Plane>(&w.shape)) {
         d["kind"] = "plane";
-        d["point"] = p->point;
-        d["normal"] = p->normal;
+        d["point"] = tup(p->point);
+        d["normal"] = tup(p->normal);
     } else {
         const auto& c = std::get<Cylinder>(w.shape);
         d["kind"] = "cylinder";
-        d["axis"] = c.axis;
+        d["axis"] = py::make_tuple(c.axis.x(), c.axis.y());
         d["radius"] = c.radius;
     }
     return d;
@@ -130,15 +136,17 @@ void bind_core(py::module_& m) {
         .def("add_spheres", &addSpheres, py::arg("centres"), py::arg("radii"))
         .def(
             "add_plane",
-            [](Scene& s, const std::string& name, const Eigen::Vector3d& point, const Eigen::Vector3d& normal) {
+            [](Scene& s, const std::string& name, const Xyz& pointXyz, const Xyz& normal) {
+                const Eigen::Vector3d point = vec(pointXyz);
                 if (!point.allFinite()) throw InputError("plane '" + name + "': point must be finite");
-                s.walls.push_back({name, Plane{point, unitNormal(normal)}});
+                s.walls.push_back({name, Plane{point, unitNormal(vec(normal))}});
                 return s.walls.size() - 1;
             },
             py::arg("name"), py::arg("point"), py::arg("normal"))
         .def(
             "add_cylinder",
-            [](Scene& s, const std::string& name, const Eigen::Vector2d& axis, double radius) {
+            [](Scene& s, const std::string& name, const std::array<double, 2>& axisXy, double radius) {
+                const Eigen::Vector2d axis(axisXy[0], axisXy[1]);
                 if (!(radius > 0.0) || !std::isfinite(radius) || !axis.allFinite())
                     throw InputError("cylinder '" + name + "': radius must be positive and axis finite");
                 s.walls.push_back({name, Cylinder{axis, radius}});
@@ -153,11 +161,11 @@ void bind_core(py::module_& m) {
                                })
         .def(
             "set_plane_point",
-            [](Scene& s, int wall, const Eigen::Vector3d& point) {
+            [](Scene& s, int wall, const Xyz& point) {
                 if (wall < 0 || wall >= static_cast<int>(s.walls.size()) ||
                     !std::holds_alternative<Plane>(s.walls[wall].shape))
                     throw InputError("wall " + std::to_string(wall) + " is not a plane of this scene");
-                std::get<Plane>(s.walls[wall].shape).point = point;
+                std::get<Plane>(s.walls[wall].shape).point = vec(point);
             },
             py::arg("wall"), py::arg("point"))
         .def_readwrite("_engines", &Scene::engines)
