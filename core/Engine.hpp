@@ -16,6 +16,11 @@ public:
     virtual ~Engine() = default;
     virtual void run(Scene& scene) = 0;
     virtual const char* typeName() const = 0;
+    // Whether refine() can ever make a step easier; the Scene snapshots the state only if some engine can.
+    virtual bool canRefine() const { return false; }
+    // A later engine of this step failed to converge: make the retried step easier (the punch takes a
+    // smaller increment) and return true, or return false if there is nothing left to refine.
+    virtual bool refine() { return false; }
 
     std::string label;  // finds the engine from a script: scene["punch"]
     Trigger when;

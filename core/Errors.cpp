@@ -14,6 +14,6 @@ std::string describe(long step, double residual, const std::string& why) {
 }  // namespace
 
 ConvergenceError::ConvergenceError(long step, double residual, const std::string& why)
-    : CompactaError(describe(step, residual, why)), step_(step), residual_(residual) {}
+    : CompactaError(describe(step, residual, why)), step_(step), residual_(residual), why_(why) {}
 
 }  // namespace compacta

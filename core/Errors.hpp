@@ -22,9 +22,11 @@ public:
     ConvergenceError(long step, double residual, const std::string& why);
     long step() const { return step_; }
     double residual() const { return residual_; }
+    const std::string& why() const { return why_; }
 private:
     long step_;
     double residual_;
+    std::string why_;
 };
 
 }  // namespace compacta

@@ -4,14 +4,49 @@
 
 namespace compacta {
 
-bool Scene::advance() {
-    stopRequested_ = false;
+void Scene::runEngines() {
     for (const auto& e : engines) {
         if (!e->when(step_)) continue;
         e->run(*this);
         // A stop request ends the pass before the step counts: nothing after it sees a half-made step.
-        if (stopRequested_) return false;
+        if (stopRequested_) return;
     }
+}
+
+bool Scene::advance() {
+    stopRequested_ = false;
+    stepRetries = 0;
+    bool refinable = false;
+    for (const auto& e : engines) refinable = refinable || e->canRefine();
+    if (!refinable) {
+        runEngines();
+    } else {
+        // Keep what a retry needs to start the step again: positions and walls (the rest is rebuilt).
+        const std::vector<Sphere> spheresBefore = spheres;
+        const std::vector<Wall> wallsBefore = walls;
+        while (true) {
+            try {
+                runEngines();
+                break;
+            } catch (const ConvergenceError& failure) {
+                bool refined = false;
+                if (stepRetries < maxStepRetries)
+                    for (const auto& e : engines) refined = e->refine() || refined;
+                if (!refined) {
+                    if (stepRetries == 0) throw;
+                    throw ConvergenceError(failure.step(), failure.residual(),
+                                           failure.why() + "; also after " + std::to_string(stepRetries) +
+                                               " retries with the punch increment halved each time");
+                }
+                ++stepRetries;
+                spheres = spheresBefore;
+                walls = wallsBefore;
+                contactsStep = -1;
+                stopRequested_ = false;
+            }
+        }
+    }
+    if (stopRequested_) return false;
     ++step_;
     return true;
 }

@@ -32,6 +32,8 @@ public:
     long contactsStep = -1;  // the step whose positions the contact lists describe; -1: never evaluated
 
     RelaxationStats relaxation;
+    int stepRetries = 0;      // times the last step was retried with a refined engine (smaller increment)
+    int maxStepRetries = 6;   // then the ConvergenceError reaches the caller
 
     // The contact law. Core does not know law types: pkg/contact stores a ContactModel here.
     std::any contactModel;
@@ -56,6 +58,7 @@ public:
     }
 
 private:
+    void runEngines();
     long step_ = 0;
     bool stopRequested_ = false;
 };

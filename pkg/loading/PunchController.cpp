@@ -5,6 +5,7 @@
 #include "pkg/contact/ContactEvaluation.hpp"
 #include "pkg/loading/DieMeasures.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace compacta {
@@ -36,8 +37,16 @@ bool PunchController::targetReached(Scene& scene) const {
     return params_.targetPressure > 0.0 && m.sigmaUpper >= params_.targetPressure;
 }
 
+bool PunchController::refine() {
+    // 1/64 of the increment is the finest retry: past that the failure is not the increment's fault.
+    if (!params_.adaptive || refinement_ <= 1.0 / 64.0) return false;
+    refinement_ *= 0.5;
+    retrying_ = true;
+    return true;
+}
+
 double PunchController::increment(const Scene& scene, double gap) const {
-    double dh = params_.step > 0.0 ? params_.step : params_.strain * gap;
+    double dh = refinement_ * (params_.step > 0.0 ? params_.step : params_.strain * gap);
     if (params_.targetDensity > 0.0) {
         const DieWalls w = DieWalls::find(scene);
         const double dieRadius = std::get<Cylinder>(scene.walls[w.die].shape).radius;
@@ -53,6 +62,8 @@ void PunchController::run(Scene& scene) {
         throw InputError("PunchController: the scene has no 'lower_punch' and 'upper_punch' planes");
     if (params_.targetDensity > 0.0 && w.die < 0)
         throw InputError("PunchController: a density target needs a die wall (a cylinder named 'die')");
+    if (!retrying_) refinement_ = std::min(1.0, 2.0 * refinement_);  // the last step succeeded: grow back
+    retrying_ = false;
     if (targetReached(scene)) {
         done_ = true;
         scene.requestStop();

@@ -18,11 +18,16 @@ public:
         double targetDensity = 0.0;    // stop at this relative density (0: none)
         double targetPressure = 0.0;   // [Pa] stop when the upper punch pressure reaches this (0: none)
         bool affinePredictor = true;   // map axial coordinates with the gap before the solve
+        bool adaptive = true;          // retry a step that failed to converge with half the increment
     };
     explicit PunchController(Params p, std::string label = "");
     void run(Scene& scene) override;
     const char* typeName() const override { return "PunchController"; }
     bool done() const { return done_; }
+    bool canRefine() const override { return params_.adaptive; }
+    // Halves the increment of the step being retried; the increment grows back (x2 per step) afterwards.
+    bool refine() override;
+    double refinement() const { return refinement_; }
     const Params& params() const { return params_; }
     // Whether the scene's current state meets a target.
     bool targetReached(Scene& scene) const;
@@ -31,6 +36,8 @@ private:
     double increment(const Scene& scene, double gap) const;
     Params params_;
     bool done_ = false;
+    double refinement_ = 1.0;  // fraction of the nominal increment in use
+    bool retrying_ = false;
 };
 
 }  // namespace compacta

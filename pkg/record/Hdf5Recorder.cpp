@@ -36,7 +36,7 @@ const std::vector<Observable>& solverObservables() {
         {"jammed", "1"},            {"iterations", "1"},         {"linear_iterations", "1"},
         {"collider_rebuilds", "1"}, {"solve_seconds", "s"},      {"assembly_seconds", "s"},
         {"factor_seconds", "s"},    {"linear_solve_seconds", "s"}, {"collider_seconds", "s"},
-        {"max_overlap_ratio", "1"}};
+        {"max_overlap_ratio", "1"}, {"step_retries", "1"}};
     return list;
 }
 
@@ -45,10 +45,11 @@ std::vector<double> punchValues(const DieMeasures& m) {
             m.sigmaUpper, m.sigmaLower, m.dieRadialForce, m.diePressure};
 }
 
-std::vector<double> solverValues(const RelaxationStats& s) {
+std::vector<double> solverValues(const RelaxationStats& s, int retries) {
     return {s.residual, s.meanForce, s.converged ? 1.0 : 0.0, s.jammed ? 1.0 : 0.0,
             double(s.iterations), double(s.linearIterations), double(s.colliderRebuilds), s.seconds,
-            s.assemblySeconds, s.factorSeconds, s.solveSeconds, s.colliderSeconds, s.maxOverlapRatio};
+            s.assemblySeconds, s.factorSeconds, s.solveSeconds, s.colliderSeconds, s.maxOverlapRatio,
+            double(retries)};
 }
 
 // The columns of one contact list: record offsets plus one series per column.
@@ -247,7 +248,7 @@ void Hdf5Recorder::run(Scene& scene) {
     if (!out_->punchValues.empty())
         appendObservables(out_->punchSteps, out_->punchValues, punchValues(measureDie(scene)), step);
     if (!out_->solverValues.empty())
-        appendObservables(out_->solverSteps, out_->solverValues, solverValues(scene.relaxation), step);
+        appendObservables(out_->solverSteps, out_->solverValues, solverValues(scene.relaxation, scene.stepRetries), step);
     if (out_->pairs || out_->walls) {
         const ContactModel& model = contactModelOf(scene);
         const auto& spheres = scene.spheres;

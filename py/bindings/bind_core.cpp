@@ -191,5 +191,12 @@ void bind_core(py::module_& m) {
                                    return out;
                                })
         .def_property_readonly("relaxation", [](const Scene& s) { return relaxationDict(s.relaxation); })
+        .def_property_readonly("step_retries", [](const Scene& s) { return s.stepRetries; })
+        .def_property(
+            "max_step_retries", [](const Scene& s) { return s.maxStepRetries; },
+            [](Scene& s, int n) {
+                if (n < 0) throw InputError("max_step_retries must be >= 0");
+                s.maxStepRetries = n;
+            })
         .def_property_readonly("contacts_step", [](const Scene& s) { return s.contactsStep; });
 }

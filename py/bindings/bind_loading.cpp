@@ -14,14 +14,16 @@ void bind_loading(py::module_& m) {
     using P = PunchController;
     py::class_<P, Engine, std::shared_ptr<P>>(m, "PunchController")
         .def(py::init([](double step, double strain, bool doubleEnded, double targetDensity, double targetPressure,
-                         bool affine, std::string label) {
-                 return std::make_shared<P>(P::Params{step, strain, doubleEnded, targetDensity, targetPressure, affine},
+                         bool affine, bool adaptive, std::string label) {
+                 return std::make_shared<P>(P::Params{step, strain, doubleEnded, targetDensity, targetPressure, affine,
+                                                      adaptive},
                                             std::move(label));
              }),
              py::arg("step") = 0.0, py::arg("strain") = 0.0, py::arg("double_ended") = false,
              py::arg("target_density") = 0.0, py::arg("target_pressure") = 0.0, py::arg("affine_predictor") = true,
-             py::arg("label") = "")
+             py::arg("adaptive") = true, py::arg("label") = "")
         .def_property_readonly("done", &P::done)
+        .def_property_readonly("refinement", &P::refinement)
         .def_property_readonly("step", [](const P& p) { return p.params().step; })
         .def_property_readonly("strain", [](const P& p) { return p.params().strain; })
         .def_property_readonly("target_density", [](const P& p) { return p.params().targetDensity; })

@@ -46,7 +46,8 @@ class PunchController(_compacta.PunchController):
     """Moves the upper punch (or both) by `step` metres, or by `strain` x the punch gap, per step."""
 
     def __init__(self, step: float = 0.0, *, strain: float = 0.0, until: StopAt | list | None = None,
-                 double_ended: bool = False, affine_predictor: bool = True, label: str = ""):
+                 double_ended: bool = False, affine_predictor: bool = True, adaptive: bool = True,
+                 label: str = ""):
         targets = [] if until is None else (list(until) if isinstance(until, (list, tuple)) else [until])
         rho = p = 0.0
         for t in targets:
@@ -58,7 +59,7 @@ class PunchController(_compacta.PunchController):
                 p = t.value
         super().__init__(step=float(step), strain=float(strain), double_ended=bool(double_ended),
                          target_density=rho, target_pressure=p, affine_predictor=bool(affine_predictor),
-                         label=_label(label))
+                         adaptive=bool(adaptive), label=_label(label))
 
 
 class RegularTriangulationCollider(_compacta.RegularTriangulationCollider):

@@ -347,3 +347,40 @@ def test_convergence_error_carries_step_and_residual():
     err = info.value
     assert f"step {err.step}" in str(err)
     assert np.isfinite(err.residual) and err.residual > TOL
+
+
+def _run_recording_retries(scene):
+    """Runs to the punch target or the first unrecoverable failure; returns (retries per step, error)."""
+    retries = []
+    try:
+        while not scene["punch"].done:
+            if not scene.advance():
+                break
+            retries.append(scene.step_retries)
+    except compacta.ConvergenceError as err:
+        return retries, err
+    return retries, None
+
+
+def test_a_failed_step_is_retried_with_half_the_increment():
+    """A tight iteration budget and a large increment: some steps fail once and pass with a smaller punch
+    increment; every step that completes is converged; the final failure says retries were tried."""
+    bed = packing.deposit(150, D, R, seed=3)
+    scene = die_scene(bed, strain=5e-2, max_iterations=30)
+    retries, err = _run_recording_retries(scene)
+    probe = scene["probe"]
+    assert any(r > 0 for r in retries), "no step needed a retry: the test lost its point"
+    assert all(r["converged"] and r["residual"] <= TOL for r in probe.relaxation if r["jammed"])
+    assert err is not None and "retries with the punch increment halved" in str(err)
+
+
+def test_without_adaptive_increments_the_first_failure_stops_the_run():
+    bed = packing.deposit(150, D, R, seed=3)
+    scene = compacta.Scene.die(bed, law=compacta.StorakersPlastic(kappa=245e9, m=5.0))
+    scene.engines = [compacta.PunchController(strain=5e-2, until=compacta.density(0.72), adaptive=False,
+                                              label="punch"),
+                     compacta.RegularTriangulationCollider(),
+                     compacta.QuasiStaticRelaxation(tol=TOL, max_iterations=30)]
+    retries, err = _run_recording_retries(scene)
+    assert err is not None and "retries" not in str(err)
+    assert all(r == 0 for r in retries)
