@@ -5,6 +5,7 @@
 #include "core/Scene.hpp"
 #include "pkg/contact/ContactEvaluation.hpp"
 #include "pkg/contact/ContactModel.hpp"
+#include "pkg/relax/Convergence.hpp"
 
 #include <chrono>
 #include <cstdio>
@@ -74,13 +75,10 @@ QuasiStaticRelaxation::QuasiStaticRelaxation(Params p, std::string label)
     checkParams(p);
 }
 
-double QuasiStaticRelaxation::residualOf(const EnergyModel::Evaluation& ev) const {
-    return ev.forceContacts > 0 ? ev.maxResidual / ev.meanForce : ev.maxRelativeOverlap;
-}
+double QuasiStaticRelaxation::residualOf(const EnergyModel::Evaluation& ev) const { return relativeResidual(ev); }
 
 bool QuasiStaticRelaxation::converged(const EnergyModel::Evaluation& ev) const {
-    if (ev.forceContacts > 0) return ev.maxResidual <= params_.tol * ev.meanForce;
-    return ev.maxRelativeOverlap <= params_.forceThreshold;
+    return isEquilibrium(ev, params_.tol, params_.forceThreshold);
 }
 
 void QuasiStaticRelaxation::bindIfStale(Scene& scene) {
@@ -107,10 +105,14 @@ void QuasiStaticRelaxation::run(Scene& scene) {
     meanRadius = scene.spheres.empty() ? 0.0 : meanRadius / scene.spheres.size();
     const double maxStep = params_.maxStep * meanRadius;
 
-    Eigen::VectorXd x, g, gTrial, p, hp;
+    Eigen::VectorXd x, g, gTrial, p;
+    // Line-search evaluations per Newton direction (each one costs an energy evaluation, far less than a
+    // factorization); without lineSearch only the full step and two shorter ones are tried.
+    const int lsEvals = params_.lineSearch ? 14 : 3;
     const bool debug = std::getenv("COMPACTA_DEBUG") != nullptr;  // per-iteration trace on stderr
     gather(scene, x);
     EnergyModel::Evaluation ev = energy_.evaluate(scene, g);
+    double pdShift = 0.0;  // a shift recently found too small for a positive definite factorization
 
     while (true) {
         if (!ev.finite)
@@ -122,14 +124,18 @@ void QuasiStaticRelaxation::run(Scene& scene) {
                                    "no equilibrium after " + std::to_string(stats.iterations) +
                                        " Newton iterations (try a smaller punch increment)");
 
-        Stopwatch assembly;
-        energy_.assembleHessian(scene, params_.gaussNewton);
-        if (linear_.analyzedPattern() != energy_.patternVersion())
-            linear_.analyze(energy_.hessian(), energy_.patternVersion());
-        stats.assemblySeconds += assembly.seconds();
-        const double scale = meanPositiveDiagonal(energy_.hessian(), energy_.diagonal());
-        if (!(scale > 0.0))
-            throw ConvergenceError(step, residualOf(ev), "overlapping particles have no contact stiffness (bug)");
+        double scale = 0.0;
+        auto assemble = [&] {
+            Stopwatch assembly;
+            energy_.assembleHessian(scene, params_.gaussNewton);
+            if (linear_.analyzedPattern() != energy_.patternVersion())
+                linear_.analyze(energy_.hessian(), energy_.patternVersion());
+            stats.assemblySeconds += assembly.seconds();
+            scale = meanPositiveDiagonal(energy_.hessian(), energy_.diagonal());
+            if (!(scale > 0.0))
+                throw ConvergenceError(step, residualOf(ev), "overlapping particles have no contact stiffness (bug)");
+        };
+        assemble();
 
         // Find a shift whose step the energy accepts.
         bool accepted = false;
@@ -143,6 +149,7 @@ void QuasiStaticRelaxation::run(Scene& scene) {
             stats.factorSeconds += factor.seconds();
             ++stats.linearIterations;
             if (!factored) {  // shifted Hessian not positive definite: raise the shift
+                pdShift = shift_;
                 shift_ = std::max(shift_ * 10.0, 1e-8);
                 continue;
             }
@@ -158,53 +165,93 @@ void QuasiStaticRelaxation::run(Scene& scene) {
             const double largest = largestParticleStep(p);
             if (largest > maxStep) p *= maxStep / largest;
 
-            hp = energy_.hessian().selfadjointView<Eigen::Lower>() * p;
-            const double slope = g.dot(p), curvature = p.dot(hp);
+            const double slope = g.dot(p);
             const Eigen::VectorXd xOld = x;
             const long patternBefore = energy_.patternVersion();
+            if (!(slope < 0.0)) {  // not a descent direction (round-off at a saddle): raise the shift
+                shift_ = std::max(shift_ * 10.0, 1e-8);
+                continue;
+            }
 
-            // Try the full step, then shorter ones along it: an energy evaluation costs far less than a
-            // refactorization, and the usual failure (candidate pairs closing that the model did not see)
-            // is cured by a shorter step.
-            const int tries = params_.lineSearch ? 14 : 3;
+            // Line search on phi(a) = Pi(x + a p). phi is only piecewise smooth (candidate pairs close along
+            // the ray and the quadratic model has no curvature for them), so instead of halving blindly we
+            // bracket the minimum with phi and phi' = g(x + a p).p (free with every evaluation) and
+            // interpolate by cubics (Nocedal & Wright, Alg. 3.5/3.6 with safeguards), stopping at the first
+            // point satisfying Armijo and a weak curvature condition, or at the Newton step itself.
+            const double c1 = 1e-4, c2 = 0.9;
+            double aLo = 0.0, fLo = ev.energy, dLo = slope;
+            double aHi = -1.0, fHi = 0.0, dHi = 0.0;  // aHi < 0: no upper bracket yet
             double alpha = 1.0;
-            for (int attempt = 0; attempt < tries; ++attempt, alpha *= params_.lineSearch ? 0.5 : 0.25) {
-                double predicted = -(alpha * slope + 0.5 * alpha * alpha * curvature);
-                if (predicted <= 0.0) predicted = -alpha * slope;  // indefinite model: use its linear part
+            EnergyModel::Evaluation best;
+            Eigen::VectorXd gBest;
+            bool haveBest = false;
+            double aBest = 0.0;
+            for (int attempt = 0; attempt < lsEvals; ++attempt) {
                 x = xOld + alpha * p;
                 scatter(x, scene);
                 refresh();
                 const EnergyModel::Evaluation trial = energy_.evaluate(scene, gTrial);
-                const double actual = ev.energy - trial.energy;
-                // Near equilibrium energy differences drown in round-off of the sum: judge by the residual.
-                const double roundoff = 1e-12 * std::max(std::abs(ev.energy), std::abs(trial.energy));
-                double ratio;
-                if (std::abs(actual) <= roundoff && std::abs(predicted) <= roundoff)
-                    ratio = trial.maxResidual < ev.maxResidual ? 1.0 : -1.0;
-                else
-                    ratio = predicted > 0.0 ? actual / predicted : -1.0;
+                const double f = trial.energy, d = gTrial.dot(p);
+                const double actual = ev.energy - f;
+                const double roundoff = 1e-12 * std::max(std::abs(ev.energy), std::abs(f));
                 if (debug)
-                    std::fprintf(stderr, "it %d res %.3e rel %.3e nF %d E %.6e dE %.3e pred %.3e ratio %.3f "
-                                 "shift %.1e alpha %.3f step %.3e\n", stats.iterations, residualOf(ev),
-                                 ev.maxRelativeOverlap, ev.forceContacts, ev.energy, actual, predicted, ratio,
-                                 shift_, alpha, alpha * largest / meanRadius);
-                // Line search: Armijo sufficient decrease along the Newton direction; otherwise the ratio test.
-                const bool good = params_.lineSearch
-                                      ? (std::abs(actual) <= roundoff ? ratio > 0.0 : actual >= -1e-4 * alpha * slope)
-                                      : ratio > 1e-4;
-                if (!trial.finite || !good) continue;
-                accepted = true;
-                if (params_.lineSearch) {
-                    if (alpha == 1.0) shift_ = std::max(shift_ / 10.0, params_.minShift);
-                } else if (alpha < 1.0) {
-                    shift_ *= 2.0;  // the model over-reached: ask for shorter steps next time
+                    std::fprintf(stderr, "it %d res %.3e rel %.3e nF %d E %.6e dE %.3e slope %.3e d %.3e "
+                                 "shift %.1e alpha %.4f step %.3e\n", stats.iterations, residualOf(ev),
+                                 ev.maxRelativeOverlap, ev.forceContacts, ev.energy, actual, slope, d,
+                                 shift_, alpha, alpha * largestParticleStep(p) / meanRadius);
+                bool sufficient, lower;
+                if (!trial.finite) {
+                    sufficient = lower = false;
+                } else if (std::abs(actual) <= roundoff) {
+                    // Energy differences drown in round-off near equilibrium: judge by the residual.
+                    sufficient = lower = trial.maxResidual < ev.maxResidual;
                 } else {
-                    // Nielsen's update: lower the shift smoothly the better the model predicted.
-                    const double t = 2.0 * std::min(ratio, 1.0) - 1.0;
-                    shift_ = std::max(shift_ * std::max(1.0 / 3.0, 1.0 - t * t * t), params_.minShift);
+                    sufficient = f <= ev.energy + c1 * alpha * slope;
+                    lower = f < fLo;
                 }
-                ev = trial;
-                g.swap(gTrial);
+                if (sufficient && lower) {
+                    best = trial;
+                    gBest = gTrial;
+                    aBest = alpha;
+                    haveBest = true;
+                    // Newton step taken in full while still descending, or slope flattened enough: done.
+                    if ((alpha == 1.0 && d <= 0.0) || std::abs(d) <= c2 * std::abs(slope) || std::abs(actual) <= roundoff)
+                        break;
+                    if (aHi >= 0.0 && d * (aHi - aLo) >= 0.0) {
+                        aHi = aLo; fHi = fLo; dHi = dLo;
+                    }
+                    aLo = alpha; fLo = f; dLo = d;
+                    if (aHi < 0.0) break;  // below a = 1 everything is bracketed; no extrapolation beyond
+                } else {
+                    aHi = alpha; fHi = trial.finite ? f : std::numeric_limits<double>::infinity(); dHi = d;
+                }
+                // Next trial: minimizer of the cubic through (aLo, fLo, dLo), (aHi, fHi, dHi), safeguarded.
+                const double lo = std::min(aLo, aHi), hi = std::max(aLo, aHi), width = hi - lo;
+                double next = 0.5 * (aLo + aHi);
+                if (std::isfinite(fHi) && std::isfinite(dHi)) {
+                    const double d1 = dLo + dHi - 3.0 * (fLo - fHi) / (aLo - aHi);
+                    const double disc = d1 * d1 - dLo * dHi;
+                    if (disc >= 0.0) {
+                        const double d2 = std::copysign(std::sqrt(disc), aHi - aLo);
+                        const double cubic = aHi - (aHi - aLo) * (dHi + d2 - d1) / (dHi - dLo + 2.0 * d2);
+                        if (std::isfinite(cubic)) next = cubic;
+                    }
+                }
+                alpha = std::min(std::max(next, lo + 0.1 * width), hi - 0.1 * width);
+            }
+            if (haveBest) {
+                accepted = true;
+                if (alpha != aBest) {  // the last trial was not the accepted point: go back to it
+                    x = xOld + aBest * p;
+                    scatter(x, scene);
+                    refresh();
+                }
+                ev = best;
+                g.swap(gBest);
+                // Stay just above the shift the factorization last needed, instead of dropping it tenfold
+                // and paying a failed (indefinite) factorization on the next iteration.
+                shift_ = std::max({shift_ / 10.0, params_.minShift, 2.0 * pdShift});
+                pdShift *= 0.5;
                 break;
             }
             if (!accepted) {

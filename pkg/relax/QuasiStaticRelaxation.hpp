@@ -14,8 +14,9 @@ class Scene;
 // Brings the bed to static equilibrium at the walls' current positions: minimizes the total energy by
 // Newton's method on the sparse Hessian with a Levenberg-Marquardt shift (SPEC 3). The shift makes every
 // step a descent step, whatever the indefinite geometric term, the rattlers' empty rows, the zero stiffness
-// of contacts at onset and the rotation zero mode do to the Hessian; a trust-region style ratio test
-// accepts or rejects each step. Converged when |r|_inf / f_mean <= tol, or, with no contact carrying
+// of contacts at onset and the rotation zero mode do to the Hessian; a bracketing line search (cubic
+// interpolation, Armijo plus a weak curvature condition) picks how far to go along each step, and the shift
+// rises when no point along it is acceptable. Converged when |r|_inf / f_mean <= tol, or, with no contact carrying
 // force, when no overlap exceeds the force threshold. An unconverged solve throws ConvergenceError.
 class QuasiStaticRelaxation final : public Engine {
 public:
@@ -27,7 +28,7 @@ public:
         std::string linearSolver = "cholmod";  // "cholmod" or "cg"
         bool gaussNewton = false;       // drop the negative geometric Hessian term (PSD model)
         double minShift = 1e-10;        // smallest LM shift, relative to the mean Hessian diagonal
-        bool lineSearch = true;         // backtrack along the Newton step (else: LM ratio test only)
+        bool lineSearch = true;         // up to 14 energy evaluations along each step (else 3)
     };
     explicit QuasiStaticRelaxation(Params p, std::string label = "");
     void run(Scene& scene) override;
