@@ -44,6 +44,7 @@ add_library(compacta_pkg STATIC
   pkg/relax/EnergyModel.cpp
   pkg/relax/LinearSolver.cpp
   pkg/relax/QuasiStaticRelaxation.cpp
+  pkg/relax/FireRelaxation.cpp
   pkg/loading/DieMeasures.cpp
   pkg/loading/PunchController.cpp
   pkg/packing/BallisticDeposition.cpp
@@ -85,6 +86,7 @@ add_executable(compacta_tests
   tests/cpp/test_scene.cpp
   tests/cpp/test_collider.cpp
   tests/cpp/test_relaxation.cpp
+  tests/cpp/test_fire.cpp
   tests/cpp/test_punch.cpp
   tests/cpp/test_packing.cpp
   tests/cpp/test_recorder.cpp

@@ -1,11 +1,16 @@
 #include "bindings.hpp"
 
+#include "pkg/relax/FireRelaxation.hpp"
 #include "pkg/relax/QuasiStaticRelaxation.hpp"
 
 #include <pybind11/stl.h>
 
 namespace py = pybind11;
 using namespace compacta;
+
+namespace {
+void bind_fire(py::module_& m);
+}
 
 void bind_relax(py::module_& m) {
     using Q = QuasiStaticRelaxation;
@@ -22,4 +27,30 @@ void bind_relax(py::module_& m) {
              py::arg("min_shift") = 1e-10, py::arg("line_search") = true, py::arg("label") = "")
         .def_property_readonly("tol", [](const Q& q) { return q.params().tol; })
         .def_property_readonly("linear_solver", [](const Q& q) { return q.params().linearSolver; });
+
+    bind_fire(m);
 }
+
+namespace {
+// FireRelaxation (issue 5): the FIRE minimizer behind the same interface, for comparisons.
+void bind_fire(py::module_& m) {
+    using F = FireRelaxation;
+    py::class_<F, Engine, std::shared_ptr<F>>(m, "FireRelaxation")
+        .def(py::init([](double tol, int maxIterations, double forceThreshold, double maxStep, int nMin, double fInc,
+                         double fDec, double alphaStart, double fAlpha, double dtScale, double dtMaxFactor,
+                         double dtMinFactor, int initialDelay, int stiffnessEvery, bool fire2, std::string label) {
+                 return std::make_shared<F>(F::Params{tol, maxIterations, forceThreshold, maxStep, nMin, fInc, fDec,
+                                                      alphaStart, fAlpha, dtScale, dtMaxFactor, dtMinFactor,
+                                                      initialDelay, stiffnessEvery, fire2},
+                                            std::move(label));
+             }),
+             py::arg("tol") = 1e-9, py::arg("max_iterations") = 200000, py::arg("force_threshold") = 1e-9,
+             py::arg("max_step") = 0.01, py::arg("n_min") = 5, py::arg("f_inc") = 1.1, py::arg("f_dec") = 0.5,
+             py::arg("alpha_start") = 0.1, py::arg("f_alpha") = 0.99, py::arg("dt_scale") = 0.1,
+             py::arg("dt_max_factor") = 10.0, py::arg("dt_min_factor") = 0.02, py::arg("initial_delay") = 20,
+             py::arg("stiffness_every") = 100, py::arg("fire2") = true, py::arg("label") = "")
+        .def_property_readonly("tol", [](const F& f) { return f.params().tol; })
+        .def_property_readonly("max_iterations", [](const F& f) { return f.params().maxIterations; })
+        .def_property_readonly("fire2", [](const F& f) { return f.params().fire2; });
+}
+}  // namespace

@@ -86,6 +86,31 @@ class QuasiStaticRelaxation(_compacta.QuasiStaticRelaxation):
                          min_shift=float(min_shift), line_search=bool(line_search), label=_label(label))
 
 
+class FireRelaxation(_compacta.FireRelaxation):
+    """FIRE static solver (Bitzek et al. 2006; FIRE 2.0 of Guenole et al. 2020 unless fire2=False), for
+    comparison with QuasiStaticRelaxation: same energy, same criterion |r|_inf / f_mean <= tol, same stats.
+
+    Unit masses; dt0 = dt_scale / sqrt(k_max) with k_max the largest particle stiffness (sum of F' over its
+    contacts) [s], dt_max = dt_max_factor * dt0, dt_min = dt_min_factor * dt0; at most max_step R of
+    displacement per particle per FIRE step; n_min, f_inc, f_dec, alpha_start, f_alpha as in FIRE."""
+
+    def __init__(self, tol: float = 1e-9, *, max_iterations: int = 200000, force_threshold: float = 1e-9,
+                 max_step: float = 0.01, n_min: int = 5, f_inc: float = 1.1, f_dec: float = 0.5,
+                 alpha_start: float = 0.1, f_alpha: float = 0.99, dt_scale: float = 0.1,
+                 dt_max_factor: float = 10.0, dt_min_factor: float = 0.02, initial_delay: int = 20,
+                 stiffness_every: int = 100, fire2: bool = True, label: str = ""):
+        for name, value in (("max_iterations", max_iterations), ("n_min", n_min),
+                            ("initial_delay", initial_delay), ("stiffness_every", stiffness_every)):
+            if not isinstance(value, numbers.Integral) or isinstance(value, bool):
+                raise TypeError(f"{name} must be an integer")
+        super().__init__(tol=float(tol), max_iterations=int(max_iterations), force_threshold=float(force_threshold),
+                         max_step=float(max_step), n_min=int(n_min), f_inc=float(f_inc), f_dec=float(f_dec),
+                         alpha_start=float(alpha_start), f_alpha=float(f_alpha), dt_scale=float(dt_scale),
+                         dt_max_factor=float(dt_max_factor), dt_min_factor=float(dt_min_factor),
+                         initial_delay=int(initial_delay), stiffness_every=int(stiffness_every), fire2=bool(fire2),
+                         label=_label(label))
+
+
 class Hdf5Recorder(_compacta.Hdf5Recorder):
     """Records the requested fields every `every` steps; extra keyword `parameters` become file attributes."""
 

@@ -1,0 +1,197 @@
+#include "pkg/relax/FireRelaxation.hpp"
+
+#include "core/Collider.hpp"
+#include "core/Errors.hpp"
+#include "core/Scene.hpp"
+#include "pkg/contact/ContactEvaluation.hpp"
+#include "pkg/contact/ContactModel.hpp"
+#include "pkg/relax/Convergence.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+
+namespace compacta {
+
+namespace {
+class Stopwatch {
+public:
+    Stopwatch() : start_(std::chrono::steady_clock::now()) {}
+    double seconds() const {
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    }
+private:
+    std::chrono::steady_clock::time_point start_;
+};
+
+double largestParticleStep(const Eigen::VectorXd& p) {
+    double worst2 = 0.0;
+    for (Eigen::Index i = 0; i < p.size() / 3; ++i) worst2 = std::max(worst2, p.segment<3>(3 * i).squaredNorm());
+    return std::sqrt(worst2);
+}
+
+void checkParams(const FireRelaxation::Params& p) {
+    auto fail = [](const char* what) { throw InputError(std::string("FireRelaxation: ") + what); };
+    if (!(p.tol > 0.0 && p.tol < 1.0)) fail("tol must lie in (0, 1)");
+    if (p.maxIterations < 1) fail("max_iterations must be >= 1");
+    if (!(p.forceThreshold > 0.0 && p.forceThreshold < 0.1)) fail("force_threshold must lie in (0, 0.1)");
+    if (!(p.maxStep > 0.0 && p.maxStep <= 1.0)) fail("max_step must lie in (0, 1] (fraction of the radius)");
+    if (p.nMin < 0) fail("n_min must be >= 0");
+    if (!(p.fInc > 1.0 && p.fInc < 10.0)) fail("f_inc must lie in (1, 10)");
+    if (!(p.fDec > 0.0 && p.fDec < 1.0)) fail("f_dec must lie in (0, 1)");
+    if (!(p.alphaStart > 0.0 && p.alphaStart < 1.0)) fail("alpha_start must lie in (0, 1)");
+    if (!(p.fAlpha > 0.0 && p.fAlpha <= 1.0)) fail("f_alpha must lie in (0, 1]");
+    if (!(p.dtScale > 0.0 && p.dtScale <= 1.0)) fail("dt_scale must lie in (0, 1] (units of 1/sqrt(k_max))");
+    if (!(p.dtMaxFactor >= 1.0 && p.dtScale * p.dtMaxFactor <= 1.4))
+        fail("dt_max_factor must be >= 1 with dt_scale * dt_max_factor <= 1.4 (explicit stability bound sqrt(2))");
+    if (!(p.dtMinFactor > 0.0 && p.dtMinFactor <= 1.0)) fail("dt_min_factor must lie in (0, 1]");
+    if (p.initialDelay < 0) fail("initial_delay must be >= 0");
+    if (p.stiffnessEvery < 1) fail("stiffness_every must be >= 1");
+}
+}  // namespace
+
+FireRelaxation::FireRelaxation(Params p, std::string label)
+    : Engine(std::move(label)), params_(p), energy_(p.forceThreshold) {
+    checkParams(p);
+}
+
+void FireRelaxation::bindIfStale(Scene& scene) {
+    if (!energy_.isBoundTo(scene)) energy_.bind(scene, contactModelOf(scene));
+}
+
+// Largest particle stiffness k_p: the trace of a particle's diagonal block of the positive part of the
+// Hessian (sum of F' over its pair contacts, 2 F' over its wall contacts).
+double FireRelaxation::maxParticleStiffness(const Scene& scene) {
+    energy_.assembleHessian(scene, /*psdOnly=*/true);
+    const double* values = energy_.hessian().valuePtr();
+    const std::vector<int>& diag = energy_.diagonal();
+    double worst = 0.0;
+    for (std::size_t p = 0; 3 * p + 2 < diag.size(); ++p)
+        worst = std::max(worst, values[diag[3 * p]] + values[diag[3 * p + 1]] + values[diag[3 * p + 2]]);
+    return worst;
+}
+
+void FireRelaxation::run(Scene& scene) {
+    const Stopwatch total;
+    RelaxationStats stats;
+    Collider* collider = scene.findEngine<Collider>();
+    if (!collider)
+        throw InputError("FireRelaxation needs a collider in scene.engines (e.g. RegularTriangulationCollider)");
+    bool rebuilt = false;
+    auto refresh = [&] {
+        const Stopwatch t;
+        if (collider->refresh(scene)) {
+            ++stats.colliderRebuilds;
+            rebuilt = true;
+        }
+        stats.colliderSeconds += t.seconds();
+        bindIfStale(scene);
+    };
+    refresh();
+
+    const long step = scene.step();
+    const std::size_t n = scene.spheres.size();
+    double meanRadius = 0.0;
+    for (const Sphere& s : scene.spheres) meanRadius += s.radius;
+    meanRadius = n == 0 ? 0.0 : meanRadius / n;
+    const double maxStep = params_.maxStep * meanRadius;
+    const bool debug = std::getenv("COMPACTA_DEBUG") != nullptr;  // trace on stderr
+
+    Eigen::VectorXd g, v = Eigen::VectorXd::Zero(3 * n), dx(3 * n);
+    auto evaluate = [&] {
+        const Stopwatch t;
+        const EnergyModel::Evaluation ev = energy_.evaluate(scene, g);
+        stats.assemblySeconds += t.seconds();
+        return ev;
+    };
+    auto move = [&](const Eigen::VectorXd& d) {
+        for (std::size_t i = 0; i < n; ++i) scene.spheres[i].position += d.segment<3>(3 * i);
+    };
+    EnergyModel::Evaluation ev = evaluate();
+
+    // Time-step bounds from the stiffest particle (see the header); k_max = 0 (nothing overlaps) leaves
+    // dt unbounded, and the displacement cap governs.
+    double dt0 = 0.0, dtMax = 0.0, dtMin = 0.0;
+    auto updateTimeStep = [&](double& dt) {
+        const Stopwatch t;
+        const double k = maxParticleStiffness(scene);
+        stats.assemblySeconds += t.seconds();
+        dt0 = k > 0.0 ? params_.dtScale / std::sqrt(k) : std::numeric_limits<double>::infinity();
+        dtMax = params_.dtMaxFactor * dt0;
+        dtMin = params_.dtMinFactor * dt0;
+        dt = std::min(dt, dtMax);
+        rebuilt = false;
+    };
+    double dt = std::numeric_limits<double>::infinity();
+    updateTimeStep(dt);
+    dt = dt0;
+    double alpha = params_.alphaStart;
+    int positive = 0;  // consecutive steps with F.v > 0
+
+    while (true) {
+        if (!ev.finite)
+            throw ConvergenceError(step, std::numeric_limits<double>::quiet_NaN(),
+                                   "energy or forces are not finite (check positions and parameters)");
+        if (isEquilibrium(ev, params_.tol, params_.forceThreshold)) break;
+        if (stats.iterations >= params_.maxIterations)
+            throw ConvergenceError(step, relativeResidual(ev),
+                                   "no equilibrium after " + std::to_string(stats.iterations) +
+                                       " FIRE steps (raise max_iterations or use QuasiStaticRelaxation)");
+        if (rebuilt || (stats.iterations > 0 && stats.iterations % params_.stiffnessEvery == 0)) updateTimeStep(dt);
+        if (!std::isfinite(dt))  // nothing overlaps yet somehow not in equilibrium: cannot happen (0 <= threshold)
+            throw ConvergenceError(step, relativeResidual(ev), "no contact stiffness to choose a time step (bug)");
+
+        // F = -g. Power and the FIRE state machine.
+        const double power = -g.dot(v);
+        dx.setZero();
+        if (power > 0.0) {
+            if (++positive > params_.nMin) {
+                dt = std::min(dt * params_.fInc, dtMax);
+                alpha *= params_.fAlpha;
+            }
+        } else {
+            positive = 0;
+            const bool delayed = params_.fire2 && stats.iterations < params_.initialDelay;
+            if (!delayed) {
+                if (!params_.fire2 || dt * params_.fDec >= dtMin) dt *= params_.fDec;
+                alpha = params_.alphaStart;
+            }
+            if (params_.fire2) dx = -0.5 * dt * v;  // half a step back: the uphill overshoot
+            v.setZero();
+        }
+        // Semi-implicit Euler with unit masses, then the FIRE mixing v <- (1 - alpha) v + alpha |v| F/|F|.
+        v -= dt * g;
+        const double gNorm = g.norm(), vNorm = v.norm();
+        if (gNorm > 0.0) v = (1.0 - alpha) * v - (alpha * vNorm / gNorm) * g;
+        Eigen::VectorXd stepDx = dt * v;
+        const double largest = largestParticleStep(stepDx);
+        if (largest > maxStep) {  // cap the displacement, and the velocity with it
+            const double s = maxStep / largest;
+            stepDx *= s;
+            v *= s;
+        }
+        dx += stepDx;
+        move(dx);
+        refresh();
+        ev = evaluate();
+        ++stats.iterations;
+        if (debug && stats.iterations % 1000 == 0)
+            std::fprintf(stderr, "fire %d res %.3e nF %d E %.9e dt/dt0 %.3f alpha %.3e rebuilds %d\n", stats.iterations,
+                         relativeResidual(ev), ev.forceContacts, ev.energy, dt / dt0, alpha, stats.colliderRebuilds);
+    }
+
+    stats.converged = true;
+    stats.jammed = ev.forceContacts > 0;
+    stats.residual = relativeResidual(ev);
+    stats.meanForce = ev.meanForce;
+    stats.maxOverlapRatio = ev.maxOverlapRatio;
+    stats.linearIterations = 0;
+    evaluateContacts(scene);
+    stats.seconds = total.seconds();
+    scene.relaxation = stats;
+}
+
+}  // namespace compacta

@@ -1,0 +1,57 @@
+#pragma once
+#include "core/Engine.hpp"
+#include "pkg/relax/EnergyModel.hpp"
+
+#include <string>
+
+namespace compacta {
+
+class Scene;
+
+// Brings the bed to static equilibrium at the walls' current positions with FIRE, the damped-dynamics
+// minimizer of Bitzek et al. (PRL 97, 170201, 2006) as the jamming literature uses it, by default with the
+// FIRE 2.0 refinements of Guenole et al. (Comput. Mater. Sci. 175, 109584, 2020): semi-implicit Euler,
+// half a step back and zero velocity when the power F.v turns non-positive, no time-step decrease during
+// an initial delay, and a floor under the time step. A comparison method for QuasiStaticRelaxation (issue 5):
+// same energy (EnergyModel), same convergence criterion (pkg/relax/Convergence.hpp), same RelaxationStats.
+//
+// Time step. Every particle has unit mass [kg], so only dt^2 k matters and the path in x does not depend on
+// the mass unit. With k_p the stiffness of a particle (sum over its contacts of F', walls 2 F' by the mirror
+// convention: the trace of its diagonal Hessian block), Gershgorin bounds the Hessian's largest eigenvalue
+// by 2 max k_p, and semi-implicit Euler is stable for dt < 2/sqrt(lambda_max), i.e. dt < sqrt(2)/sqrt(k_max).
+// dt0 = dtScale/sqrt(k_max) (0.1: a tenth of the contact period scale) and dt_max = dtMaxFactor dt0
+// (10, so dt_max = 1/sqrt(k_max), inside the bound). Power-law contacts stiffen as they close, so k_max is
+// recomputed every `stiffnessEvery` steps and after every collider rebuild, and dt clipped to the new dt_max.
+class FireRelaxation final : public Engine {
+public:
+    struct Params {
+        double tol = 1e-9;              // |r|_inf / f_mean at convergence (as QuasiStaticRelaxation)
+        int maxIterations = 200000;     // FIRE steps per scene step before ConvergenceError
+        double forceThreshold = 1e-9;   // gamma/(2R) above which a contact counts in f_mean; none: unjammed
+        double maxStep = 0.01;          // [R] largest displacement of any particle in one FIRE step
+        int nMin = 5;                   // steps with F.v > 0 before dt may grow and alpha shrink
+        double fInc = 1.1;              // dt growth factor
+        double fDec = 0.5;              // dt reduction factor when F.v <= 0
+        double alphaStart = 0.1;        // velocity mixing parameter after a reset
+        double fAlpha = 0.99;           // alpha reduction factor
+        double dtScale = 0.1;           // dt0 = dtScale / sqrt(k_max)  [s, unit masses; k_max in N/m]
+        double dtMaxFactor = 10.0;      // dt_max = dtMaxFactor dt0
+        double dtMinFactor = 0.02;      // dt_min = dtMinFactor dt0 (FIRE 2.0 only)
+        int initialDelay = 20;          // FIRE 2.0: steps without dt decrease at the start
+        int stiffnessEvery = 100;       // recompute k_max (and dt0, dt_max, dt_min) every this many steps
+        bool fire2 = true;              // FIRE 2.0 refinements; false: Bitzek et al. 2006 (Euler integration)
+    };
+    explicit FireRelaxation(Params p, std::string label = "");
+    void run(Scene& scene) override;
+    const char* typeName() const override { return "FireRelaxation"; }
+    const Params& params() const { return params_; }
+
+private:
+    void bindIfStale(Scene& scene);
+    double maxParticleStiffness(const Scene& scene);
+
+    Params params_;
+    EnergyModel energy_;
+};
+
+}  // namespace compacta

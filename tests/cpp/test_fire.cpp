@@ -1,0 +1,213 @@
+// FireRelaxation (issue 5) against closed forms and against the Newton solver on the same scene: two
+// unequal spheres between punches and a chain of n spheres (with a rattler) for Hertz and Storakers laws,
+// at tol 1e-9; the reported statistics; ConvergenceError on a tiny step budget; InputError without collider.
+#include <gtest/gtest.h>
+
+#include "core/Errors.hpp"
+#include "core/Scene.hpp"
+#include "pkg/contact/ContactEvaluation.hpp"
+#include "pkg/contact/ContactModel.hpp"
+#include "pkg/relax/FireRelaxation.hpp"
+#include "pkg/relax/QuasiStaticRelaxation.hpp"
+#include "pkg/topology/RegularTriangulationCollider.hpp"
+
+#include <cmath>
+#include <functional>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+using namespace compacta;
+
+namespace {
+
+constexpr double R = 1.0 / 4096.0;
+
+struct LawCase {
+    std::string name;
+    ContactLaw law;
+};
+
+std::vector<LawCase> laws() {
+    return {{"hertz", HertzElastic({10e9, 0.3})},
+            {"storakers_m1", StorakersPlastic({245e9, 1.0})},
+            {"storakers_m5", StorakersPlastic({245e9, 5.0})},
+            {"storakers_m17", StorakersPlastic({245e9, 17.0})}};
+}
+
+Wall lowerPunch() { return {"lower_punch", Plane{Eigen::Vector3d(0, 0, 0), Eigen::Vector3d::UnitZ()}}; }
+Wall upperPunch(double z) { return {"upper_punch", Plane{Eigen::Vector3d(0, 0, z), -Eigen::Vector3d::UnitZ()}}; }
+
+// A scene with a collider and the given static solver.
+Scene makeScene(const ContactLaw& law, std::vector<Sphere> spheres, std::vector<Wall> walls,
+                std::shared_ptr<Engine> solver) {
+    Scene s;
+    s.spheres = std::move(spheres);
+    s.walls = std::move(walls);
+    s.contactModel = ContactModel{law, false};
+    s.engines = {std::make_shared<RegularTriangulationCollider>(RegularTriangulationCollider::Params{}),
+                 std::move(solver)};
+    return s;
+}
+
+std::shared_ptr<FireRelaxation> fire(double tol = 1e-9, int maxIterations = 200000) {
+    FireRelaxation::Params p;
+    p.tol = tol;
+    p.maxIterations = maxIterations;
+    return std::make_shared<FireRelaxation>(p, "fire");
+}
+
+std::shared_ptr<QuasiStaticRelaxation> newton() {
+    return std::make_shared<QuasiStaticRelaxation>(QuasiStaticRelaxation::Params{}, "newton");
+}
+
+double invert(const PowerLaw& law, double f) {
+    double lo = 0.0, hi = 1e-6 * R;
+    while (law.force(hi) < f) hi *= 2.0;
+    for (int k = 0; k < 200; ++k) {
+        const double mid = 0.5 * (lo + hi);
+        (law.force(mid) < f ? lo : hi) = mid;
+    }
+    return 0.5 * (lo + hi);
+}
+
+double solveForce(const std::function<double(double)>& total, double target) {
+    double lo = 0.0, hi = 1e-9;
+    while (total(hi) < target) hi *= 2.0;
+    for (int k = 0; k < 200; ++k) {
+        const double mid = 0.5 * (lo + hi);
+        (total(mid) < target ? lo : hi) = mid;
+    }
+    return 0.5 * (lo + hi);
+}
+
+double relErr(double a, double b) { return std::abs(a - b) / std::abs(b); }
+
+void expectFireStats(const Scene& s, double tol) {
+    const RelaxationStats& st = s.relaxation;
+    EXPECT_TRUE(st.converged);
+    EXPECT_TRUE(st.jammed);
+    EXPECT_LE(st.residual, tol);
+    EXPECT_GT(st.iterations, 0);
+    EXPECT_EQ(st.linearIterations, 0);
+    EXPECT_EQ(st.factorSeconds, 0.0);
+    EXPECT_GT(st.meanForce, 0.0);
+    EXPECT_GE(st.seconds, st.assemblySeconds + st.colliderSeconds);
+}
+
+class FireLaw : public ::testing::TestWithParam<LawCase> {};
+
+}  // namespace
+
+// Two unequal spheres on the axis between the punches: one force f through the three contacts with
+// delta_1(f) + gamma(f) + delta_2(f) = squeeze; FIRE and Newton agree with it and with each other.
+TEST_P(FireLaw, TwoSpheresBetweenTwoPunchesMatchNewton) {
+    const double r1 = R, r2 = 0.7 * R, squeeze = 3e-3 * R;
+    const double H = 2.0 * r1 + 2.0 * r2 - squeeze;
+    const std::vector<Sphere> spheres{{Eigen::Vector3d(0, 0, r1), r1}, {Eigen::Vector3d(0, 0, 2 * r1 + r2), r2}};
+    Scene f = makeScene(GetParam().law, spheres, {lowerPunch(), upperPunch(H)}, fire());
+    Scene q = makeScene(GetParam().law, spheres, {lowerPunch(), upperPunch(H)}, newton());
+    f.run(1);
+    q.run(1);
+    expectFireStats(f, 1e-9);
+
+    const ContactModel& model = contactModelOf(f);
+    const PowerLaw pair = model.pair(r1, r2), w1 = model.wall(r1, f.walls[0]), w2 = model.wall(r2, f.walls[1]);
+    const double force = solveForce(
+        [&](double x) { return 0.5 * invert(w1, x) + invert(pair, x) + 0.5 * invert(w2, x); }, squeeze);
+    ASSERT_EQ(f.pairContacts.size(), 1u);
+    ASSERT_EQ(f.wallContacts.size(), 2u);
+    ASSERT_EQ(q.pairContacts.size(), 1u);
+    EXPECT_LT(relErr(f.pairContacts[0].force, force), 1e-6);
+    EXPECT_LT(relErr(f.pairContacts[0].force, q.pairContacts[0].force), 1e-6);
+    for (std::size_t k = 0; k < 2; ++k) {
+        EXPECT_LT(relErr(f.wallContacts[k].force, force), 1e-6) << "wall " << f.wallContacts[k].wall;
+        EXPECT_LT(relErr(f.wallContacts[k].force, q.wallContacts[k].force), 1e-6);
+    }
+    for (const Sphere& s : f.spheres) EXPECT_EQ(s.position.head<2>().norm(), 0.0);
+}
+
+// A chain of n identical spheres: every contact carries F(gamma), gamma = (2Rn - H)/n; a rattler off the
+// chain stays where it is. FIRE and Newton reach the same forces.
+TEST_P(FireLaw, ChainOfNSpheresMatchesNewton) {
+    for (const auto& [n, gammaOverR] : std::vector<std::pair<int, double>>{{2, 2e-3}, {5, 2e-3}, {12, 2e-3}, {5, 0.08}}) {
+        const double gamma = gammaOverR * R;
+        const double H = 2.0 * R * n - n * gamma;
+        std::vector<Sphere> s;
+        // Start off the solution: each sphere 0.2 gamma above its equilibrium height.
+        for (int k = 0; k < n; ++k) s.push_back({Eigen::Vector3d(0, 0, R - 0.5 * gamma + (2.0 * R - gamma) * k + 0.2 * gamma), R});
+        s.push_back({Eigen::Vector3d(6.0 * R, 0.0, 0.5 * H), R});  // rattler
+        Scene f = makeScene(GetParam().law, s, {lowerPunch(), upperPunch(H)}, fire());
+        Scene q = makeScene(GetParam().law, s, {lowerPunch(), upperPunch(H)}, newton());
+        f.run(1);
+        q.run(1);
+        expectFireStats(f, 1e-9);
+        const double force = contactModelOf(f).pair(R, R).force(gamma);
+        ASSERT_EQ(f.pairContacts.size(), static_cast<std::size_t>(n - 1));
+        ASSERT_EQ(q.pairContacts.size(), f.pairContacts.size());
+        ASSERT_EQ(f.wallContacts.size(), 2u);
+        for (std::size_t k = 0; k < f.pairContacts.size(); ++k) {
+            EXPECT_LT(relErr(f.pairContacts[k].force, force), 1e-6) << "n = " << n << ", pair " << k;
+            EXPECT_LT(relErr(f.pairContacts[k].force, q.pairContacts[k].force), 1e-6) << "n = " << n;
+        }
+        for (std::size_t k = 0; k < 2; ++k) {
+            EXPECT_LT(relErr(f.wallContacts[k].force, force), 1e-6) << "n = " << n;
+            EXPECT_LT(relErr(f.wallContacts[k].force, q.wallContacts[k].force), 1e-6);
+        }
+        EXPECT_EQ(f.spheres[n].position, Eigen::Vector3d(6.0 * R, 0.0, 0.5 * H));
+        std::printf("[ fire     ] %s n=%d gamma/R=%g: %d FIRE steps, %d Newton iterations\n", GetParam().name.c_str(),
+                    n, gammaOverR, f.relaxation.iterations, q.relaxation.iterations);
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Laws, FireLaw, ::testing::ValuesIn(laws()),
+                         [](const ::testing::TestParamInfo<LawCase>& info) { return info.param.name; });
+
+TEST(Fire, ConvergenceErrorOnATinyStepBudget) {
+    const int n = 5;
+    const double gamma = 2e-3 * R, H = 2.0 * R * n - n * gamma;
+    std::vector<Sphere> s;
+    for (int k = 0; k < n; ++k) s.push_back({Eigen::Vector3d(0, 0, R + 2.0 * R * k), R});
+    Scene scene = makeScene(HertzElastic({10e9, 0.3}), s, {lowerPunch(), upperPunch(H)}, fire(1e-9, 3));
+    try {
+        scene.run(1);
+        FAIL() << "expected ConvergenceError";
+    } catch (const ConvergenceError& e) {
+        EXPECT_EQ(e.step(), 0);
+        EXPECT_GT(e.residual(), 1e-9);
+        EXPECT_NE(e.why().find("3 FIRE steps"), std::string::npos) << e.why();
+    }
+}
+
+TEST(Fire, InputErrorWithoutCollider) {
+    Scene scene;
+    scene.spheres = {{Eigen::Vector3d(0, 0, R), R}};
+    scene.walls = {lowerPunch(), upperPunch(1.99 * R)};
+    scene.contactModel = ContactModel{HertzElastic({10e9, 0.3}), false};
+    scene.engines = {fire()};
+    EXPECT_THROW(scene.run(1), InputError);
+}
+
+TEST(Fire, RejectsBadParameters) {
+    FireRelaxation::Params p;
+    p.fDec = 1.5;
+    EXPECT_THROW(FireRelaxation(p, ""), InputError);
+    p = {};
+    p.dtMaxFactor = 20.0;  // dt_max = 2 / sqrt(k_max): beyond the explicit stability bound
+    EXPECT_THROW(FireRelaxation(p, ""), InputError);
+    p = {};
+    p.maxIterations = 0;
+    EXPECT_THROW(FireRelaxation(p, ""), InputError);
+}
+
+// Nothing touches: equilibrium at once, no FIRE step, unjammed.
+TEST(Fire, LooseSpheresAreAnUnjammedEquilibrium) {
+    Scene scene = makeScene(HertzElastic({10e9, 0.3}),
+                            {{Eigen::Vector3d(0, 0, 1.5 * R), R}, {Eigen::Vector3d(0, 0, 4 * R), R}},
+                            {lowerPunch(), upperPunch(6 * R)}, fire());
+    scene.run(1);
+    EXPECT_TRUE(scene.relaxation.converged);
+    EXPECT_FALSE(scene.relaxation.jammed);
+    EXPECT_EQ(scene.relaxation.iterations, 0);
+}

@@ -1,0 +1,113 @@
+"""FireRelaxation (issue 5) through the Python package: on a 150-sphere ballistic bed, deep in the jammed
+regime, one punch increment relaxed by FIRE and by the Newton solver from the same Newton-converged state
+gives the same punch pressure; FIRE's statistics; its errors."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+compacta = pytest.importorskip("compacta")
+if compacta._compacta is None:
+    pytest.skip("the compiled module _compacta is not built", allow_module_level=True)
+
+from compacta import packing  # noqa: E402
+
+R = 220e-6
+D = 12 * R
+TOL = 1e-6
+RHO = 0.72        # Newton-converged starting state: well past jamming onset (~0.54 for this bed)
+STRAIN = 1e-2
+# Both solvers stop at |r|_inf / f_mean <= 1e-6, so the punch pressures of the same minimum differ by about
+# that much; measured 7e-8 (rho 0.72 -> 0.727). Near onset (rho ~ 0.66) the two land in different minima
+# (0.7 % apart), which is why the comparison starts deep in the jammed regime.
+PRESSURE_RTOL = 1e-5
+
+
+def _law():
+    return compacta.StorakersPlastic(kappa=245e9, m=5)
+
+
+@pytest.fixture(scope="module")
+def start():
+    """The bed compacted by 1 % strain steps to rho = 0.72 with Newton at tol 1e-6 (about 3 s)."""
+    bed = packing.deposit(150, D, R, seed=3)
+    scene = compacta.Scene.die(bed, law=_law())
+    scene.engines = [compacta.PunchController(strain=STRAIN, until=compacta.density(RHO), label="punch"),
+                     compacta.RegularTriangulationCollider(),
+                     compacta.QuasiStaticRelaxation(tol=TOL, max_iterations=1000)]
+    scene.run_until(lambda s: s["punch"].done, max_steps=500)
+    assert scene.relaxation["jammed"]
+    return bed, scene.positions.copy(), scene.measure()["upper_punch_z"]
+
+
+def _one_increment(start, relax):
+    bed, positions, top = start
+    scene = compacta.Scene.die(bed, law=_law(), upper_punch_z=top)
+    scene.positions = positions
+    scene.engines = [compacta.PunchController(strain=STRAIN, label="punch"),
+                     compacta.RegularTriangulationCollider(), relax]
+    scene.run(1)
+    return scene
+
+
+@pytest.fixture(scope="module")
+def both(start):
+    return (_one_increment(start, compacta.FireRelaxation(tol=TOL, label="relax")),
+            _one_increment(start, compacta.QuasiStaticRelaxation(tol=TOL, label="relax")))
+
+
+def test_fire_and_newton_give_the_same_punch_pressure(both):
+    fire, newton = both
+    mf, mn = fire.measure(), newton.measure()
+    assert mf["density"] == pytest.approx(mn["density"], rel=1e-14)
+    assert mf["density"] > RHO
+    assert mf["sigma_upper"] == pytest.approx(mn["sigma_upper"], rel=PRESSURE_RTOL)
+    assert mf["sigma_lower"] == pytest.approx(mn["sigma_lower"], rel=PRESSURE_RTOL)
+    # The same minimum, not merely the same pressure: the same positions up to a rotation about the die
+    # axis (an exact zero mode of the energy, along which FIRE's dynamics may drift by ~1e-3 R).
+    assert _distance_up_to_axial_rotation(fire.positions, newton.positions) < 1e-5 * R
+
+
+def _distance_up_to_axial_rotation(a, b):
+    """Largest |R(theta) a_i - b_i| for the rotation theta about z that best maps a onto b (least squares)."""
+    za, zb = a[:, 0] + 1j * a[:, 1], b[:, 0] + 1j * b[:, 1]
+    rotation = np.exp(1j * np.angle(np.vdot(za, zb)))
+    return max(np.abs(rotation * za - zb).max(), np.abs(a[:, 2] - b[:, 2]).max())
+
+
+def test_fire_reports_like_newton(both):
+    fire, newton = both
+    st = fire.relaxation
+    assert st["converged"] and st["jammed"]
+    assert st["residual"] <= TOL
+    assert st["iterations"] > 0
+    assert st["linear_iterations"] == 0
+    assert st["factor_seconds"] == 0.0
+    assert st["seconds"] >= st["assembly_seconds"] + st["collider_seconds"]
+    assert st["mean_force"] == pytest.approx(newton.relaxation["mean_force"], rel=PRESSURE_RTOL)
+    assert len(fire.pair_contacts()["force"]) == len(newton.pair_contacts()["force"])
+
+
+def test_fire_convergence_error_on_a_tiny_budget(start):
+    with pytest.raises(compacta.ConvergenceError):
+        _one_increment(start, compacta.FireRelaxation(tol=TOL, max_iterations=3))
+
+
+@pytest.mark.parametrize("kwargs, error, text", [
+    ({"tol": 2.0}, ValueError, "tol"),
+    ({"f_dec": 1.5}, ValueError, "f_dec"),
+    ({"dt_max_factor": 50.0}, ValueError, "dt_max_factor"),
+    ({"max_iterations": 0}, ValueError, "max_iterations"),
+    ({"max_iterations": 2.5}, TypeError, "max_iterations"),
+])
+def test_fire_bad_parameters(kwargs, error, text):
+    with pytest.raises(error, match=text):
+        compacta.FireRelaxation(**kwargs)
+
+
+def test_fire_needs_a_collider(start):
+    bed, positions, top = start
+    scene = compacta.Scene.die(bed, law=_law(), upper_punch_z=top)
+    scene.engines = [compacta.FireRelaxation()]
+    with pytest.raises(compacta.InputError, match="collider"):
+        scene.run(1)
