@@ -36,7 +36,7 @@ const std::vector<Observable>& solverObservables() {
         {"jammed", "1"},            {"iterations", "1"},         {"linear_iterations", "1"},
         {"collider_rebuilds", "1"}, {"solve_seconds", "s"},      {"assembly_seconds", "s"},
         {"factor_seconds", "s"},    {"linear_solve_seconds", "s"}, {"collider_seconds", "s"},
-        {"max_overlap_ratio", "1"}, {"step_retries", "1"}};
+        {"max_overlap_ratio", "1"}, {"step_retries", "1"}, {"fire_iterations", "1"}};
     return list;
 }
 
@@ -49,7 +49,7 @@ std::vector<double> solverValues(const RelaxationStats& s, int retries) {
     return {s.residual, s.meanForce, s.converged ? 1.0 : 0.0, s.jammed ? 1.0 : 0.0,
             double(s.iterations), double(s.linearIterations), double(s.colliderRebuilds), s.seconds,
             s.assemblySeconds, s.factorSeconds, s.solveSeconds, s.colliderSeconds, s.maxOverlapRatio,
-            double(retries)};
+            double(retries), double(s.fireIterations)};
 }
 
 // The columns of one contact list: record offsets plus one series per column.

@@ -63,6 +63,7 @@ void checkParams(const QuasiStaticRelaxation::Params& p) {
         throw InputError("QuasiStaticRelaxation: max_step must lie in (0, 1] (fraction of the radius)");
     if (!(p.minShift > 0.0 && p.minShift < 1.0))
         throw InputError("QuasiStaticRelaxation: min_shift must lie in (0, 1)");
+    if (p.fireAfter < 0) throw InputError("QuasiStaticRelaxation: fire_after must be >= 0 (0: never)");
 }
 }  // namespace
 
@@ -73,6 +74,10 @@ QuasiStaticRelaxation::QuasiStaticRelaxation(Params p, std::string label)
       linear_(LinearSolver::parseKind(p.linearSolver)),
       shift_(1e-6) {
     checkParams(p);
+    FireRelaxation::Params f;
+    f.tol = p.tol;
+    f.forceThreshold = p.forceThreshold;
+    fire_ = std::make_unique<FireRelaxation>(f);
 }
 
 double QuasiStaticRelaxation::residualOf(const EnergyModel::Evaluation& ev) const { return relativeResidual(ev); }
@@ -119,6 +124,8 @@ void QuasiStaticRelaxation::run(Scene& scene) {
             throw ConvergenceError(step, std::numeric_limits<double>::quiet_NaN(),
                                    "energy or forces are not finite (check positions and parameters)");
         if (converged(ev)) break;
+        if (params_.fireAfter > 0 && stats.iterations >= params_.fireAfter)
+            return finishWithFire(scene, stats, total.seconds());
         if (stats.iterations >= params_.maxIterations)
             throw ConvergenceError(step, residualOf(ev),
                                    "no equilibrium after " + std::to_string(stats.iterations) +
@@ -141,9 +148,10 @@ void QuasiStaticRelaxation::run(Scene& scene) {
         bool accepted = false;
         double growth = 2.0;
         while (!accepted) {
-            if (shift_ > 1e12)
-                throw ConvergenceError(step, residualOf(ev),
-                                       "every Newton step was rejected, even with a shift of 1e12 x the stiffness");
+            if (shift_ > 1e12) {  // every step rejected: Newton has stalled, FIRE takes over
+                shift_ = 1e-6;    // and the next step starts afresh
+                return finishWithFire(scene, stats, total.seconds());
+            }
             Stopwatch factor;
             const bool factored = linear_.factorize(energy_.hessian(), energy_.diagonal(), shift_ * scale);
             stats.factorSeconds += factor.seconds();
@@ -278,6 +286,24 @@ void QuasiStaticRelaxation::run(Scene& scene) {
     evaluateContacts(scene);
     stats.seconds = total.seconds();
     scene.relaxation = stats;
+}
+
+void QuasiStaticRelaxation::finishWithFire(Scene& scene, const RelaxationStats& newton, double elapsed) {
+    // Through a rearrangement (jamming onset) Newton's quadratic model holds only over steps much shorter
+    // than the path, and FIRE's cheap steps follow the path faster; FIRE stops at the same criterion.
+    const auto start = std::chrono::steady_clock::now();
+    fire_->run(scene);  // throws ConvergenceError (naming the step) if it cannot converge either
+    RelaxationStats s = scene.relaxation;
+    s.fireIterations = s.iterations;
+    s.iterations = newton.iterations;
+    s.linearIterations = newton.linearIterations;
+    s.colliderRebuilds += newton.colliderRebuilds;
+    s.assemblySeconds += newton.assemblySeconds;
+    s.factorSeconds = newton.factorSeconds;
+    s.solveSeconds = newton.solveSeconds;
+    s.colliderSeconds += newton.colliderSeconds;
+    s.seconds = elapsed + std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    scene.relaxation = s;
 }
 
 }  // namespace compacta

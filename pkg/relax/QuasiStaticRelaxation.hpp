@@ -1,6 +1,8 @@
 #pragma once
 #include "core/Engine.hpp"
+#include "core/RelaxationStats.hpp"
 #include "pkg/relax/EnergyModel.hpp"
+#include "pkg/relax/FireRelaxation.hpp"
 #include "pkg/relax/LinearSolver.hpp"
 
 #include <Eigen/Core>
@@ -28,6 +30,8 @@ public:
         std::string linearSolver = "cholmod";  // "cholmod" or "cg"
         bool gaussNewton = false;       // drop the negative geometric Hessian term (PSD model)
         double minShift = 1e-10;        // smallest LM shift, relative to the mean Hessian diagonal
+        int fireAfter = 20;             // Newton iterations in one step before FIRE finishes it (0: never);
+                                        // a stalled Newton solve (shift saturated) is handed to FIRE always
         bool lineSearch = true;         // up to 14 energy evaluations along each step (else 3)
     };
     explicit QuasiStaticRelaxation(Params p, std::string label = "");
@@ -41,8 +45,11 @@ private:
     bool converged(const EnergyModel::Evaluation& ev) const;
     void bindIfStale(Scene& scene);
 
+    void finishWithFire(Scene& scene, const RelaxationStats& newton, double elapsed);
+
     Params params_;
     EnergyModel energy_;
+    std::unique_ptr<FireRelaxation> fire_;  // finishes solves Newton crawls through (jamming onset)
     LinearSolver linear_;
     double shift_;  // relative LM shift, carried over from step to step
 };

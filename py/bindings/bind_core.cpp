@@ -77,6 +77,7 @@ py::dict relaxationDict(const RelaxationStats& s) {
     d["jammed"] = s.jammed;
     d["iterations"] = s.iterations;
     d["linear_iterations"] = s.linearIterations;
+    d["fire_iterations"] = s.fireIterations;
     d["residual"] = s.residual;
     d["mean_force"] = s.meanForce;
     d["max_overlap_ratio"] = s.maxOverlapRatio;

@@ -76,14 +76,15 @@ class QuasiStaticRelaxation(_compacta.QuasiStaticRelaxation):
 
     def __init__(self, tol: float = 1e-9, *, max_iterations: int = 1000, force_threshold: float = 1e-9,
                  max_step: float = 0.05, linear_solver: str = "cholmod", gauss_newton: bool = False,
-                 min_shift: float = 1e-10, line_search: bool = True, label: str = ""):
+                 min_shift: float = 1e-10, line_search: bool = True, fire_after: int = 20, label: str = ""):
         if linear_solver not in ("cholmod", "cg"):
             raise ValueError(f"linear_solver must be 'cholmod' or 'cg', got {linear_solver!r}")
         if not isinstance(max_iterations, numbers.Integral):
             raise TypeError("max_iterations must be an integer")
         super().__init__(tol=float(tol), max_iterations=int(max_iterations), force_threshold=float(force_threshold),
                          max_step=float(max_step), linear_solver=linear_solver, gauss_newton=bool(gauss_newton),
-                         min_shift=float(min_shift), line_search=bool(line_search), label=_label(label))
+                         min_shift=float(min_shift), line_search=bool(line_search), fire_after=int(fire_after),
+                         label=_label(label))
 
 
 class FireRelaxation(_compacta.FireRelaxation):

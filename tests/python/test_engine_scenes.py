@@ -38,11 +38,12 @@ class Probe(compacta.Engine):
         self.measures.append(scene.measure())
 
 
-def die_scene(bed, m=5.0, strain=1e-2, rho=0.72, max_iterations=200, recorder=None, probe=True):
+def die_scene(bed, m=5.0, strain=1e-2, rho=0.72, max_iterations=200, recorder=None, probe=True, fire_after=20):
     scene = compacta.Scene.die(bed, law=compacta.StorakersPlastic(kappa=245e9, m=m))
     engines = [compacta.PunchController(strain=strain, until=compacta.density(rho), label="punch"),
                compacta.RegularTriangulationCollider(label="collider"),
-               compacta.QuasiStaticRelaxation(tol=TOL, max_iterations=max_iterations, label="relax")]
+               compacta.QuasiStaticRelaxation(tol=TOL, max_iterations=max_iterations, fire_after=fire_after,
+                                              label="relax")]
     if recorder is not None:
         engines.append(recorder)
     if probe:
@@ -341,7 +342,7 @@ def test_compacta_errors_are_value_errors_naming_the_problem():
 
 def test_convergence_error_carries_step_and_residual():
     bed = packing.deposit(150, D, R, seed=3)
-    scene = die_scene(bed, strain=5e-2, max_iterations=1, probe=False)
+    scene = die_scene(bed, strain=5e-2, max_iterations=1, probe=False, fire_after=0)
     with pytest.raises(compacta.ConvergenceError) as info:
         scene.run_until(lambda s: s["punch"].done, max_steps=500)
     err = info.value
@@ -366,7 +367,7 @@ def test_a_failed_step_is_retried_with_half_the_increment():
     """A tight iteration budget and a large increment: some steps fail once and pass with a smaller punch
     increment; every step that completes is converged; the final failure says retries were tried."""
     bed = packing.deposit(150, D, R, seed=3)
-    scene = die_scene(bed, strain=5e-2, max_iterations=30)
+    scene = die_scene(bed, strain=5e-2, max_iterations=30, fire_after=0)  # Newton alone, so it can fail
     retries, err = _run_recording_retries(scene)
     probe = scene["probe"]
     assert any(r > 0 for r in retries), "no step needed a retry: the test lost its point"
@@ -380,7 +381,30 @@ def test_without_adaptive_increments_the_first_failure_stops_the_run():
     scene.engines = [compacta.PunchController(strain=5e-2, until=compacta.density(0.72), adaptive=False,
                                               label="punch"),
                      compacta.RegularTriangulationCollider(),
-                     compacta.QuasiStaticRelaxation(tol=TOL, max_iterations=30)]
+                     compacta.QuasiStaticRelaxation(tol=TOL, max_iterations=30, fire_after=0)]
     retries, err = _run_recording_retries(scene)
     assert err is not None and "retries" not in str(err)
     assert all(r == 0 for r in retries)
+
+
+def test_newton_hands_a_crawling_solve_to_fire_at_the_same_criterion():
+    """With fire_after = 20 the solves through jamming onset finish with FIRE; every step still meets
+    |r|_inf / f_mean <= tol (checked from the contact lists, not from the solver's own report)."""
+    bed = packing.deposit(150, D, R, seed=3)
+    scene = die_scene(bed, strain=2e-2, rho=0.72, max_iterations=1000, fire_after=20)
+    fire_steps = 0
+    while not scene["punch"].done:
+        if not scene.advance():
+            break
+        r = scene.relaxation
+        fire_steps += r["fire_iterations"] > 0
+        assert r["iterations"] <= 20 or r["fire_iterations"] == 0
+        pairs, walls = scene.pair_contacts(), scene.wall_contacts()
+        net = np.zeros((scene.n_particles, 3))
+        np.add.at(net, pairs["i"], -pairs["force"][:, None] * pairs["normal"])
+        np.add.at(net, pairs["j"], pairs["force"][:, None] * pairs["normal"])
+        np.add.at(net, walls["particle"], walls["force"][:, None] * walls["normal"])
+        loaded = np.concatenate([pairs["force"][pairs["overlap"] > 2e-9 * R], walls["force"][walls["overlap"] > 2e-9 * R]])
+        if loaded.size:
+            assert np.linalg.norm(net, axis=1).max() <= 1.01 * TOL * loaded.mean()
+    assert fire_steps > 0, "no solve was handed to FIRE: the test lost its point"
