@@ -16,11 +16,12 @@ bed = cp.presets.cached_deposit(n=300, die_diameter=3.5e-3, radius=220e-6, seed=
 scene = cp.Scene.die(bed, law=cp.StorakersPlastic(kappa=245e9, m=5))
 
 scene.engines = [
-    # Upper punch down by 0.2 % of the gap per step, particles mapped affinely, stop at rho = 0.75.
-    cp.PunchController(strain=2e-3, until=cp.density(0.75), label="punch"),
+    # Upper punch down by 1.6 % of the gap per step, particles mapped affinely, stop at rho = 0.85.
+    cp.PunchController(strain=1.6e-2, until=cp.density(0.85), label="punch"),
     # Candidate pairs from the CGAL regular triangulation, rebuilt only when something moved skin/2.
     cp.RegularTriangulationCollider(label="collider"),
-    # Static equilibrium at every step: max net force / mean contact force <= 1e-9.
+    # Static equilibrium at every step: max net force / mean contact force <= 1e-9 (Newton; FIRE finishes
+    # the solves that take Newton more than 20 iterations, at the same criterion).
     cp.QuasiStaticRelaxation(tol=1e-9, label="relax"),
     # Everything, flushed after each step.
     cp.Hdf5Recorder(out, fields=["positions", "contacts", "walls", "punch", "solver"],

@@ -6,7 +6,7 @@ import os
 import runpy
 import sys
 
-DEFAULT_N, DEFAULT_DIAMETER, DEFAULT_RADIUS = 300, 3.5e-3, 220e-6  # a small die the main job runs in about a minute
+DEFAULT_N, DEFAULT_DIAMETER, DEFAULT_RADIUS = 1000, 5.4e-3, 220e-6  # the 6k die's aspect at 1000 spheres
 
 
 def _run(args) -> int:
@@ -33,7 +33,8 @@ def add_compact_parser(sub):
     p.add_argument("--E", type=float, default=10e9, help="Hertz Young's modulus [Pa]")
     p.add_argument("--nu", type=float, default=0.3, help="Hertz Poisson's ratio")
     p.add_argument("--rho-max", type=float, default=0.85, help="stop at this relative density")
-    p.add_argument("--increment", type=float, default=2e-3, help="punch strain per step (fraction of the gap)")
+    p.add_argument("--increment", type=float, default=1.6e-2,
+                   help="punch strain per step, a fraction of the gap (default 1.6e-2: doc/accuracy.md)")
     p.add_argument("--tol", type=float, default=1e-9, help="equilibrium tolerance |r|_inf / f_mean")
     p.add_argument("--linear-solver", choices=["cholmod", "cg"], default="cholmod")
     p.add_argument("--double-ended", action="store_true", help="move both punches")

@@ -17,7 +17,7 @@ CURVE_HEADER = (f"{'step':>5} {'rho':>7} {'sigma_up[Pa]':>12} {'sigma_low[Pa]':>
 
 @dataclass
 class CompactionSettings:
-    strain: float = 2e-3          # punch increment as a fraction of the current gap
+    strain: float = 1.6e-2        # punch increment as a fraction of the current gap (doc/accuracy.md)
     rho_max: float = 0.85         # stop at this relative density
     tol: float = 1e-9             # |r|_inf / f_mean
     linear_solver: str = "cholmod"

@@ -141,7 +141,13 @@ def _profile_interval(residuals, values, i, rss_min, s2, dof, lower, upper, stan
                 if not np.isfinite(bound):
                     break
             if excess(trial) > 0:
-                end = optimize.brentq(excess, min(inside, trial), max(inside, trial), xtol=1e-10 * (1 + abs(trial)))
+                try:
+                    end = optimize.brentq(excess, min(inside, trial), max(inside, trial),
+                                          xtol=1e-10 * (1 + abs(trial)))
+                except ValueError:
+                    # The re-optimised profile is not monotone between the two points (a second local
+                    # minimum of the nuisance fit): keep the outer point, a conservative interval end.
+                    end = trial
                 break
             if trial == bound:
                 end, at_bound = (bound if np.isfinite(bound) else None), True

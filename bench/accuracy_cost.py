@@ -1,0 +1,167 @@
+"""What accuracy costs in time: sweep the relaxation tolerance and the punch increment, compare every run
+with the tightest one, and write doc/accuracy.md plus doc/accuracy_frontier.png (issue 5).
+
+For each setting a compaction of the same cached ballistic bed is recorded and analysed with
+compacta.stats; its error against the reference run (tightest tolerance and smallest increment) is
+- sigma: the largest relative difference of sigma_up(rho), interpolated at the reference's densities in the
+  loaded range rho_c + 0.05 .. rho_max;
+- Z: the largest absolute difference of the bulk coordination Z(rho) over the same densities;
+- rho_c, theta, beta: differences of the fitted values; alpha_pp: relative difference of the particle-particle
+  force-distribution alpha at the final state (all runs end exactly at rho_max).
+
+    PYTHONPATH=build/python:py /usr/bin/python3 bench/accuracy_cost.py --n 300 --diameter 3.5e-3 --m 1 10
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+
+import numpy as np
+
+import compacta as cp
+from compacta import stats
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+DOC_DIR = os.path.join(HERE, "..", "doc")
+
+
+def compact(bed, m, strain, tol, rho_max, path, max_iterations):
+    scene = cp.Scene.die(bed, cp.StorakersPlastic(kappa=245e9, m=m))
+    scene.engines = [cp.PunchController(strain=strain, until=cp.density(rho_max), label="punch"),
+                     cp.RegularTriangulationCollider(label="collider"),
+                     cp.QuasiStaticRelaxation(tol=tol, max_iterations=max_iterations, label="relax"),
+                     cp.Hdf5Recorder(path, fields=["positions", "contacts", "walls", "punch", "solver"])]
+    cpu, its, lin = time.process_time(), 0, 0
+    status = "ok"
+    try:
+        while not scene["punch"].done:
+            if not scene.advance():
+                break
+            its += scene.relaxation["iterations"]
+            lin += scene.relaxation["linear_iterations"]
+    except cp.ConvergenceError as err:
+        status = f"failed at step {err.step} (residual {err.residual:.1e})"
+    scene.engines = []  # closes the recorder's file before analysis
+    return {"cpu": time.process_time() - cpu, "iterations": its, "factorizations": lin, "status": status,
+            "steps": scene.step}
+
+
+def summary(path):
+    result = stats.analyze(path).json
+    steps = result["steps"]
+    out = {"rho": np.array(steps["rho"]), "sigma": np.array(steps["sigma_upper"]), "Z": np.array(steps["Z"], float)}
+    for key in ("rho_c", "theta"):
+        out[key] = (result["jamming"].get(key) or {}).get("value", np.nan)
+    out["beta"] = (result["pressure"].get("beta") or {}).get("value", np.nan)
+    final = result["forces"]["states"][-1] if result["forces"]["states"] else {}
+    out["alpha_pp"] = ((final.get("pp") or {}).get("alpha") or {}).get("value", np.nan)
+    return out
+
+
+def _curve(run, key, grid):
+    ok = np.isfinite(run[key])
+    return np.interp(grid, run["rho"][ok], run[key][ok]) if ok.any() else np.full(grid.shape, np.nan)
+
+
+def errors(run, ref):
+    # Compare where the reference carries load clearly: from rho_c + 0.05 (the first few loaded states sit at
+    # pressures orders of magnitude below the final one, where a relative error says little).
+    lo = ref["rho_c"] + 0.05 if np.isfinite(ref["rho_c"]) else ref["rho"].min()
+    grid = ref["rho"][(ref["rho"] >= lo) & (ref["sigma"] > 0)]
+    sig, z = _curve(run, "sigma", grid), _curve(run, "Z", grid)
+    ref_sig, ref_z = _curve(ref, "sigma", grid), _curve(ref, "Z", grid)
+    return {"sigma": float(np.nanmax(np.abs(sig / ref_sig - 1))) if grid.size else np.nan,
+            "Z": float(np.nanmax(np.abs(z - ref_z))) if grid.size else np.nan,
+            "rho_c": abs(run["rho_c"] - ref["rho_c"]), "theta": abs(run["theta"] - ref["theta"]),
+            "beta": abs(run["beta"] - ref["beta"]),
+            "alpha_pp": abs(run["alpha_pp"] / ref["alpha_pp"] - 1)}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--n", type=int, default=300)
+    ap.add_argument("--diameter", type=float, default=3.5e-3)
+    ap.add_argument("--m", nargs="+", type=float, default=[1.0, 10.0])
+    ap.add_argument("--rho-max", type=float, default=0.85)
+    ap.add_argument("--tols", nargs="+", type=float, default=[1e-2, 1e-4, 1e-6, 1e-9, 1e-11])
+    ap.add_argument("--strains", nargs="+", type=float, default=[3.2e-2, 1.6e-2, 8e-3, 4e-3, 2e-3])
+    ap.add_argument("--base-strain", type=float, default=1.6e-2, help="increment of the tolerance sweep")
+    ap.add_argument("--base-tol", type=float, default=1e-9, help="tolerance of the increment sweep")
+    ap.add_argument("--max-iterations", type=int, default=3000, help="Newton iterations per step")
+    args = ap.parse_args()
+    bed = cp.presets.cached_deposit(args.n, args.diameter, 220e-6, seed=1)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for m in args.m:
+            settings = [(min(args.strains), min(args.tols))] + [(args.base_strain, t) for t in args.tols] + \
+                       [(s, args.base_tol) for s in args.strains]
+            seen, results = set(), {}
+            for strain, tol in settings:
+                if (strain, tol) in seen:
+                    continue
+                seen.add((strain, tol))
+                path = os.path.join(tmp, f"m{m:g}_s{strain:g}_t{tol:g}.h5")
+                cost = compact(bed, m, strain, tol, args.rho_max, path, args.max_iterations)
+                results[(strain, tol)] = (cost, summary(path) if cost["status"] == "ok" else None)
+                print(m, strain, tol, cost, flush=True)
+            # Reference: the smallest increment, then the tightest tolerance, among the runs that finished.
+            finished = sorted((k for k, (c, s_) in results.items() if s_ is not None))
+            ref_key = finished[0] if finished else None
+            ref = results[ref_key][1] if ref_key else None
+            for (strain, tol), (cost, summ) in results.items():
+                err = errors(summ, ref) if (summ is not None and ref is not None) else {}
+                rows.append(dict(m=m, strain=strain, tol=tol, reference=(strain, tol) == ref_key,
+                                 **cost, **{f"err_{k}": v for k, v in err.items()}))
+    write_doc(rows, args, bed)
+
+
+def write_doc(rows, args, bed):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for ax, sweep in zip(axes, ("tolerance", "increment")):
+        for m in args.m:
+            pts = [r for r in rows if r["m"] == m and not r["reference"] and "err_sigma" in r and
+                   (r["strain"] == args.base_strain if sweep == "tolerance" else r["tol"] == args.base_tol)]
+            pts.sort(key=lambda r: r["cpu"])
+            ax.loglog([r["cpu"] for r in pts], [max(r["err_sigma"], 1e-12) for r in pts], "o-", label=f"m = {m:g}")
+            for r in pts:
+                ax.annotate(f"{r['tol']:.0e}" if sweep == "tolerance" else f"{r['strain']:.1e}",
+                            (r["cpu"], max(r["err_sigma"], 1e-12)), fontsize=7, xytext=(3, 3),
+                            textcoords="offset points")
+        ax.set_xlabel("CPU time of the compaction (s)")
+        ax.set_ylabel("max relative error of σ_up(ρ) (–)")
+        ax.set_title(f"{sweep} sweep" + (f" (strain {args.base_strain:g})" if sweep == "tolerance"
+                                         else f" (tol {args.base_tol:g})"))
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend()
+    fig.tight_layout()
+    fig.savefig(os.path.join(DOC_DIR, "accuracy_frontier.png"), dpi=110)
+    lines = ["# What accuracy costs in time", "",
+             f"Bed: {bed.n} spheres, ballistic (seed 1), D = {bed.die_diameter * 1e3:g} mm, R = 220 µm; Storåkers "
+             f"κ = 245 GPa; compaction to ρ = {args.rho_max}. Reference per m: the smallest increment and the "
+             "tightest tolerance among the runs that finished (marked ref). Measured "
+             f"{time.strftime('%Y-%m-%d')} by", "",
+             "    PYTHONPATH=build/python:py /usr/bin/python3 bench/accuracy_cost.py " +
+             " ".join(f"--{k.replace('_', '-')} {' '.join(map(str, v)) if isinstance(v, list) else v}"
+                      for k, v in vars(args).items()), "",
+             "![accuracy-cost frontier](accuracy_frontier.png)", "",
+             "| m | strain/step | tol | status | steps | CPU [s] | Newton its | factorizations | err σ (rel) | err Z̄ | "
+             "err ρ_c | err θ | err β | err α_pp (rel) |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    def g(r, k):
+        return f"{r[k]:.2e}" if k in r and np.isfinite(r[k]) else "–"
+    for r in rows:
+        tag = " (ref)" if r["reference"] else ""
+        lines.append(f"| {r['m']:g} | {r['strain']:g}{tag} | {r['tol']:g} | {r['status']} | {r['steps']} | {r['cpu']:.1f} | "
+                     f"{r['iterations']} | {r['factorizations']} | {g(r, 'err_sigma')} | {g(r, 'err_Z')} | "
+                     f"{g(r, 'err_rho_c')} | {g(r, 'err_theta')} | {g(r, 'err_beta')} | {g(r, 'err_alpha_pp')} |")
+    with open(os.path.join(DOC_DIR, "accuracy.md"), "w") as fh:
+        fh.write("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
