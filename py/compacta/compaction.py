@@ -8,7 +8,8 @@ import time
 import _compacta
 
 from .bed import Bed
-from .engines import Hdf5Recorder, PunchController, QuasiStaticRelaxation, RegularTriangulationCollider, density
+from .engines import (FireRelaxation, Hdf5Recorder, PunchController, QuasiStaticRelaxation,
+                      RegularTriangulationCollider, density)
 from .scene import Scene
 
 CURVE_HEADER = (f"{'step':>5} {'rho':>7} {'sigma_up[Pa]':>12} {'sigma_low[Pa]':>13} {'die_p[Pa]':>10} "
@@ -21,6 +22,7 @@ class CompactionSettings:
     rho_max: float = 0.85         # stop at this relative density
     tol: float = 1e-9             # |r|_inf / f_mean
     linear_solver: str = "cholmod"
+    relaxation: str = "newton"    # "newton" (FIRE finishes solves Newton crawls through) or "fire" (FIRE alone)
     double_ended: bool = False
     die_curvature: bool = False
     fields: tuple = ("positions", "contacts", "walls", "punch", "solver")
@@ -36,6 +38,15 @@ def law_from(name: str, *, m: float = 5.0, kappa: float = 245e9, E: float = 10e9
     raise ValueError(f"unknown law {name!r}: choose 'hertz' or 'storakers'")
 
 
+def relaxation_engine(settings: CompactionSettings):
+    """The static solver a setting names; both stop at the same criterion (pkg/relax/Convergence.hpp)."""
+    if settings.relaxation == "newton":
+        return QuasiStaticRelaxation(tol=settings.tol, linear_solver=settings.linear_solver, label="relax")
+    if settings.relaxation == "fire":
+        return FireRelaxation(tol=settings.tol, label="relax")
+    raise ValueError(f"relaxation must be 'newton' or 'fire', got {settings.relaxation!r}")
+
+
 def build_scene(bed: Bed, law, settings: CompactionSettings | None = None, out: str | None = None,
                 parameters: dict | None = None) -> Scene:
     """The reference engine list: punch, collider, relaxation, recorder (if out is given)."""
@@ -45,10 +56,11 @@ def build_scene(bed: Bed, law, settings: CompactionSettings | None = None, out: 
         PunchController(strain=settings.strain, until=density(settings.rho_max),
                         double_ended=settings.double_ended, label="punch"),
         RegularTriangulationCollider(label="collider"),
-        QuasiStaticRelaxation(tol=settings.tol, linear_solver=settings.linear_solver, label="relax"),
+        relaxation_engine(settings),
     ]
     if out is not None:
         attrs = {"strain_increment": settings.strain, "rho_max": settings.rho_max, "tolerance": settings.tol,
+                 "relaxation": settings.relaxation,
                  "linear_solver": settings.linear_solver, "double_ended": settings.double_ended,
                  "radius": bed.radius, "die_diameter": bed.die_diameter, "bed_method": bed.method}
         if bed.seed is not None:
