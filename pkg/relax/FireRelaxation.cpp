@@ -6,6 +6,7 @@
 #include "pkg/contact/ContactEvaluation.hpp"
 #include "pkg/contact/ContactModel.hpp"
 #include "pkg/relax/Convergence.hpp"
+#include "pkg/relax/SolverSupport.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -17,22 +18,6 @@
 namespace compacta {
 
 namespace {
-class Stopwatch {
-public:
-    Stopwatch() : start_(std::chrono::steady_clock::now()) {}
-    double seconds() const {
-        return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-    }
-private:
-    std::chrono::steady_clock::time_point start_;
-};
-
-double largestParticleStep(const Eigen::VectorXd& p) {
-    double worst2 = 0.0;
-    for (Eigen::Index i = 0; i < p.size() / 3; ++i) worst2 = std::max(worst2, p.segment<3>(3 * i).squaredNorm());
-    return std::sqrt(worst2);
-}
-
 void checkParams(const FireRelaxation::Params& p) {
     auto fail = [](const char* what) { throw InputError(std::string("FireRelaxation: ") + what); };
     if (!(p.tol > 0.0 && p.tol < 1.0)) fail("tol must lie in (0, 1)");

@@ -6,6 +6,7 @@
 #include "pkg/contact/ContactEvaluation.hpp"
 #include "pkg/contact/ContactModel.hpp"
 #include "pkg/relax/Convergence.hpp"
+#include "pkg/relax/SolverSupport.hpp"
 
 #include <chrono>
 #include <cstdio>
@@ -16,16 +17,6 @@
 namespace compacta {
 
 namespace {
-class Stopwatch {
-public:
-    Stopwatch() : start_(std::chrono::steady_clock::now()) {}
-    double seconds() const {
-        return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-    }
-private:
-    std::chrono::steady_clock::time_point start_;
-};
-
 void gather(const Scene& scene, Eigen::VectorXd& x) {
     x.resize(3 * scene.spheres.size());
     for (std::size_t i = 0; i < scene.spheres.size(); ++i) x.segment<3>(3 * i) = scene.spheres[i].position;
@@ -46,12 +37,6 @@ double meanPositiveDiagonal(const Eigen::SparseMatrix<double>& h, const std::vec
         }
     }
     return count > 0 ? sum / count : 0.0;
-}
-
-double largestParticleStep(const Eigen::VectorXd& p) {
-    double worst2 = 0.0;
-    for (Eigen::Index i = 0; i < p.size() / 3; ++i) worst2 = std::max(worst2, p.segment<3>(3 * i).squaredNorm());
-    return std::sqrt(worst2);
 }
 
 void checkParams(const QuasiStaticRelaxation::Params& p) {
