@@ -16,6 +16,8 @@ import sys
 import time
 from pathlib import Path
 
+from machine import cpu  # bench/machine.py: scripts run from bench/
+
 from compacta import packing, presets
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -33,16 +35,6 @@ def measure(name: str, seed: int) -> dict:
                 glob=packing.global_relative_density(bed), bulk=packing.bulk_solid_fraction(bed),
                 bulk_deep=packing.bulk_solid_fraction(bed, top_gap=8.0), **coord, **geometry,
                 floating=len(supports["floating"]), redraws=bed.info["redraws"])
-
-
-def cpu() -> str:
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                return f"{line.split(':', 1)[1].strip()}, {os.cpu_count()} cores"
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
 
 
 def table(rows, columns):

@@ -14,13 +14,13 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
-import os
-import platform
 import shlex
 import subprocess
 import sys
 import time
 from pathlib import Path
+
+from machine import cpu  # bench/machine.py: scripts run from bench/
 
 ROOT = Path(__file__).resolve().parent.parent
 N, DIE, RADIUS, SEED = 300, 3.5e-3, 220e-6, 1
@@ -182,16 +182,6 @@ def replay_report(replay: dict) -> str:
                      f"{r['solve_seconds']:.2f} | {r['iterations']} | {len(same)} | {rel(same):.2e} | "
                      f"{rel(jammed):.2e} | {failures} |")
     return "\n".join(lines) + "\n"
-
-
-def cpu() -> str:
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                return f"{line.split(':', 1)[1].strip()}, {os.cpu_count()} cores"
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
 
 
 def report(results: list[dict], cap: float, command: str) -> str:

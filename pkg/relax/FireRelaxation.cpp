@@ -62,9 +62,7 @@ double FireRelaxation::maxParticleStiffness(const Scene& scene) {
 void FireRelaxation::run(Scene& scene) {
     const Stopwatch total;
     RelaxationStats stats;
-    Collider* collider = scene.findEngine<Collider>();
-    if (!collider)
-        throw InputError("FireRelaxation needs a collider in scene.engines (e.g. RegularTriangulationCollider)");
+    Collider* collider = &colliderOf(scene, "FireRelaxation");
     bool rebuilt = false;
     auto refresh = [&] {
         const Stopwatch t;

@@ -78,9 +78,7 @@ void QuasiStaticRelaxation::bindIfStale(Scene& scene) {
 void QuasiStaticRelaxation::run(Scene& scene) {
     const Stopwatch total;
     RelaxationStats stats;
-    Collider* collider = scene.findEngine<Collider>();
-    if (!collider)
-        throw InputError("QuasiStaticRelaxation needs a collider in scene.engines (e.g. RegularTriangulationCollider)");
+    Collider* collider = &colliderOf(scene, "QuasiStaticRelaxation");
     auto refresh = [&] {
         const Stopwatch t;
         if (collider->refresh(scene)) ++stats.colliderRebuilds;

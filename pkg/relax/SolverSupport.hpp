@@ -1,9 +1,14 @@
 #pragma once
+#include "core/Collider.hpp"
+#include "core/Errors.hpp"
+#include "core/Scene.hpp"
+
 #include <Eigen/Core>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <string>
 
 namespace compacta {
 
@@ -25,6 +30,15 @@ inline double largestParticleStep(const Eigen::VectorXd& p) {
     double worst2 = 0.0;
     for (Eigen::Index i = 0; i < p.size() / 3; ++i) worst2 = std::max(worst2, p.segment<3>(3 * i).squaredNorm());
     return std::sqrt(worst2);
+}
+
+// The scene's collider, which every static solver refreshes after moving particles.
+inline Collider& colliderOf(Scene& scene, const char* solver) {
+    Collider* collider = scene.findEngine<Collider>();
+    if (!collider)
+        throw InputError(std::string(solver) +
+                         " needs a collider in scene.engines (e.g. RegularTriangulationCollider)");
+    return *collider;
 }
 
 }  // namespace compacta

@@ -3,6 +3,8 @@
 // at tol 1e-9; the reported statistics; ConvergenceError on a tiny step budget; InputError without collider.
 #include <gtest/gtest.h>
 
+#include "ClosedForms.hpp"
+
 #include "core/Errors.hpp"
 #include "core/Scene.hpp"
 #include "pkg/contact/ContactEvaluation.hpp"
@@ -62,27 +64,10 @@ std::shared_ptr<QuasiStaticRelaxation> newton() {
     return std::make_shared<QuasiStaticRelaxation>(QuasiStaticRelaxation::Params{}, "newton");
 }
 
-double invert(const PowerLaw& law, double f) {
-    double lo = 0.0, hi = 1e-6 * R;
-    while (law.force(hi) < f) hi *= 2.0;
-    for (int k = 0; k < 200; ++k) {
-        const double mid = 0.5 * (lo + hi);
-        (law.force(mid) < f ? lo : hi) = mid;
-    }
-    return 0.5 * (lo + hi);
-}
-
-double solveForce(const std::function<double(double)>& total, double target) {
-    double lo = 0.0, hi = 1e-9;
-    while (total(hi) < target) hi *= 2.0;
-    for (int k = 0; k < 200; ++k) {
-        const double mid = 0.5 * (lo + hi);
-        (total(mid) < target ? lo : hi) = mid;
-    }
-    return 0.5 * (lo + hi);
-}
-
-double relErr(double a, double b) { return std::abs(a - b) / std::abs(b); }
+// gamma with law.force(gamma) = f; the bracket starts at a micro-overlap of this test's radius.
+double invert(const PowerLaw& law, double f) { return closed_form::invert(law, f, 1e-6 * R); }
+using closed_form::relErr;
+using closed_form::solveForce;
 
 void expectFireStats(const Scene& s, double tol) {
     const RelaxationStats& st = s.relaxation;

@@ -3,6 +3,8 @@
 // gradient and Hessian consistent by finite differences; the residual criterion; the errors.
 #include <gtest/gtest.h>
 
+#include "ClosedForms.hpp"
+
 #include "core/Errors.hpp"
 #include "core/Scene.hpp"
 #include "pkg/contact/ContactEvaluation.hpp"
@@ -60,29 +62,10 @@ Rig makeRig(const ContactLaw& law, std::vector<Sphere> spheres, std::vector<Wall
     return r;
 }
 
-// gamma with law.force(gamma) = f, by bisection.
-double invert(const PowerLaw& law, double f) {
-    double lo = 0.0, hi = 1e-6 * R;
-    while (law.force(hi) < f) hi *= 2.0;
-    for (int k = 0; k < 200; ++k) {
-        const double mid = 0.5 * (lo + hi);
-        (law.force(mid) < f ? lo : hi) = mid;
-    }
-    return 0.5 * (lo + hi);
-}
-
-// f with total(f) = target for an increasing total(f), by bisection.
-double solveForce(const std::function<double(double)>& total, double target) {
-    double lo = 0.0, hi = 1e-9;
-    while (total(hi) < target) hi *= 2.0;
-    for (int k = 0; k < 200; ++k) {
-        const double mid = 0.5 * (lo + hi);
-        (total(mid) < target ? lo : hi) = mid;
-    }
-    return 0.5 * (lo + hi);
-}
-
-double relErr(double a, double b) { return std::abs(a - b) / std::abs(b); }
+// gamma with law.force(gamma) = f; the bracket starts at a micro-overlap of this test's radius.
+double invert(const PowerLaw& law, double f) { return closed_form::invert(law, f, 1e-6 * R); }
+using closed_form::relErr;
+using closed_form::solveForce;
 
 // Net force on every particle from the scene's contact lists, recomputed here: max |sum| / mean force.
 double independentResidual(const Scene& s, double forceThreshold) {
