@@ -1,12 +1,12 @@
 """Time full die compactions and write doc/performance.md (issue 5).
 
-Each run compacts a cached ballistic bed with the reference engine list (punch, collider, Newton
-relaxation) and reports wall and CPU time, steps, Newton iterations, factorizations, where the solve time
+Each run compacts a cached ballistic bed with the engine list `compacta compact` builds
+(compacta.compaction.build_scene: punch, collider, relaxation; no recorder) and reports wall and CPU time, steps, Newton iterations, factorizations, where the solve time
 went (assembly, factorization, linear solves, collider) and the peak resident memory of the run. Each run
 is a separate process, so peak memory is the run's own.
 
     PYTHONPATH=build/python:py /usr/bin/python3 bench/compaction_speed.py --beds 300:3.5e-3 1000:5.4e-3 \
-        --m 1 10 --strain 1.6e-2 --rho 0.95 --timeout 900 [--relaxation newton fire]
+        --m 1 10 --strain 1.6e-2 --rho 0.95 --timeout 900 [--relaxation fire newton] [--neighbours grid triangulation]
     (--beds also takes preset names: 6k 20k 40k)
 """
 from __future__ import annotations
@@ -24,16 +24,16 @@ DOC = os.path.join(HERE, "..", "doc", "performance.md")
 WORKER = r"""
 import json, resource, sys, time
 import compacta as cp
-spec, m, strain, rho, tol, method = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4]), float(sys.argv[5]), sys.argv[6]
+from compacta.compaction import CompactionSettings, build_scene
+spec, m, strain, rho, tol, method, neighbours = (sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4]),
+                                                 float(sys.argv[5]), sys.argv[6], sys.argv[7])
 if spec in cp.presets.PRESETS:
     bed = cp.presets.bed(spec, seed=1)
 else:
     n, d = spec.split(":")
     bed = cp.presets.cached_deposit(int(n), float(d), 220e-6, seed=1)
-scene = cp.Scene.die(bed, cp.StorakersPlastic(kappa=245e9, m=m))
-scene.engines = [cp.PunchController(strain=strain, until=cp.density(rho), label="punch"),
-                 cp.RegularTriangulationCollider(label="collider"),
-                 cp.QuasiStaticRelaxation(tol=tol, label="relax") if method == "newton" else cp.FireRelaxation(tol=tol, label="relax")]
+settings = CompactionSettings(strain=strain, rho_max=rho, tol=tol, relaxation=method, neighbours=neighbours)
+scene = build_scene(bed, cp.StorakersPlastic(kappa=245e9, m=m), settings)
 keys = ["iterations", "fire_iterations", "linear_iterations", "seconds", "assembly_seconds", "factor_seconds",
         "linear_solve_seconds", "collider_seconds"]
 total = dict.fromkeys(keys, 0.0)
@@ -54,9 +54,11 @@ print(json.dumps({"result": out}), flush=True)
 """
 
 
-def run_one(spec, m, strain, rho, tol, timeout, method):
+def run_one(spec, m, strain, rho, tol, timeout, method, neighbours):
     env = dict(os.environ)
-    proc = subprocess.Popen([sys.executable, "-c", WORKER, spec, str(m), str(strain), str(rho), str(tol), method],
+    env.setdefault("OPENBLAS_NUM_THREADS", "1")  # the targets are for one core
+    proc = subprocess.Popen([sys.executable, "-c", WORKER, spec, str(m), str(strain), str(rho), str(tol), method,
+                             neighbours],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     start = time.perf_counter()
     last = {}
@@ -71,9 +73,9 @@ def run_one(spec, m, strain, rho, tol, timeout, method):
     for line in stdout.splitlines():
         record = json.loads(line)
         if "result" in record:
-            return dict(record["result"], status=status, spec=spec, m=m, method=method)
+            return dict(record["result"], status=status, spec=spec, m=m, method=method, neighbours=neighbours)
         last = record
-    return {"status": status, "spec": spec, "m": m, "method": method, "steps": last.get("progress", 0), "rho": last.get("rho", float("nan")),
+    return {"status": status, "spec": spec, "m": m, "method": method, "neighbours": neighbours, "steps": last.get("progress", 0), "rho": last.get("rho", float("nan")),
             "wall": time.perf_counter() - start}
 
 
@@ -81,16 +83,16 @@ def table(rows, args):
     lines = [f"Storakers kappa = 245 GPa, strain {args.strain} per step, to rho = {args.rho}, tol {args.tol}; "
              f"measured {time.strftime('%Y-%m-%d')} by", "",
              "    PYTHONPATH=build/python:py /usr/bin/python3 bench/compaction_speed.py " + " ".join(sys.argv[1:]), "",
-             "| bed | N | m | method | status | steps | final rho | wall [s] | cpu [s] | Newton its | FIRE steps | worst step | factorizations "
+             "| bed | N | m | method | neighbours | status | steps | final rho | wall [s] | cpu [s] | Newton its | FIRE steps | worst step | factorizations "
              "| assembly [s] | factor [s] | solves [s] | collider [s] | peak RSS [MB] |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if r.get("method") == "fire" and "iterations" in r:  # FireRelaxation counts its steps as iterations
             r = dict(r, fire_iterations=r["iterations"], iterations=0)
 
         def f(key, fmt="{:.1f}"):
             return fmt.format(r[key]) if key in r else "–"
-        lines.append(f"| {r['spec']} | {r.get('n', '–')} | {r['m']:g} | {r.get('method', 'newton')} | {r['status']} | {r.get('steps', '–')} | "
+        lines.append(f"| {r['spec']} | {r.get('n', '–')} | {r['m']:g} | {r.get('method', 'newton')} | {r.get('neighbours', 'triangulation')} | {r['status']} | {r.get('steps', '–')} | "
                      f"{f('rho', '{:.4f}')} | {f('wall')} | {f('cpu')} | {f('iterations', '{:.0f}')} | {f('fire_iterations', '{:.0f}')} | "
                      f"{r.get('worst_iterations', '–')} | {f('linear_iterations', '{:.0f}')} | {f('assembly_seconds')} | "
                      f"{f('factor_seconds')} | {f('linear_solve_seconds')} | {f('collider_seconds')} | {f('peak_mb', '{:.0f}')} |")
@@ -105,7 +107,8 @@ def main():
     ap.add_argument("--strain", type=float, default=1.6e-2)
     ap.add_argument("--rho", type=float, default=0.95)
     ap.add_argument("--tol", type=float, default=1e-9)
-    ap.add_argument("--relaxation", nargs="+", default=["newton"], choices=["newton", "fire"])
+    ap.add_argument("--relaxation", nargs="+", default=["fire"], choices=["fire", "newton"])
+    ap.add_argument("--neighbours", nargs="+", default=["grid"], choices=["grid", "triangulation"])
     ap.add_argument("--timeout", type=float, default=900.0, help="per run [s]")
     ap.add_argument("--out", default=DOC)
     args = ap.parse_args()
@@ -113,9 +116,10 @@ def main():
     for spec in args.beds:
         for m in args.m:
             for method in args.relaxation:
-                row = run_one(spec, m, args.strain, args.rho, args.tol, args.timeout, method)
-                print(row, flush=True)
-                rows.append(row)
+                for neighbours in args.neighbours:
+                    row = run_one(spec, m, args.strain, args.rho, args.tol, args.timeout, method, neighbours)
+                    print(row, flush=True)
+                    rows.append(row)
     section = table(rows, args)
     with open(args.out, "a") as fh:
         fh.write("\n" + section)

@@ -20,6 +20,16 @@ struct PowerLaw {
     }
     double contactRadius(double gamma) const { return gamma > 0.0 ? std::sqrt(areaFactor * gamma) : 0.0; }
 
+    // Force and stored energy with one pow: the energy evaluation's hot path.
+    void forceAndEnergy(double gamma, double& f, double& w) const {
+        if (gamma <= 0.0) {
+            f = w = 0.0;
+            return;
+        }
+        f = coefficient * std::pow(gamma, exponent);
+        w = f * gamma / (exponent + 1.0);
+    }
+
     // Force and stiffness with one pow: the solver's hot path.
     void forceAndStiffness(double gamma, double& f, double& k) const {
         if (gamma <= 0.0) {

@@ -102,8 +102,9 @@ EnergyModel::Evaluation EnergyModel::evaluate(const Scene& scene, Eigen::VectorX
         const PairGeometry g = pairGeometry(s[c.i], s[c.j]);
         if (g.overlap <= 0.0) continue;
         const PowerLaw& law = pairLaws_[k];
-        const double f = law.force(g.overlap);
-        ev.energy += law.energy(g.overlap);
+        double f, w;
+        law.forceAndEnergy(g.overlap, f, w);
+        ev.energy += w;
         gradient.segment<3>(3 * c.i) += f * g.normal;
         gradient.segment<3>(3 * c.j) -= f * g.normal;
         const double relative = g.overlap / (s[c.i].radius + s[c.j].radius);

@@ -10,7 +10,9 @@ namespace compacta {
 using SparseMatrix = Eigen::SparseMatrix<double>;
 
 struct LinearSolver::Backend {
-    Eigen::CholmodSimplicialLLT<SparseMatrix, Eigen::Lower> cholmod;
+    // Supernodal: dense BLAS-3 kernels on the supernodes, ~5x faster than the simplicial factorization at
+    // 6k spheres with OpenBLAS (doc/performance.md).
+    Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower> cholmod;
     Eigen::ConjugateGradient<SparseMatrix, Eigen::Lower, Eigen::IncompleteCholesky<double, Eigen::Lower>> cg;
     SparseMatrix shifted;
 };

@@ -7,7 +7,7 @@
 namespace compacta {
 
 // Solves (H + shift I) p = b for the lower-triangle-stored sparse Hessian H of the relaxation. The direct
-// backend (CHOLMOD simplicial Cholesky) analyses the pattern once per collider rebuild and refactors per
+// backend (CHOLMOD supernodal Cholesky) analyses the pattern once per collider rebuild and refactors per
 // iteration; it reports failure when the shifted matrix is not positive definite, which is how the solver
 // learns to raise the Levenberg-Marquardt shift. The iterative backend (CG with incomplete Cholesky) is the
 // memory-light alternative.

@@ -12,6 +12,11 @@
 namespace compacta {
 
 namespace {
+// Default skin over the mean radius. 0.3 rather than 0.1: FIRE moves particles in many small steps, and at
+// 0.1 R it rebuilt every ~11 steps (collider 40 % of a jammed 1000-sphere step); 0.3 R cut rebuilds 3x for
+// 20 % more candidate pairs (doc/performance.md).
+constexpr double defaultSkinFactor = 0.3;
+
 double now() {
     return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
@@ -103,7 +108,7 @@ void RegularTriangulationCollider::rebuildPairs(Scene& scene) {
         sumRadius += s.radius;
         minRadius_ = std::min(minRadius_, s.radius);
     }
-    skin_ = params_.skin > 0.0 ? params_.skin : (spheres.empty() ? 0.0 : 0.1 * sumRadius / spheres.size());
+    skin_ = params_.skin > 0.0 ? params_.skin : (spheres.empty() ? 0.0 : defaultSkinFactor * sumRadius / spheres.size());
 
     stats_.lastUsedGrid = false;
     stats_.lastFallbackReason.clear();

@@ -14,7 +14,7 @@ namespace compacta {
 class RegularTriangulationCollider final : public Collider {
 public:
     struct Params {
-        double skin = 0.0;           // [m] verlet distance; 0 means 0.1 x the mean radius
+        double skin = 0.0;           // [m] verlet distance; 0 means 0.3 x the mean radius
         bool forceGrid = false;      // always use the grid search (for comparison)
         bool checkBruteForce = false;  // compare every rebuild with an O(N^2) search (tests, debug builds)
     };

@@ -37,9 +37,11 @@ def add_compact_parser(sub):
                    help="punch strain per step, a fraction of the gap (default 1.6e-2: doc/accuracy.md)")
     p.add_argument("--tol", type=float, default=1e-9, help="equilibrium tolerance |r|_inf / f_mean")
     p.add_argument("--linear-solver", choices=["cholmod", "cg"], default="cholmod")
-    p.add_argument("--relaxation", choices=["newton", "fire"], default="newton",
-                   help="static solver: Newton (FIRE finishes the solves it crawls through) or FIRE alone, "
-                        "faster for beds of thousands of spheres (doc/performance.md)")
+    p.add_argument("--relaxation", choices=["fire", "newton"], default="fire",
+                   help="static solver: FIRE (default, fastest measured) or Newton (FIRE finishes the solves "
+                        "it crawls through); both stop at the same criterion (doc/performance.md)")
+    p.add_argument("--neighbours", choices=["grid", "triangulation"], default="grid",
+                   help="candidate pairs from a cell grid (default) or CGAL's regular triangulation")
     p.add_argument("--double-ended", action="store_true", help="move both punches")
     p.add_argument("--die-curvature", action="store_true", help="concave die wall radius correction")
     p.add_argument("--out", default="compaction.h5", help="recording to write (default compaction.h5)")
@@ -63,6 +65,7 @@ def _compact(args) -> int:
     bed = bed_for(args)
     settings = CompactionSettings(strain=args.increment, rho_max=args.rho_max, tol=args.tol,
                                   linear_solver=args.linear_solver, relaxation=args.relaxation,
+                                  neighbours=args.neighbours,
                                   double_ended=args.double_ended,
                                   die_curvature=args.die_curvature)
     print(f"bed: N = {bed.n}, D = {bed.die_diameter:g} m, R = {bed.radius:g} m, rho0 = {bed.relative_density():.4f}; "

@@ -22,7 +22,10 @@ class CompactionSettings:
     rho_max: float = 0.85         # stop at this relative density
     tol: float = 1e-9             # |r|_inf / f_mean
     linear_solver: str = "cholmod"
-    relaxation: str = "newton"    # "newton" (FIRE finishes solves Newton crawls through) or "fire" (FIRE alone)
+    relaxation: str = "fire"      # "fire" (FIRE alone) or "newton" (FIRE finishes solves Newton crawls through);
+                                  # FIRE alone is 3x faster on 1000 spheres (doc/performance.md)
+    neighbours: str = "grid"      # candidate pairs from a cell "grid" or the CGAL "triangulation" (same pairs;
+                                  # the grid rebuilds 10x faster for monodisperse beds, doc/performance.md)
     double_ended: bool = False
     die_curvature: bool = False
     fields: tuple = ("positions", "contacts", "walls", "punch", "solver")
@@ -47,6 +50,13 @@ def relaxation_engine(settings: CompactionSettings):
     raise ValueError(f"relaxation must be 'newton' or 'fire', got {settings.relaxation!r}")
 
 
+def collider_engine(settings: CompactionSettings):
+    """The candidate-pair search a setting names; both give every pair within the skin."""
+    if settings.neighbours not in ("grid", "triangulation"):
+        raise ValueError(f"neighbours must be 'grid' or 'triangulation', got {settings.neighbours!r}")
+    return RegularTriangulationCollider(force_grid=settings.neighbours == "grid", label="collider")
+
+
 def build_scene(bed: Bed, law, settings: CompactionSettings | None = None, out: str | None = None,
                 parameters: dict | None = None) -> Scene:
     """The reference engine list: punch, collider, relaxation, recorder (if out is given)."""
@@ -55,12 +65,12 @@ def build_scene(bed: Bed, law, settings: CompactionSettings | None = None, out: 
     engines = [
         PunchController(strain=settings.strain, until=density(settings.rho_max),
                         double_ended=settings.double_ended, label="punch"),
-        RegularTriangulationCollider(label="collider"),
+        collider_engine(settings),
         relaxation_engine(settings),
     ]
     if out is not None:
         attrs = {"strain_increment": settings.strain, "rho_max": settings.rho_max, "tolerance": settings.tol,
-                 "relaxation": settings.relaxation,
+                 "relaxation": settings.relaxation, "neighbours": settings.neighbours,
                  "linear_solver": settings.linear_solver, "double_ended": settings.double_ended,
                  "radius": bed.radius, "die_diameter": bed.die_diameter, "bed_method": bed.method}
         if bed.seed is not None:

@@ -63,7 +63,7 @@ class PunchController(_compacta.PunchController):
 
 
 class RegularTriangulationCollider(_compacta.RegularTriangulationCollider):
-    """Candidate pairs from CGAL's regular triangulation; `skin` [m] defaults to 0.1 R."""
+    """Candidate pairs from CGAL's regular triangulation; `skin` [m] defaults to 0.3 R."""
 
     def __init__(self, skin: float = 0.0, *, force_grid: bool = False, check_brute_force: bool = False,
                  label: str = ""):

@@ -185,8 +185,8 @@ TEST(Collider, FaceCentredCubicCrystal) {
 }
 
 TEST(Collider, CompressedBedBelowTheBoundKeepsTheTriangulation) {
-    // Overlaps up to 0.4 R: past YADE's 0.27 R at rho = 0.75, still inside the provable bound.
-    Built b = build(randomBed(1200, 20.0 * R, 0.80, 0.0, 7));
+    // Overlaps up to 0.4 R: past YADE's 0.27 R at rho = 0.75, still inside the provable bound at skin 0.1 R.
+    Built b = build(randomBed(1200, 20.0 * R, 0.80, 0.0, 7), {0.1 * R, false, false});
     const double worst = largestOverlapRatio(b.scene.spheres);
     ASSERT_GT(worst, 0.3);
     ASSERT_LT(worst, b.collider->overlapBound());
@@ -197,7 +197,7 @@ TEST(Collider, CompressedBedBelowTheBoundKeepsTheTriangulation) {
 
 TEST(Collider, StronglyCompressedBedFallsBackToTheGridAndStaysComplete) {
     // Overlaps up to ~0.6 R, beyond the completeness bound (0.9 (0.586 - 0.707 skin/R) = 0.46 at skin 0.1 R).
-    Built b = build(randomBed(1200, 18.0 * R, 0.70, 0.0, 8));
+    Built b = build(randomBed(1200, 18.0 * R, 0.70, 0.0, 8), {0.1 * R, false, false});
     const double worst = largestOverlapRatio(b.scene.spheres);
     ASSERT_GT(worst, b.collider->overlapBound());
     EXPECT_NEAR(b.collider->overlapBound(), 0.9 * (0.586 - 0.707 * 0.1), 1e-12);
@@ -226,7 +226,7 @@ TEST(Collider, DuplicateCentresAreReportedAndStillComplete) {
 TEST(Collider, RebuildsOnlyAfterHalfSkinDisplacement) {
     Built b = build(randomBed(800, 21.0 * R, 0.95, 0.0, 10));
     const double skin = b.collider->skin();
-    EXPECT_NEAR(skin, 0.1 * R, 1e-15);  // default: 0.1 x mean radius
+    EXPECT_NEAR(skin, 0.3 * R, 1e-15);  // default: 0.3 x mean radius
     const long builds = b.collider->stats().builds;
     const long sceneBuilds = b.scene.colliderBuilds;
 
