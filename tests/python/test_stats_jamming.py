@@ -106,3 +106,17 @@ def test_campaign_k_of_m():
     fit = jamming.fit_k_of_m(M, k)
     assert fit["K_1"].contains(1e8) and fit["K_inf"].contains(5e8)
     assert fit["K_1"].ci95[0] > 0
+
+
+def test_rho_floor_bounds_rho_c_from_below():
+    # Loaded states only well above jamming: the data alone hardly fix rho_c; a state seen unjammed at
+    # rho = 0.61 must keep the fitted rho_c (and its interval) at or above 0.61.
+    import numpy as np
+    from compacta.stats import jamming
+    rng = np.random.default_rng(3)
+    rho = np.linspace(0.62, 0.85, 20)
+    z = 5.5 + 12.0 * (rho - 0.605) ** 0.6 + rng.normal(scale=0.05, size=rho.size)
+    fit = jamming.fit_jamming(rho, z, rho_floor=0.61)
+    est = fit["rho_c"]
+    assert 0.61 <= est.value <= 0.62
+    assert est.ci95[0] >= 0.61 - 1e-12

@@ -172,8 +172,11 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
 
     # ---- jamming fit
     z_fit = curves["Z"] if jamming_z == "all" else curves["Z_non_rattlers"]
+    # The densest state seen unjammed below every loaded one: jamming happened above it.
+    below = ~loaded & (curves["rho"] < curves["rho"][loaded].min()) if loaded.any() else ~loaded
+    rho_floor = float(curves["rho"][below].max()) if below.any() else None
     try:
-        jam = jamming.fit_jamming(curves["rho"][loaded], z_fit[loaded])
+        jam = jamming.fit_jamming(curves["rho"][loaded], z_fit[loaded], rho_floor=rho_floor)
         result.jamming_fit = jam
         jamming_json = {name: jam[name].to_json() for name in jamming.JAMMING_PARAMETERS}
         jamming_json["fit"] = jam.fit.summary_json()
@@ -195,7 +198,7 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
             pressure_json["rho_c"] = rho_c_est.to_json()
             envelope = jamming.pressure_envelope(curves["rho"][loaded], sigma[loaded], rho_c_est)
         else:
-            pfit = jamming.fit_pressure(curves["rho"][loaded], sigma[loaded], None)
+            pfit = jamming.fit_pressure(curves["rho"][loaded], sigma[loaded], None, rho_floor=rho_floor)
             rho_c_est = pfit["rho_c"]
             pressure_json["rho_c"] = rho_c_est.to_json()
             envelope = {}

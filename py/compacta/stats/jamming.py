@@ -6,8 +6,9 @@
 - campaign: beta(m) = beta_inf + (beta_1 - beta_inf)/m,  K(m) = K_1^(1/m) K_inf^(1 - 1/m)
 
 Every interval is from the profile likelihood of lsq.py. rho_c is constrained to lie at or below the
-lowest density used (every fitted state carries load, so jamming happened before it); an interval end
-that stops at that constraint is flagged `at_bound`.
+lowest density used (every fitted state carries load, so jamming happened before it) and, when given
+`rho_floor` (the densest state seen unjammed below them), at or above it; an interval end that stops at
+a constraint is flagged `at_bound`.
 """
 from __future__ import annotations
 
@@ -37,12 +38,16 @@ class PowerLawFit:
         return float(self.fit[name].value)
 
 
-def _rho_c_bounds(rho, strict: bool):
+def _rho_c_bounds(rho, strict: bool, rho_floor: float | None = None):
     """rho_c lies at or below every loaded state (strictly below for the pressure law, whose log
-    diverges there); how far below is limited to two spans of the data."""
+    diverges there); how far below is limited to two spans of the data, and by rho_floor: a state observed
+    unjammed there means jamming happened above it."""
     low, high = float(rho.min()), float(rho.max())
     span = max(high - low, 1e-6)
-    return max(0.0, low - 2.0 * span), (low - 1e-9 * span if strict else low)
+    lowest = max(0.0, low - 2.0 * span)
+    if rho_floor is not None and np.isfinite(rho_floor) and rho_floor < low:
+        lowest = max(lowest, float(rho_floor))
+    return lowest, (low - 1e-9 * span if strict else low)
 
 
 def _linear_rss(g, y):
@@ -59,15 +64,16 @@ def _linear_rss(g, y):
     return rss, ym - slope * gm[..., 0], slope
 
 
-def fit_jamming(rho, z) -> PowerLawFit:
-    """Fit Z = Z_c + Z_0 (rho - rho_c)^theta; needs at least 5 points (4 parameters and a variance)."""
+def fit_jamming(rho, z, rho_floor: float | None = None) -> PowerLawFit:
+    """Fit Z = Z_c + Z_0 (rho - rho_c)^theta; needs at least 5 points (4 parameters and a variance).
+    rho_floor: the densest unjammed state below the loaded ones, a lower bound for rho_c."""
     rho = np.asarray(rho, float)
     z = np.asarray(z, float)
     keep = np.isfinite(rho) & np.isfinite(z)
     rho, z = rho[keep], z[keep]
     if rho.size < 5:
         raise FitError(f"jamming fit needs at least 5 loaded states with a coordination number, got {rho.size}")
-    rc_low, rc_high = _rho_c_bounds(rho, strict=False)
+    rc_low, rc_high = _rho_c_bounds(rho, strict=False, rho_floor=rho_floor)
 
     # Starting points: Z_c and Z_0 enter linearly, so scan (rho_c, theta) on a grid solving them exactly.
     rc_grid = np.linspace(rc_low, rc_high, 48)
@@ -97,7 +103,7 @@ def jamming_curve(fit: PowerLawFit, rho):
     return z_c + z_0 * np.clip(np.asarray(rho, float) - rho_c, 0.0, None) ** theta
 
 
-def fit_pressure(rho, sigma, rho_c: float | None = None) -> PowerLawFit:
+def fit_pressure(rho, sigma, rho_c: float | None = None, rho_floor: float | None = None) -> PowerLawFit:
     """Fit sigma = K (rho - rho_c)^beta in log space.
 
     rho_c given: the fit is of (K, beta) at that rho_c (its intervals are conditional on it). rho_c None:
@@ -126,7 +132,7 @@ def fit_pressure(rho, sigma, rho_c: float | None = None) -> PowerLawFit:
         fit = fit_least_squares(residuals, [[intercept, slope]], ("log_K", "beta"),
                                 lower=[-np.inf, BETA_RANGE[0]], upper=[np.inf, BETA_RANGE[1]])
     else:
-        rc_low, rc_high = _rho_c_bounds(rho, strict=True)
+        rc_low, rc_high = _rho_c_bounds(rho, strict=True, rho_floor=rho_floor)
         rc_grid = np.linspace(rc_low, rc_high, 60)
         lx = np.log(rho[None, :] - rc_grid[:, None])
         rss, intercept, slope = _linear_rss(lx, log_sigma)
