@@ -10,6 +10,11 @@ compacta.stats; its error against the reference run (tightest tolerance and smal
   force-distribution alpha at the final state (all runs end exactly at rho_max).
 
     PYTHONPATH=build/python:py /usr/bin/python3 bench/accuracy_cost.py --n 300 --diameter 3.5e-3 --m 1 10
+    PYTHONPATH=build/python:py /usr/bin/python3 bench/accuracy_cost.py --preset 6k --name 6k --m 1 ...
+
+Each run uses the collider and static solver `compacta compact` builds (compacta.compaction), with the
+solver named by --relaxation. --name writes doc/accuracy_<name>.md and doc/accuracy_<name>_frontier.png
+instead of doc/accuracy.md (whose reading of the 300-sphere sweep is kept by hand below its table).
 """
 from __future__ import annotations
 
@@ -22,16 +27,18 @@ import numpy as np
 
 import compacta as cp
 from compacta import stats
+from compacta.compaction import CompactionSettings, collider_engine
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DOC_DIR = os.path.join(HERE, "..", "doc")
 
 
-def compact(bed, m, strain, tol, rho_max, path, max_iterations):
+def compact(bed, m, strain, tol, rho_max, path, max_iterations, relaxation):
     scene = cp.Scene.die(bed, cp.StorakersPlastic(kappa=245e9, m=m))
+    relax = (cp.QuasiStaticRelaxation(tol=tol, max_iterations=max_iterations, label="relax")
+             if relaxation == "newton" else cp.FireRelaxation(tol=tol, label="relax"))
     scene.engines = [cp.PunchController(strain=strain, until=cp.density(rho_max), label="punch"),
-                     cp.RegularTriangulationCollider(label="collider"),
-                     cp.QuasiStaticRelaxation(tol=tol, max_iterations=max_iterations, label="relax"),
+                     collider_engine(CompactionSettings()), relax,
                      cp.Hdf5Recorder(path, fields=["positions", "contacts", "walls", "punch", "solver"])]
     cpu, its, lin = time.process_time(), 0, 0
     status = "ok"
@@ -39,7 +46,7 @@ def compact(bed, m, strain, tol, rho_max, path, max_iterations):
         while not scene["punch"].done:
             if not scene.advance():
                 break
-            its += scene.relaxation["iterations"]
+            its += scene.relaxation["iterations"] + scene.relaxation["fire_iterations"]
             lin += scene.relaxation["linear_iterations"]
     except cp.ConvergenceError as err:
         status = f"failed at step {err.step} (residual {err.residual:.1e})"
@@ -81,6 +88,9 @@ def errors(run, ref):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--preset", choices=sorted(cp.presets.PRESETS), help="a campaign bed instead of --n/--diameter")
+    ap.add_argument("--name", default="", help="write doc/accuracy_<name>.md and its figure")
+    ap.add_argument("--relaxation", choices=["fire", "newton"], default="fire")
     ap.add_argument("--n", type=int, default=300)
     ap.add_argument("--diameter", type=float, default=3.5e-3)
     ap.add_argument("--m", nargs="+", type=float, default=[1.0, 10.0])
@@ -91,7 +101,8 @@ def main():
     ap.add_argument("--base-tol", type=float, default=1e-9, help="tolerance of the increment sweep")
     ap.add_argument("--max-iterations", type=int, default=3000, help="Newton iterations per step")
     args = ap.parse_args()
-    bed = cp.presets.cached_deposit(args.n, args.diameter, 220e-6, seed=1)
+    bed = (cp.presets.bed(args.preset, seed=1) if args.preset else
+           cp.presets.cached_deposit(args.n, args.diameter, 220e-6, seed=1))
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for m in args.m:
@@ -103,7 +114,7 @@ def main():
                     continue
                 seen.add((strain, tol))
                 path = os.path.join(tmp, f"m{m:g}_s{strain:g}_t{tol:g}.h5")
-                cost = compact(bed, m, strain, tol, args.rho_max, path, args.max_iterations)
+                cost = compact(bed, m, strain, tol, args.rho_max, path, args.max_iterations, args.relaxation)
                 results[(strain, tol)] = (cost, summary(path) if cost["status"] == "ok" else None)
                 print(m, strain, tol, cost, flush=True)
             # Reference: the smallest increment, then the tightest tolerance, among the runs that finished.
@@ -139,7 +150,9 @@ def write_doc(rows, args, bed):
         ax.grid(True, which="both", alpha=0.3)
         ax.legend()
     fig.tight_layout()
-    fig.savefig(os.path.join(DOC_DIR, "accuracy_frontier.png"), dpi=110)
+    stem = f"accuracy_{args.name}" if args.name else "accuracy"
+    figure = f"{stem}_frontier.png"
+    fig.savefig(os.path.join(DOC_DIR, figure), dpi=110)
     lines = ["# What accuracy costs in time", "",
              f"Bed: {bed.n} spheres, ballistic (seed 1), D = {bed.die_diameter * 1e3:g} mm, R = 220 µm; Storåkers "
              f"κ = 245 GPa; compaction to ρ = {args.rho_max}. Reference per m: the smallest increment and the "
@@ -148,8 +161,9 @@ def write_doc(rows, args, bed):
              "    PYTHONPATH=build/python:py /usr/bin/python3 bench/accuracy_cost.py " +
              " ".join(f"--{k.replace('_', '-')} {' '.join(map(str, v)) if isinstance(v, list) else v}"
                       for k, v in vars(args).items()), "",
-             "![accuracy-cost frontier](accuracy_frontier.png)", "",
-             "| m | strain/step | tol | status | steps | CPU [s] | Newton its | factorizations | err σ (rel) | err Z̄ | "
+             f"![accuracy-cost frontier]({figure})", "",
+             f"Solver: {args.relaxation}; 'solver its' counts Newton iterations plus FIRE steps.", "",
+             "| m | strain/step | tol | status | steps | CPU [s] | solver its | factorizations | err σ (rel) | err Z̄ | "
              "err ρ_c | err θ | err β | err α_pp (rel) |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     def g(r, k):
         return f"{r[k]:.2e}" if k in r and np.isfinite(r[k]) else "–"
@@ -158,7 +172,7 @@ def write_doc(rows, args, bed):
         lines.append(f"| {r['m']:g} | {r['strain']:g}{tag} | {r['tol']:g} | {r['status']} | {r['steps']} | {r['cpu']:.1f} | "
                      f"{r['iterations']} | {r['factorizations']} | {g(r, 'err_sigma')} | {g(r, 'err_Z')} | "
                      f"{g(r, 'err_rho_c')} | {g(r, 'err_theta')} | {g(r, 'err_beta')} | {g(r, 'err_alpha_pp')} |")
-    with open(os.path.join(DOC_DIR, "accuracy.md"), "w") as fh:
+    with open(os.path.join(DOC_DIR, f"{stem}.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
     print("\n".join(lines))
 
