@@ -20,7 +20,8 @@ class Scene;
 // convention: the trace of its diagonal Hessian block), Gershgorin bounds the Hessian's largest eigenvalue
 // by 2 max k_p, and semi-implicit Euler is stable for dt < 2/sqrt(lambda_max), i.e. dt < sqrt(2)/sqrt(k_max).
 // dt0 = dtScale/sqrt(k_max) (0.1: a tenth of the contact period scale) and dt_max = dtMaxFactor dt0
-// (10, so dt_max = 1/sqrt(k_max), inside the bound). Power-law contacts stiffen as they close, so k_max is
+// (13.5, so dt_max = 1.35/sqrt(k_max), just inside the bound: against 10 it saved 21 % of the FIRE steps over
+// four test compactions, doc/performance.md). Power-law contacts stiffen as they close, so k_max is
 // recomputed every `stiffnessEvery` steps and after every collider rebuild, and dt clipped to the new dt_max.
 class FireRelaxation final : public Engine {
 public:
@@ -35,7 +36,7 @@ public:
         double alphaStart = 0.1;        // velocity mixing parameter after a reset
         double fAlpha = 0.99;           // alpha reduction factor
         double dtScale = 0.1;           // dt0 = dtScale / sqrt(k_max)  [s, unit masses; k_max in N/m]
-        double dtMaxFactor = 10.0;      // dt_max = dtMaxFactor dt0
+        double dtMaxFactor = 13.5;      // dt_max = dtMaxFactor dt0
         double dtMinFactor = 0.02;      // dt_min = dtMinFactor dt0 (FIRE 2.0 only)
         int initialDelay = 20;          // FIRE 2.0: steps without dt decrease at the start
         int stiffnessEvery = 100;       // recompute k_max (and dt0, dt_max, dt_min) every this many steps
