@@ -22,7 +22,7 @@ def engines(args):
     collider = cp.RegularTriangulationCollider(skin=args.skin * 220e-6, force_grid=args.neighbours == "grid",
                                                label="collider")
     if args.relaxation == "fire":
-        relax = cp.FireRelaxation(**kw)
+        relax = cp.FireRelaxation(dt_max_factor=args.dt_max_factor, **kw)
     else:
         relax = cp.QuasiStaticRelaxation(fire_after=args.fire_after, **kw)
     return [cp.PunchController(strain=args.strain, until=cp.density(args.rho), label="punch"), collider, relax]
@@ -39,6 +39,7 @@ def main():
                     help="gamma/(2R) above which a contact counts as carrying force (unjammed criterion)")
     ap.add_argument("--relaxation", choices=["fire", "newton"], default="fire")
     ap.add_argument("--fire-after", type=int, default=20, help="Newton: iterations before FIRE takes over")
+    ap.add_argument("--dt-max-factor", type=float, default=13.5, help="FIRE: dt_max over dt0")
     ap.add_argument("--neighbours", choices=["grid", "triangulation"], default="grid")
     ap.add_argument("--skin", type=float, default=0.0, help="collider skin over R (0: the default, 0.3)")
     ap.add_argument("--cpu-limit", type=float, default=1e9, help="stop after this much CPU time [s]")
@@ -54,17 +55,21 @@ def main():
     print(f"{'step':>4} {'rho':>6} {'newton':>6} {'fire':>7} {'factor#':>7} {'solve[s]':>8} {'assembly':>8} "
           f"{'factor':>7} {'linear':>7} {'collider':>8} {'rebuilds':>8} {'residual':>9} {'cpu[s]':>7}")
     start = time.process_time()
+    newton_total = fire_total = 0
     while not scene["punch"].done and time.process_time() - start < args.cpu_limit:
         if not scene.advance():
             break
         r = scene.relaxation
         newton, fire = (0, r["iterations"]) if args.relaxation == "fire" else (r["iterations"], r["fire_iterations"])
+        newton_total += newton
+        fire_total += fire
         print(f"{scene.step:4d} {scene.measure()['density']:6.4f} {newton:6d} {fire:7d} {r['linear_iterations']:7d} "
               f"{r['seconds']:8.2f} {r['assembly_seconds']:8.2f} {r['factor_seconds']:7.2f} "
               f"{r['linear_solve_seconds']:7.2f} {r['collider_seconds']:8.2f} {r['collider_rebuilds']:8d} "
               f"{r['residual']:9.1e} {time.process_time() - start:7.1f}", flush=True)
-    print(f"total: {scene.step} steps to rho = {scene.measure()['density']:.4f}, "
-          f"{time.process_time() - start:.1f} s CPU")
+    print(f"total: {scene.step} steps to rho = {scene.measure()['density']:.4f}, {newton_total} Newton iterations, "
+          f"{fire_total} FIRE steps, {time.process_time() - start:.1f} s CPU, "
+          f"sigma_up = {scene.measure()['sigma_upper']:.4e} Pa")
 
 
 if __name__ == "__main__":
