@@ -387,6 +387,43 @@ def test_without_adaptive_increments_the_first_failure_stops_the_run():
     assert all(r == 0 for r in retries)
 
 
+def net_force_check(scene):
+    """|r|_inf / f_mean from the contact lists (not the solver's report); None when nothing carries load."""
+    pairs, walls = scene.pair_contacts(), scene.wall_contacts()
+    net = np.zeros((scene.n_particles, 3))
+    np.add.at(net, pairs["i"], -pairs["force"][:, None] * pairs["normal"])
+    np.add.at(net, pairs["j"], pairs["force"][:, None] * pairs["normal"])
+    np.add.at(net, walls["particle"], walls["force"][:, None] * walls["normal"])
+    loaded = np.concatenate([pairs["force"][pairs["overlap"] > 2e-9 * R], walls["force"][walls["overlap"] > 2e-9 * R]])
+    return np.linalg.norm(net, axis=1).max() / loaded.mean() if loaded.size else None
+
+
+def test_the_compact_defaults_converge_at_every_step_and_both_searches_agree():
+    """The engine list `compacta compact` builds (FIRE, grid candidates) meets the criterion at every step,
+    and the CGAL triangulation finds exactly the grid's candidate pairs on the compacted bed."""
+    from compacta.compaction import CompactionSettings, build_scene
+    bed = packing.deposit(150, D, R, seed=3)
+    settings = CompactionSettings(strain=2e-2, rho_max=0.75)
+    assert (settings.relaxation, settings.neighbours) == ("fire", "grid")
+    scene = build_scene(bed, compacta.StorakersPlastic(kappa=245e9, m=5), settings)
+    jammed = 0
+    more = True
+    while more:
+        more = scene.advance()  # False after the step that reaches rho_max
+        residual = net_force_check(scene)
+        if residual is not None:
+            jammed += 1
+            assert residual <= 1.01 * TOL
+    assert jammed >= 5 and scene.measure()["density"] == pytest.approx(0.75)
+    grid = set(map(tuple, scene.candidate_pairs))
+    tri = compacta.RegularTriangulationCollider(skin=scene["collider"].skin)
+    assert tri.refresh(scene)
+    assert not tri.stats["last_used_grid"], tri.stats["last_fallback_reason"]
+    assert set(map(tuple, scene.candidate_pairs)) == grid
+    with pytest.raises(ValueError, match="neighbours"):
+        build_scene(bed, compacta.StorakersPlastic(kappa=245e9, m=5), CompactionSettings(neighbours="octree"))
+
+
 def test_newton_hands_a_crawling_solve_to_fire_at_the_same_criterion():
     """With fire_after = 20 the solves through jamming onset finish with FIRE; every step still meets
     |r|_inf / f_mean <= tol (checked from the contact lists, not from the solver's own report)."""
@@ -399,12 +436,7 @@ def test_newton_hands_a_crawling_solve_to_fire_at_the_same_criterion():
         r = scene.relaxation
         fire_steps += r["fire_iterations"] > 0
         assert r["iterations"] <= 20 or r["fire_iterations"] == 0
-        pairs, walls = scene.pair_contacts(), scene.wall_contacts()
-        net = np.zeros((scene.n_particles, 3))
-        np.add.at(net, pairs["i"], -pairs["force"][:, None] * pairs["normal"])
-        np.add.at(net, pairs["j"], pairs["force"][:, None] * pairs["normal"])
-        np.add.at(net, walls["particle"], walls["force"][:, None] * walls["normal"])
-        loaded = np.concatenate([pairs["force"][pairs["overlap"] > 2e-9 * R], walls["force"][walls["overlap"] > 2e-9 * R]])
-        if loaded.size:
-            assert np.linalg.norm(net, axis=1).max() <= 1.01 * TOL * loaded.mean()
+        residual = net_force_check(scene)
+        if residual is not None:
+            assert residual <= 1.01 * TOL
     assert fire_steps > 0, "no solve was handed to FIRE: the test lost its point"
