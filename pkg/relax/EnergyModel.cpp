@@ -53,7 +53,7 @@ void EnergyModel::bind(const Scene& scene, const ContactModel& model) {
         const auto& c = scene.wallCandidates[k];
         wallLaws_[k] = model.wall(s[c.particle].radius, scene.walls[c.wall]);
     }
-    buildPattern(scene);
+    patternStale_ = true;
     boundBuild_ = scene.colliderBuilds;
     boundParticles_ = s.size();
 }
@@ -82,6 +82,7 @@ void EnergyModel::buildPattern(const Scene& scene) {
         for (int col = 0; col < 3; ++col) pairOffset_[3 * k + col] = entryIndex(3 * c.j, 3 * c.i + col);
     }
     ++patternVersion_;
+    patternStale_ = false;
 }
 
 int EnergyModel::entryIndex(int row, int col) const {
@@ -155,7 +156,31 @@ double EnergyModel::energy(const Scene& scene) const {
     return e;
 }
 
+double EnergyModel::particleStiffness(const Scene& scene, std::vector<double>& k) const {
+    const auto& s = scene.spheres;
+    k.assign(s.size(), 0.0);
+    for (std::size_t c = 0; c < scene.candidates.size(); ++c) {
+        const auto& pair = scene.candidates[c];
+        const double overlap = s[pair.i].radius + s[pair.j].radius - (s[pair.j].position - s[pair.i].position).norm();
+        if (overlap <= 0.0) continue;
+        const double stiffness = pairLaws_[c].stiffness(overlap);
+        k[pair.i] += stiffness;
+        k[pair.j] += stiffness;
+    }
+    for (std::size_t c = 0; c < scene.wallCandidates.size(); ++c) {
+        const auto& w = scene.wallCandidates[c];
+        const WallGap g = wallGap(scene.walls[w.wall], s[w.particle].position);
+        const double delta = s[w.particle].radius - g.gap;
+        if (delta <= 0.0) continue;
+        double f, stiffness;
+        wallLaws_[c].forceAndStiffness(2.0 * delta, f, stiffness);
+        k[w.particle] += 2.0 * stiffness + (g.curvature > 0.0 ? f * g.curvature : 0.0);  // trace(T - n n^T) = 1
+    }
+    return k.empty() ? 0.0 : *std::max_element(k.begin(), k.end());
+}
+
 void EnergyModel::assembleHessian(const Scene& scene, bool psdOnly) {
+    if (patternStale_) buildPattern(scene);
     const auto& s = scene.spheres;
     double* values = hessian_.valuePtr();
     std::fill(values, values + hessian_.nonZeros(), 0.0);

@@ -28,7 +28,8 @@ public:
     // A contact carries force (counts in f_mean, makes the bed jammed) when gamma/(2R) exceeds this.
     explicit EnergyModel(double forceThreshold) : forceThreshold_(forceThreshold) {}
 
-    // Resolves laws and the Hessian pattern for the scene's current candidate lists.
+    // Resolves laws for the scene's current candidate lists. The Hessian pattern follows on the next
+    // assembleHessian: FIRE rebinds after every collider rebuild and never needs it.
     void bind(const Scene& scene, const ContactModel& model);
     bool isBoundTo(const Scene& scene) const;
 
@@ -38,10 +39,15 @@ public:
     // Hessian (lower triangle, fixed pattern) at the current positions. With psdOnly the negative geometric
     // term of pair contacts is dropped (Gauss-Newton part).
     void assembleHessian(const Scene& scene, bool psdOnly);
+    // Per particle, the trace of its diagonal Hessian block without the geometric pair term (sum of F' over
+    // its pair contacts, 2 F' over its wall contacts, plus F times the die curvature), without assembling
+    // the matrix. Returns the largest.
+    double particleStiffness(const Scene& scene, std::vector<double>& k) const;
     Eigen::SparseMatrix<double>& hessian() { return hessian_; }
     // Value index of each diagonal entry, to shift the matrix in place.
     const std::vector<int>& diagonal() const { return diagonal_; }
     long patternVersion() const { return patternVersion_; }
+    bool patternStale() const { return patternStale_; }  // candidates changed since the last assembly
 
 private:
     void buildPattern(const Scene& scene);
@@ -56,6 +62,7 @@ private:
     long boundBuild_ = -1;
     std::size_t boundParticles_ = 0;
     long patternVersion_ = 0;
+    bool patternStale_ = true;
 };
 
 }  // namespace compacta

@@ -47,16 +47,10 @@ void FireRelaxation::bindIfStale(Scene& scene) {
     if (!energy_.isBoundTo(scene)) energy_.bind(scene, contactModelOf(scene));
 }
 
-// Largest particle stiffness k_p: the trace of a particle's diagonal block of the positive part of the
-// Hessian (sum of F' over its pair contacts, 2 F' over its wall contacts).
+// Largest particle stiffness k_p (EnergyModel::particleStiffness: sum of F' over its pair contacts, 2 F' over
+// its wall contacts), computed from the contact list without assembling the Hessian.
 double FireRelaxation::maxParticleStiffness(const Scene& scene) {
-    energy_.assembleHessian(scene, /*psdOnly=*/true);
-    const double* values = energy_.hessian().valuePtr();
-    const std::vector<int>& diag = energy_.diagonal();
-    double worst = 0.0;
-    for (std::size_t p = 0; 3 * p + 2 < diag.size(); ++p)
-        worst = std::max(worst, values[diag[3 * p]] + values[diag[3 * p + 1]] + values[diag[3 * p + 2]]);
-    return worst;
+    return energy_.particleStiffness(scene, stiffness_);
 }
 
 void FireRelaxation::run(Scene& scene) {

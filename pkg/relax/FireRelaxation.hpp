@@ -53,6 +53,7 @@ private:
 
     Params params_;
     EnergyModel energy_;
+    std::vector<double> stiffness_;  // per particle, scratch of maxParticleStiffness
 };
 
 }  // namespace compacta

@@ -158,7 +158,6 @@ void QuasiStaticRelaxation::run(Scene& scene) {
 
             const double slope = g.dot(p);
             const Eigen::VectorXd xOld = x;
-            const long patternBefore = energy_.patternVersion();
             if (!(slope < 0.0)) {  // not a descent direction (round-off at a saddle): raise the shift
                 shift_ = std::max(shift_ * 10.0, 1e-8);
                 continue;
@@ -251,8 +250,8 @@ void QuasiStaticRelaxation::run(Scene& scene) {
                 refresh();
                 shift_ = std::max(shift_ * growth, 1e-8);
                 growth *= 2.0;
-                if (energy_.patternVersion() != patternBefore) {
-                    // A rebuild moved the Hessian to a new pattern: assemble it again at the old point.
+                if (energy_.patternStale()) {
+                    // A rebuild changed the candidates: assemble the Hessian on their pattern at the old point.
                     energy_.assembleHessian(scene, params_.gaussNewton);
                     linear_.analyze(energy_.hessian(), energy_.patternVersion());
                 }
