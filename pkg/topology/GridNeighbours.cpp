@@ -19,10 +19,80 @@ void sortPairs(std::vector<CandidatePair>& pairs) {
 }
 }  // namespace
 
-std::vector<CandidatePair> gridPairs(const std::vector<Sphere>& spheres, double skin) {
+namespace {
+// Cells of side 2 r_max + skin over the bounding box: every pair within the cutoff lies in the same or in
+// adjacent cells. Particles are counting-sorted by cell (a dense array, no allocation per cell), so a
+// rebuild of the 6k bed costs a few milliseconds; FIRE rebuilds every ~100 of its steps.
+struct CellGrid {
+    Eigen::Vector3d lo;
+    double cell = 0.0;
+    Eigen::Vector3i dims;
+    std::vector<int> start;   // per cell, first index into `order` (size cells + 1)
+    std::vector<int> order;   // particle indices sorted by cell
+    std::vector<int> cellOfParticle;
+
+    int index(int x, int y, int z) const { return (z * dims.y() + y) * dims.x() + x; }
+};
+
+// False when the box holds too many cells for a dense array (a far-flung particle): use the hash map.
+bool buildDense(const std::vector<Sphere>& spheres, double skin, CellGrid& g) {
+    const int n = static_cast<int>(spheres.size());
+    double rMax = 0.0;
+    Eigen::Vector3d lo = spheres[0].position, hi = spheres[0].position;
+    for (const Sphere& s : spheres) {
+        rMax = std::max(rMax, s.radius);
+        lo = lo.cwiseMin(s.position);
+        hi = hi.cwiseMax(s.position);
+    }
+    g.lo = lo;
+    g.cell = 2.0 * rMax + skin;
+    const Eigen::Vector3d extent = (hi - lo) / g.cell;
+    const double cells = (std::floor(extent.x()) + 1) * (std::floor(extent.y()) + 1) * (std::floor(extent.z()) + 1);
+    if (!(cells <= 8.0 * n + 4096.0)) return false;
+    g.dims = Eigen::Vector3i(int(extent.x()) + 1, int(extent.y()) + 1, int(extent.z()) + 1);
+    const int total = g.dims.prod();
+    g.start.assign(total + 1, 0);
+    g.cellOfParticle.resize(n);
+    for (int i = 0; i < n; ++i) {
+        const Eigen::Vector3d r = (spheres[i].position - lo) / g.cell;
+        const int c = g.index(std::min(int(r.x()), g.dims.x() - 1), std::min(int(r.y()), g.dims.y() - 1),
+                              std::min(int(r.z()), g.dims.z() - 1));
+        g.cellOfParticle[i] = c;
+        ++g.start[c + 1];
+    }
+    for (int c = 0; c < total; ++c) g.start[c + 1] += g.start[c];
+    g.order.resize(n);
+    std::vector<int> fill(g.start.begin(), g.start.end() - 1);
+    for (int i = 0; i < n; ++i) g.order[fill[g.cellOfParticle[i]]++] = i;
+    return true;
+}
+
+std::vector<CandidatePair> densePairs(const std::vector<Sphere>& spheres, double skin, const CellGrid& g) {
+    std::vector<CandidatePair> pairs;
+    pairs.reserve(8 * spheres.size());
+    std::vector<int> mine;
+    for (int i = 0; i < static_cast<int>(spheres.size()); ++i) {
+        const int c = g.cellOfParticle[i];
+        const int cx = c % g.dims.x(), cy = (c / g.dims.x()) % g.dims.y(), cz = c / (g.dims.x() * g.dims.y());
+        mine.clear();
+        for (int z = std::max(cz - 1, 0); z <= std::min(cz + 1, g.dims.z() - 1); ++z)
+            for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, g.dims.y() - 1); ++y)
+                for (int x = std::max(cx - 1, 0); x <= std::min(cx + 1, g.dims.x() - 1); ++x) {
+                    const int k = g.index(x, y, z);
+                    for (int e = g.start[k]; e < g.start[k + 1]; ++e) {
+                        const int j = g.order[e];
+                        if (j > i && withinCutoff(spheres[i], spheres[j], skin)) mine.push_back(j);
+                    }
+                }
+        std::sort(mine.begin(), mine.end());  // pairs ordered by (i, j), as the triangulation gives them
+        for (int j : mine) pairs.push_back({i, j});
+    }
+    return pairs;
+}
+
+std::vector<CandidatePair> hashedPairs(const std::vector<Sphere>& spheres, double skin) {
     std::vector<CandidatePair> pairs;
     const int n = static_cast<int>(spheres.size());
-    if (n < 2) return pairs;
     double rMax = 0.0;
     Eigen::Vector3d lo = spheres[0].position;
     for (const Sphere& s : spheres) {
@@ -58,6 +128,14 @@ std::vector<CandidatePair> gridPairs(const std::vector<Sphere>& spheres, double 
     }
     sortPairs(pairs);
     return pairs;
+}
+
+}  // namespace
+
+std::vector<CandidatePair> gridPairs(const std::vector<Sphere>& spheres, double skin) {
+    if (spheres.size() < 2) return {};
+    CellGrid grid;
+    return buildDense(spheres, skin, grid) ? densePairs(spheres, skin, grid) : hashedPairs(spheres, skin);
 }
 
 std::vector<CandidatePair> bruteForcePairs(const std::vector<Sphere>& spheres, double skin) {

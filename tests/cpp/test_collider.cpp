@@ -356,3 +356,22 @@ TEST(Collider, BadInputThrows) {
     scene.spheres = {{Eigen::Vector3d::Zero(), R}, {Eigen::Vector3d(R, 0, 0), 0.0}};
     EXPECT_THROW(c.refresh(scene), InputError);
 }
+
+TEST(Collider, GridSearchEqualsBruteForceInOrderOnDenseAndSparseBoxes) {
+    // The dense cell array (a compact bed) and the hashed cells it falls back to when one particle sits far
+    // away (too many empty cells): both give brute force's pairs, ordered by (i, j).
+    std::vector<Sphere> s = randomBed(350, 12.0 * R, 0.80, 0.0, 12);
+    const double skin = 0.3 * R;
+    const std::vector<CandidatePair> dense = gridPairs(s, skin);
+    std::vector<CandidatePair> expected = bruteForcePairs(s, skin);
+    ASSERT_GT(expected.size(), 1000u);
+    ASSERT_EQ(dense.size(), expected.size());
+    for (std::size_t k = 0; k < dense.size(); ++k)
+        EXPECT_TRUE(dense[k].i == expected[k].i && dense[k].j == expected[k].j) << k;
+    s.push_back({Eigen::Vector3d(1e4 * R, -3e3 * R, 7e3 * R), R});
+    const std::vector<CandidatePair> hashed = gridPairs(s, skin);
+    expected = bruteForcePairs(s, skin);
+    ASSERT_EQ(hashed.size(), expected.size());
+    for (std::size_t k = 0; k < hashed.size(); ++k)
+        EXPECT_TRUE(hashed[k].i == expected[k].i && hashed[k].j == expected[k].j) << k;
+}
