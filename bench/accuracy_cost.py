@@ -132,6 +132,7 @@ def write_doc(rows, args, bed):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     for ax, sweep in zip(axes, ("tolerance", "increment")):
         for m in args.m:
@@ -148,6 +149,8 @@ def write_doc(rows, args, bed):
         ax.set_title(f"{sweep} sweep" + (f" (strain {args.base_strain:g})" if sweep == "tolerance"
                                          else f" (tol {args.base_tol:g})"))
         ax.grid(True, which="both", alpha=0.3)
+        for axis in (ax.xaxis, ax.yaxis):  # a narrow log range labels its minor ticks on top of each other
+            axis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.legend()
     fig.tight_layout()
     stem = f"accuracy_{args.name}" if args.name else "accuracy"
