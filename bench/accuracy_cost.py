@@ -132,7 +132,6 @@ def write_doc(rows, args, bed):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import matplotlib.ticker
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     for ax, sweep in zip(axes, ("tolerance", "increment")):
         for m in args.m:
@@ -149,9 +148,14 @@ def write_doc(rows, args, bed):
         ax.set_title(f"{sweep} sweep" + (f" (strain {args.base_strain:g})" if sweep == "tolerance"
                                          else f" (tol {args.base_tol:g})"))
         ax.grid(True, which="both", alpha=0.3)
-        for axis in (ax.xaxis, ax.yaxis):  # a narrow log range labels its minor ticks on top of each other
-            axis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-        ax.legend()
+        # Under a decade of data a log axis has no major tick and labels its minor ones on top of each other.
+        xs = [v for line in ax.get_lines() for v in line.get_xdata()]
+        ys = [v for line in ax.get_lines() for v in line.get_ydata()]
+        if xs and max(xs) < 10 * min(xs):
+            ax.set_xscale("linear")
+        if ys and max(ys) < 10 * min(ys):
+            ax.set_yscale("linear")
+        ax.legend(loc="lower right")
     fig.tight_layout()
     stem = f"accuracy_{args.name}" if args.name else "accuracy"
     figure = f"{stem}_frontier.png"
