@@ -31,6 +31,30 @@ inline PairGeometry pairGeometry(const Sphere& a, const Sphere& b) {
     const double dist = d.norm();
     return {dist > 0.0 ? Eigen::Vector3d(d / dist) : Eigen::Vector3d::UnitZ(), dist, a.radius + b.radius - dist};
 }
+
+// Calls touching(k, candidate, geometry) for every candidate pair k that overlaps.
+template <class Touching>
+inline void forEachPairContact(const Scene& scene, Touching&& touching) {
+    const auto& s = scene.spheres;
+    for (std::size_t k = 0; k < scene.candidates.size(); ++k) {
+        const auto& c = scene.candidates[k];
+        const PairGeometry g = pairGeometry(s[c.i], s[c.j]);
+        if (g.overlap > 0.0) touching(k, c, g);
+    }
+}
+
+// Calls touching(k, particle, gap, delta) for every wall candidate k whose particle penetrates the wall by
+// delta > 0.
+template <class Touching>
+inline void forEachWallContact(const Scene& scene, Touching&& touching) {
+    const auto& s = scene.spheres;
+    for (std::size_t k = 0; k < scene.wallCandidates.size(); ++k) {
+        const auto& c = scene.wallCandidates[k];
+        const WallGap g = wallGap(scene.walls[c.wall], s[c.particle].position);
+        const double delta = s[c.particle].radius - g.gap;
+        if (delta > 0.0) touching(k, c.particle, g, delta);
+    }
+}
 }  // namespace
 
 bool EnergyModel::isBoundTo(const Scene& scene) const {
@@ -98,13 +122,9 @@ EnergyModel::Evaluation EnergyModel::evaluate(const Scene& scene, Eigen::VectorX
     gradient.setZero(3 * n);
     Evaluation ev;
     double forceSum = 0.0;
-    for (std::size_t k = 0; k < scene.candidates.size(); ++k) {
-        const auto& c = scene.candidates[k];
-        const PairGeometry g = pairGeometry(s[c.i], s[c.j]);
-        if (g.overlap <= 0.0) continue;
-        const PowerLaw& law = pairLaws_[k];
+    forEachPairContact(scene, [&](std::size_t k, const CandidatePair& c, const PairGeometry& g) {
         double f, w;
-        law.forceAndEnergy(g.overlap, f, w);
+        pairLaws_[k].forceAndEnergy(g.overlap, f, w);
         ev.energy += w;
         gradient.segment<3>(3 * c.i) += f * g.normal;
         gradient.segment<3>(3 * c.j) -= f * g.normal;
@@ -115,23 +135,19 @@ EnergyModel::Evaluation EnergyModel::evaluate(const Scene& scene, Eigen::VectorX
             forceSum += f;
             ++ev.forceContacts;
         }
-    }
-    for (std::size_t k = 0; k < scene.wallCandidates.size(); ++k) {
-        const auto& c = scene.wallCandidates[k];
-        const WallGap g = wallGap(scene.walls[c.wall], s[c.particle].position);
-        const double delta = s[c.particle].radius - g.gap;
-        if (delta <= 0.0) continue;
-        const PowerLaw& law = wallLaws_[k];
-        const double f = law.force(2.0 * delta);
-        ev.energy += 0.5 * law.energy(2.0 * delta);
-        gradient.segment<3>(3 * c.particle) -= f * g.normal;
-        const double relative = delta / s[c.particle].radius;
+    });
+    forEachWallContact(scene, [&](std::size_t k, int particle, const WallGap& g, double delta) {
+        double f, w;
+        wallLaws_[k].forceAndEnergy(2.0 * delta, f, w);
+        ev.energy += 0.5 * w;
+        gradient.segment<3>(3 * particle) -= f * g.normal;
+        const double relative = delta / s[particle].radius;
         ev.maxRelativeOverlap = std::max(ev.maxRelativeOverlap, relative);
         if (relative > forceThreshold_) {
             forceSum += f;
             ++ev.forceContacts;
         }
-    }
+    });
     ev.meanForce = ev.forceContacts > 0 ? forceSum / ev.forceContacts : 0.0;
     double worst2 = 0.0;
     for (int p = 0; p < n; ++p) worst2 = std::max(worst2, gradient.segment<3>(3 * p).squaredNorm());
@@ -148,40 +164,29 @@ double EnergyModel::energy(const Scene& scene) const {
         const double overlap = s[c.i].radius + s[c.j].radius - (s[c.j].position - s[c.i].position).norm();
         if (overlap > 0.0) e += pairLaws_[k].energy(overlap);
     }
-    for (std::size_t k = 0; k < scene.wallCandidates.size(); ++k) {
-        const auto& c = scene.wallCandidates[k];
-        const double delta = s[c.particle].radius - wallGap(scene.walls[c.wall], s[c.particle].position).gap;
-        if (delta > 0.0) e += 0.5 * wallLaws_[k].energy(2.0 * delta);
-    }
+    forEachWallContact(scene, [&](std::size_t k, int, const WallGap&, double delta) {
+        e += 0.5 * wallLaws_[k].energy(2.0 * delta);
+    });
     return e;
 }
 
 double EnergyModel::particleStiffness(const Scene& scene, std::vector<double>& k) const {
-    const auto& s = scene.spheres;
-    k.assign(s.size(), 0.0);
-    for (std::size_t c = 0; c < scene.candidates.size(); ++c) {
-        const auto& pair = scene.candidates[c];
-        const double overlap = s[pair.i].radius + s[pair.j].radius - (s[pair.j].position - s[pair.i].position).norm();
-        if (overlap <= 0.0) continue;
-        const double stiffness = pairLaws_[c].stiffness(overlap);
+    k.assign(scene.spheres.size(), 0.0);
+    forEachPairContact(scene, [&](std::size_t c, const CandidatePair& pair, const PairGeometry& g) {
+        const double stiffness = pairLaws_[c].stiffness(g.overlap);
         k[pair.i] += stiffness;
         k[pair.j] += stiffness;
-    }
-    for (std::size_t c = 0; c < scene.wallCandidates.size(); ++c) {
-        const auto& w = scene.wallCandidates[c];
-        const WallGap g = wallGap(scene.walls[w.wall], s[w.particle].position);
-        const double delta = s[w.particle].radius - g.gap;
-        if (delta <= 0.0) continue;
+    });
+    forEachWallContact(scene, [&](std::size_t c, int particle, const WallGap& g, double delta) {
         double f, stiffness;
         wallLaws_[c].forceAndStiffness(2.0 * delta, f, stiffness);
-        k[w.particle] += 2.0 * stiffness + (g.curvature > 0.0 ? f * g.curvature : 0.0);  // trace(T - n n^T) = 1
-    }
+        k[particle] += 2.0 * stiffness + (g.curvature > 0.0 ? f * g.curvature : 0.0);  // trace(T - n n^T) = 1
+    });
     return k.empty() ? 0.0 : *std::max_element(k.begin(), k.end());
 }
 
 void EnergyModel::assembleHessian(const Scene& scene, bool psdOnly) {
     if (patternStale_) buildPattern(scene);
-    const auto& s = scene.spheres;
     double* values = hessian_.valuePtr();
     std::fill(values, values + hessian_.nonZeros(), 0.0);
     int diag[3];
@@ -189,10 +194,7 @@ void EnergyModel::assembleHessian(const Scene& scene, bool psdOnly) {
         for (int k = 0; k < 3; ++k) diag[k] = diagonal_[3 * p + k];
         return diag;
     };
-    for (std::size_t k = 0; k < scene.candidates.size(); ++k) {
-        const auto& c = scene.candidates[k];
-        const PairGeometry g = pairGeometry(s[c.i], s[c.j]);
-        if (g.overlap <= 0.0) continue;
+    forEachPairContact(scene, [&](std::size_t k, const CandidatePair& c, const PairGeometry& g) {
         double f, stiffness;
         pairLaws_[k].forceAndStiffness(g.overlap, f, stiffness);
         const Block nn = g.normal * g.normal.transpose();
@@ -202,12 +204,8 @@ void EnergyModel::assembleHessian(const Scene& scene, bool psdOnly) {
         addBlock(values, diagonalOf(c.i), b, true);
         addBlock(values, diagonalOf(c.j), b, true);
         addBlock(values, &pairOffset_[3 * k], -b, false);
-    }
-    for (std::size_t k = 0; k < scene.wallCandidates.size(); ++k) {
-        const auto& c = scene.wallCandidates[k];
-        const WallGap g = wallGap(scene.walls[c.wall], s[c.particle].position);
-        const double delta = s[c.particle].radius - g.gap;
-        if (delta <= 0.0) continue;
+    });
+    forEachWallContact(scene, [&](std::size_t k, int particle, const WallGap& g, double delta) {
         double f, stiffness;
         wallLaws_[k].forceAndStiffness(2.0 * delta, f, stiffness);
         const Block nn = g.normal * g.normal.transpose();
@@ -218,8 +216,8 @@ void EnergyModel::assembleHessian(const Scene& scene, bool psdOnly) {
             transverse(0, 0) = transverse(1, 1) = 1.0;
             b += f * g.curvature * (transverse - nn);
         }
-        addBlock(values, diagonalOf(c.particle), b, true);
-    }
+        addBlock(values, diagonalOf(particle), b, true);
+    });
 }
 
 }  // namespace compacta

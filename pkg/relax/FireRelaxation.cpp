@@ -47,12 +47,6 @@ void FireRelaxation::bindIfStale(Scene& scene) {
     if (!energy_.isBoundTo(scene)) energy_.bind(scene, contactModelOf(scene));
 }
 
-// Largest particle stiffness k_p (EnergyModel::particleStiffness: sum of F' over its pair contacts, 2 F' over
-// its wall contacts), computed from the contact list without assembling the Hessian.
-double FireRelaxation::maxParticleStiffness(const Scene& scene) {
-    return energy_.particleStiffness(scene, stiffness_);
-}
-
 void FireRelaxation::run(Scene& scene) {
     const Stopwatch total;
     RelaxationStats stats;
@@ -94,7 +88,8 @@ void FireRelaxation::run(Scene& scene) {
     double dt0 = 0.0, dtMax = 0.0, dtMin = 0.0;
     auto updateTimeStep = [&](double& dt) {
         const Stopwatch t;
-        const double k = maxParticleStiffness(scene);
+        // Largest particle stiffness: sum of F' over its pair contacts, 2 F' over its wall contacts.
+        const double k = energy_.particleStiffness(scene, stiffness_);
         stats.assemblySeconds += t.seconds();
         dt0 = k > 0.0 ? params_.dtScale / std::sqrt(k) : std::numeric_limits<double>::infinity();
         dtMax = params_.dtMaxFactor * dt0;

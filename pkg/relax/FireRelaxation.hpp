@@ -49,11 +49,10 @@ public:
 
 private:
     void bindIfStale(Scene& scene);
-    double maxParticleStiffness(const Scene& scene);
 
     Params params_;
     EnergyModel energy_;
-    std::vector<double> stiffness_;  // per particle, scratch of maxParticleStiffness
+    std::vector<double> stiffness_;  // per particle, scratch of the time-step update
 };
 
 }  // namespace compacta

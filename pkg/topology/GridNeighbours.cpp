@@ -24,8 +24,6 @@ namespace {
 // adjacent cells. Particles are counting-sorted by cell (a dense array, no allocation per cell), so a
 // rebuild of the 6k bed costs a few milliseconds; FIRE rebuilds every ~100 of its steps.
 struct CellGrid {
-    Eigen::Vector3d lo;
-    double cell = 0.0;
     Eigen::Vector3i dims;
     std::vector<int> start;   // per cell, first index into `order` (size cells + 1)
     std::vector<int> order;   // particle indices sorted by cell
@@ -44,9 +42,8 @@ bool buildDense(const std::vector<Sphere>& spheres, double skin, CellGrid& g) {
         lo = lo.cwiseMin(s.position);
         hi = hi.cwiseMax(s.position);
     }
-    g.lo = lo;
-    g.cell = 2.0 * rMax + skin;
-    const Eigen::Vector3d extent = (hi - lo) / g.cell;
+    const double cell = 2.0 * rMax + skin;
+    const Eigen::Vector3d extent = (hi - lo) / cell;
     const double cells = (std::floor(extent.x()) + 1) * (std::floor(extent.y()) + 1) * (std::floor(extent.z()) + 1);
     if (!(cells <= 8.0 * n + 4096.0)) return false;
     g.dims = Eigen::Vector3i(int(extent.x()) + 1, int(extent.y()) + 1, int(extent.z()) + 1);
@@ -54,7 +51,7 @@ bool buildDense(const std::vector<Sphere>& spheres, double skin, CellGrid& g) {
     g.start.assign(total + 1, 0);
     g.cellOfParticle.resize(n);
     for (int i = 0; i < n; ++i) {
-        const Eigen::Vector3d r = (spheres[i].position - lo) / g.cell;
+        const Eigen::Vector3d r = (spheres[i].position - lo) / cell;
         const int c = g.index(std::min(int(r.x()), g.dims.x() - 1), std::min(int(r.y()), g.dims.y() - 1),
                               std::min(int(r.z()), g.dims.z() - 1));
         g.cellOfParticle[i] = c;
