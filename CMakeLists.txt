@@ -55,6 +55,9 @@ add_library(compacta_pkg STATIC
   pkg/record/Hdf5Series.cpp
   pkg/record/Hdf5Recorder.cpp
 )
+# The energy loop's square roots vectorize only when sqrt need not set errno (nothing reads it) and without
+# the -frounding-math CGAL's interval arithmetic asks for (this file has no CGAL).
+set_source_files_properties(pkg/relax/EnergyModel.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-rounding-math")
 target_link_libraries(compacta_pkg PUBLIC compacta_core
   PRIVATE CGAL::CGAL ${HDF5_C_LIBRARIES} ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
 target_include_directories(compacta_pkg SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS} ${CHOLMOD_INCLUDE_DIR})

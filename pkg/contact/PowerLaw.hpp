@@ -10,18 +10,24 @@ struct PowerLaw {
     double coefficient = 0.0;  // C [N m^-p]
     double exponent = 1.5;     // p
     double areaFactor = 0.0;   // A [m]: a^2 = A gamma
+    double energyFactor = 1.0 / 2.5;  // 1/(p + 1): W = F gamma/(p + 1) by a product (a division was the
+                                      // hottest instruction of the energy loop)
+
+    PowerLaw() = default;
+    PowerLaw(double c, double p, double a) : coefficient(c), exponent(p), areaFactor(a), energyFactor(1.0 / (p + 1.0)) {}
 
     double force(double gamma) const { return gamma > 0.0 ? coefficient * power(gamma) : 0.0; }
     double stiffness(double gamma) const {
-        return gamma > 0.0 ? coefficient * exponent * std::pow(gamma, exponent - 1.0) : 0.0;
+        return gamma > 0.0 ? coefficient * exponent * powerMinusOne(gamma) : 0.0;
     }
     double energy(double gamma) const {
-        return gamma > 0.0 ? coefficient * std::pow(gamma, exponent + 1.0) / (exponent + 1.0) : 0.0;
+        return gamma > 0.0 ? coefficient * power(gamma) * gamma * energyFactor : 0.0;
     }
     double contactRadius(double gamma) const { return gamma > 0.0 ? std::sqrt(areaFactor * gamma) : 0.0; }
 
     // gamma^p; p = 3/2 (Hertz, Storakers m = 1) as gamma sqrt(gamma), 4 ns against 16 ns for std::pow.
     double power(double gamma) const { return exponent == 1.5 ? gamma * std::sqrt(gamma) : std::pow(gamma, exponent); }
+    double powerMinusOne(double gamma) const { return exponent == 1.5 ? std::sqrt(gamma) : std::pow(gamma, exponent - 1.0); }
 
     // Force and stored energy with one pow: the energy evaluation's hot path.
     void forceAndEnergy(double gamma, double& f, double& w) const {
@@ -30,7 +36,7 @@ struct PowerLaw {
             return;
         }
         f = coefficient * power(gamma);
-        w = f * gamma / (exponent + 1.0);
+        w = f * gamma * energyFactor;
     }
 
     // Force and stiffness with one pow: the solver's hot path.
@@ -39,7 +45,7 @@ struct PowerLaw {
             f = k = 0.0;
             return;
         }
-        const double g = coefficient * std::pow(gamma, exponent - 1.0);
+        const double g = coefficient * powerMinusOne(gamma);
         f = g * gamma;
         k = exponent * g;
     }

@@ -26,20 +26,40 @@ struct PairGeometry {
     double overlap;
 };
 
-inline PairGeometry pairGeometry(const Sphere& a, const Sphere& b) {
-    const Eigen::Vector3d d = b.position - a.position;
-    const double dist = d.norm();
-    return {dist > 0.0 ? Eigen::Vector3d(d / dist) : Eigen::Vector3d::UnitZ(), dist, a.radius + b.radius - dist};
-}
-
-// Calls touching(k, candidate, geometry) for every candidate pair k that overlaps.
+// Calls touching(k, candidate, geometry) for every candidate pair k that overlaps (pairs apart are rejected
+// on the squared distance, before any square root). evaluate() has its own vectorized loop.
 template <class Touching>
 inline void forEachPairContact(const Scene& scene, Touching&& touching) {
     const auto& s = scene.spheres;
     for (std::size_t k = 0; k < scene.candidates.size(); ++k) {
         const auto& c = scene.candidates[k];
-        const PairGeometry g = pairGeometry(s[c.i], s[c.j]);
-        if (g.overlap > 0.0) touching(k, c, g);
+        const Eigen::Vector3d d = s[c.j].position - s[c.i].position;
+        const double reach = s[c.i].radius + s[c.j].radius;
+        const double dist2 = d.squaredNorm();
+        if (!(dist2 < reach * reach)) continue;
+        const double dist = std::sqrt(dist2);
+        const Eigen::Vector3d normal = dist > 0.0 ? Eigen::Vector3d(d * (1.0 / dist)) : Eigen::Vector3d::UnitZ();
+        touching(k, c, PairGeometry{normal, dist, reach - dist});
+    }
+}
+
+// Per touching pair of one Hertzian law (F = c gamma^3/2, W = e F gamma) with centre distance^2 dist2 and
+// R_i + R_j = reach: force, energy, F/d (the gradient is (F/d)(x_j - x_i)) and gamma/(R_i + R_j). Branch-free
+// over plain arrays, so the compiler vectorizes the square roots and the division (this file is built with
+// -fno-math-errno for that): one sqrt for the distance, one division for both 1/d and 1/(R_i + R_j), and a
+// second sqrt for gamma^3/2. Coincident centres (dist2 = 0) give non-finite values the caller replaces.
+void hertzianPairForces(std::size_t count, double c, double e, const double* __restrict dist2,
+                        const double* __restrict reach, double* __restrict force, double* __restrict energy,
+                        double* __restrict scale, double* __restrict relative) {
+    for (std::size_t t = 0; t < count; ++t) {
+        const double dist = std::sqrt(dist2[t]);
+        const double q = 1.0 / (dist * reach[t]);
+        const double gamma = reach[t] - dist;
+        const double f = c * gamma * std::sqrt(gamma);
+        force[t] = f;
+        energy[t] = f * gamma * e;
+        scale[t] = f * q * reach[t];
+        relative[t] = gamma * q * dist;
     }
 }
 
@@ -77,6 +97,7 @@ void EnergyModel::bind(const Scene& scene, const ContactModel& model) {
         const auto& c = scene.wallCandidates[k];
         wallLaws_[k] = model.wall(s[c.particle].radius, scene.walls[c.wall]);
     }
+    uniformHertzian_ = uniform && !pairLaws_.empty() && pairLaws_.front().exponent == 1.5;
     patternStale_ = true;
     boundBuild_ = scene.colliderBuilds;
     boundParticles_ = s.size();
@@ -122,20 +143,29 @@ EnergyModel::Evaluation EnergyModel::evaluate(const Scene& scene, Eigen::VectorX
     gradient.setZero(3 * n);
     Evaluation ev;
     double forceSum = 0.0;
-    forEachPairContact(scene, [&](std::size_t k, const CandidatePair& c, const PairGeometry& g) {
-        double f, w;
-        pairLaws_[k].forceAndEnergy(g.overlap, f, w);
-        ev.energy += w;
-        gradient.segment<3>(3 * c.i) += f * g.normal;
-        gradient.segment<3>(3 * c.j) -= f * g.normal;
-        const double relative = g.overlap / (s[c.i].radius + s[c.j].radius);
+    const std::size_t touching = gatherTouchingPairs(scene);
+    pairForces(touching);
+    // Scatter and statistics; the centre difference is read again rather than stored (fewer streams).
+    for (std::size_t t = 0; t < touching; ++t) {
+        const auto& c = scene.candidates[scratch_.pair[t]];
+        Eigen::Vector3d d = s[c.j].position - s[c.i].position;
+        double relative = scratch_.relative[t];
+        double scale = scratch_.scale[t];
+        if (!(scratch_.distance2[t] > 0.0)) {  // coincident centres: push apart along z
+            d = Eigen::Vector3d::UnitZ();
+            relative = 1.0;
+            scale = scratch_.force[t];
+        }
+        ev.energy += scratch_.energy[t];
+        gradient.segment<3>(3 * c.i) += scale * d;
+        gradient.segment<3>(3 * c.j) -= scale * d;
         ev.maxRelativeOverlap = std::max(ev.maxRelativeOverlap, relative);
-        ev.maxOverlapRatio = std::max(ev.maxOverlapRatio, 2.0 * relative);
         if (relative > forceThreshold_) {
-            forceSum += f;
+            forceSum += scratch_.force[t];
             ++ev.forceContacts;
         }
-    });
+    }
+    ev.maxOverlapRatio = 2.0 * ev.maxRelativeOverlap;  // pairs only: walls come next
     forEachWallContact(scene, [&](std::size_t k, int particle, const WallGap& g, double delta) {
         double f, w;
         wallLaws_[k].forceAndEnergy(2.0 * delta, f, w);
@@ -154,6 +184,52 @@ EnergyModel::Evaluation EnergyModel::evaluate(const Scene& scene, Eigen::VectorX
     ev.maxResidual = std::sqrt(worst2);
     ev.finite = std::isfinite(ev.energy) && std::isfinite(ev.maxResidual);
     return ev;
+}
+
+std::size_t EnergyModel::gatherTouchingPairs(const Scene& scene) const {
+    const auto& s = scene.spheres;
+    const std::size_t candidates = scene.candidates.size();
+    scratch_.resize(candidates);
+    std::size_t t = 0;
+    for (std::size_t k = 0; k < candidates; ++k) {
+        const auto& c = scene.candidates[k];
+        const double reach = s[c.i].radius + s[c.j].radius;
+        const double dist2 = (s[c.j].position - s[c.i].position).squaredNorm();
+        if (dist2 < reach * reach) {
+            scratch_.pair[t] = static_cast<int>(k);
+            scratch_.distance2[t] = dist2;
+            scratch_.reach[t] = reach;
+            ++t;
+        }
+    }
+    return t;
+}
+
+void EnergyModel::pairForces(std::size_t touching) const {
+    PairScratch& p = scratch_;
+    if (uniformHertzian_) {
+        const PowerLaw& law = pairLaws_.front();
+        hertzianPairForces(touching, law.coefficient, law.energyFactor, p.distance2.data(), p.reach.data(),
+                           p.force.data(), p.energy.data(), p.scale.data(), p.relative.data());
+        return;
+    }
+    for (std::size_t t = 0; t < touching; ++t) {
+        const double dist = std::sqrt(p.distance2[t]);
+        const double q = 1.0 / (dist * p.reach[t]);
+        const double gamma = p.reach[t] - dist;
+        double f, w;
+        pairLaws_[p.pair[t]].forceAndEnergy(gamma, f, w);
+        p.force[t] = f;
+        p.energy[t] = w;
+        p.scale[t] = f * q * p.reach[t];
+        p.relative[t] = gamma * q * dist;
+    }
+}
+
+void EnergyModel::PairScratch::resize(std::size_t candidates) {
+    if (pair.size() >= candidates) return;
+    for (auto* v : {&distance2, &reach, &scale, &force, &energy, &relative}) v->resize(candidates);
+    pair.resize(candidates);
 }
 
 double EnergyModel::energy(const Scene& scene) const {

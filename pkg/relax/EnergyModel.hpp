@@ -50,12 +50,23 @@ public:
     bool patternStale() const { return patternStale_; }  // candidates changed since the last assembly
 
 private:
+    // Per touching pair, the intermediate values of evaluate(): the loop is split into a gather of the
+    // touching pairs, a branch-free pass the compiler vectorizes, and the scatter into the gradient.
+    struct PairScratch {
+        std::vector<int> pair;  // candidate index
+        std::vector<double> distance2, reach, scale, force, energy, relative;
+        void resize(std::size_t candidates);
+    };
+    std::size_t gatherTouchingPairs(const Scene& scene) const;
+    void pairForces(std::size_t touching) const;
     void buildPattern(const Scene& scene);
     int entryIndex(int row, int col) const;
 
     double forceThreshold_;
     std::vector<PowerLaw> pairLaws_;
     std::vector<PowerLaw> wallLaws_;
+    bool uniformHertzian_ = false;  // one pair law for every candidate, p = 3/2: the vectorized fast path
+    mutable PairScratch scratch_;   // scratch of the const evaluate(); an EnergyModel serves one solver
     std::vector<int> pairOffset_;  // per pair, per column k of block (j, i): value index of row 3j
     std::vector<int> diagonal_;
     Eigen::SparseMatrix<double> hessian_;

@@ -18,6 +18,28 @@
 namespace compacta {
 
 namespace {
+// One FIRE velocity update in two passes over the vectors (the 6k bed's 3N = 20 000 doubles make each pass
+// a few percent of a step): semi-implicit Euler with unit masses, v <- v + dt F, then the FIRE mixing
+// v <- (1 - alpha) v + alpha |v| F/|F|, then v scaled down so no particle moves more than maxStep in dt.
+void advance(const Eigen::VectorXd& g, double dt, double alpha, double maxStep, Eigen::VectorXd& v) {
+    double g2 = 0.0, v2 = 0.0;
+    for (Eigen::Index k = 0; k < v.size(); ++k) {
+        v[k] -= dt * g[k];
+        g2 += g[k] * g[k];
+        v2 += v[k] * v[k];
+    }
+    const double mix = g2 > 0.0 ? alpha * std::sqrt(v2 / g2) : 0.0;
+    const double keep = g2 > 0.0 ? 1.0 - alpha : 1.0;
+    double largest2 = 0.0;
+    for (Eigen::Index i = 0; i < v.size() / 3; ++i) {
+        auto vi = v.segment<3>(3 * i);
+        vi = keep * vi - mix * g.segment<3>(3 * i);
+        largest2 = std::max(largest2, vi.squaredNorm());
+    }
+    const double largest = dt * std::sqrt(largest2);
+    if (largest > maxStep) v *= maxStep / largest;  // cap the displacement, and the velocity with it
+}
+
 void checkParams(const FireRelaxation::Params& p) {
     auto fail = [](const char* what) { throw InputError(std::string("FireRelaxation: ") + what); };
     if (!(p.tol > 0.0 && p.tol < 1.0)) fail("tol must lie in (0, 1)");
@@ -71,15 +93,12 @@ void FireRelaxation::run(Scene& scene) {
     const double maxStep = params_.maxStep * meanRadius;
     const bool debug = std::getenv("COMPACTA_DEBUG") != nullptr;  // trace on stderr
 
-    Eigen::VectorXd g, v = Eigen::VectorXd::Zero(3 * n), dx(3 * n);
+    Eigen::VectorXd g, v = Eigen::VectorXd::Zero(3 * n), back(3 * n);
     auto evaluate = [&] {
         const Stopwatch t;
         const EnergyModel::Evaluation ev = energy_.evaluate(scene, g);
         stats.assemblySeconds += t.seconds();
         return ev;
-    };
-    auto move = [&](const Eigen::VectorXd& d) {
-        for (std::size_t i = 0; i < n; ++i) scene.spheres[i].position += d.segment<3>(3 * i);
     };
     EnergyModel::Evaluation ev = evaluate();
 
@@ -118,7 +137,7 @@ void FireRelaxation::run(Scene& scene) {
 
         // F = -g. Power and the FIRE state machine.
         const double power = -g.dot(v);
-        dx.setZero();
+        bool stepBack = false;
         if (power > 0.0) {
             if (++positive > params_.nMin) {
                 dt = std::min(dt * params_.fInc, dtMax);
@@ -131,22 +150,18 @@ void FireRelaxation::run(Scene& scene) {
                 if (!params_.fire2 || dt * params_.fDec >= dtMin) dt *= params_.fDec;
                 alpha = params_.alphaStart;
             }
-            if (params_.fire2) dx = -0.5 * dt * v;  // half a step back: the uphill overshoot
+            if (params_.fire2) {
+                back = -0.5 * dt * v;  // half a step back: the uphill overshoot
+                stepBack = true;
+            }
             v.setZero();
         }
-        // Semi-implicit Euler with unit masses, then the FIRE mixing v <- (1 - alpha) v + alpha |v| F/|F|.
-        v -= dt * g;
-        const double gNorm = g.norm(), vNorm = v.norm();
-        if (gNorm > 0.0) v = (1.0 - alpha) * v - (alpha * vNorm / gNorm) * g;
-        Eigen::VectorXd stepDx = dt * v;
-        const double largest = largestParticleStep(stepDx);
-        if (largest > maxStep) {  // cap the displacement, and the velocity with it
-            const double s = maxStep / largest;
-            stepDx *= s;
-            v *= s;
+        advance(g, dt, alpha, maxStep, v);
+        for (std::size_t i = 0; i < n; ++i) {
+            Eigen::Vector3d d = dt * v.segment<3>(3 * i);
+            if (stepBack) d += back.segment<3>(3 * i);
+            scene.spheres[i].position += d;
         }
-        dx += stepDx;
-        move(dx);
         refresh();
         ev = evaluate();
         ++stats.iterations;

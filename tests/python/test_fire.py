@@ -16,10 +16,13 @@ R = 220e-6
 D = 12 * R
 TOL = 1e-6
 RHO = 0.72        # Newton-converged starting state: well past jamming onset (~0.54 for this bed)
-STRAIN = 1e-2
+STRAIN = 1e-2      # punch steps to the starting state
+INCREMENT = 2e-3   # the compared increment
 # Both solvers stop at |r|_inf / f_mean <= 1e-6, so the punch pressures of the same minimum differ by about
-# that much; measured 7e-8 (rho 0.72 -> 0.727). Near onset (rho ~ 0.66) the two land in different minima
-# (0.7 % apart), which is why the comparison starts deep in the jammed regime.
+# that much. Near onset (rho ~ 0.66) the two land in different minima (0.7 % apart), which is why the
+# comparison starts deep in the jammed regime. Even there an increment of 1e-2 can end in either of two
+# minima 2.3e-4 apart in sigma: the summation order of |F| in FIRE's mixing step was enough to switch
+# FIRE from one to the other. The smaller increment leaves one minimum within reach.
 PRESSURE_RTOL = 1e-5
 
 
@@ -44,7 +47,7 @@ def _one_increment(start, relax):
     bed, positions, top = start
     scene = compacta.Scene.die(bed, law=_law(), upper_punch_z=top)
     scene.positions = positions
-    scene.engines = [compacta.PunchController(strain=STRAIN, label="punch"),
+    scene.engines = [compacta.PunchController(strain=INCREMENT, label="punch"),
                      compacta.RegularTriangulationCollider(), relax]
     scene.run(1)
     return scene
