@@ -42,6 +42,7 @@ add_library(compacta_pkg STATIC
   pkg/topology/TriangulationNeighbours.cpp
   pkg/topology/GridNeighbours.cpp
   pkg/relax/EnergyModel.cpp
+  pkg/relax/VectorPow.cpp
   pkg/relax/LinearSolver.cpp
   pkg/relax/QuasiStaticRelaxation.cpp
   pkg/relax/FireRelaxation.cpp
@@ -58,8 +59,10 @@ add_library(compacta_pkg STATIC
 # The energy loop's square roots vectorize only when sqrt need not set errno (nothing reads it) and without
 # the -frounding-math CGAL's interval arithmetic asks for (this file has no CGAL).
 set_source_files_properties(pkg/relax/EnergyModel.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-rounding-math")
+# glibc's vector pow is declared only under -ffast-math; the file holds that one loop and nothing else.
+set_source_files_properties(pkg/relax/VectorPow.cpp PROPERTIES COMPILE_OPTIONS "-ffast-math;-fno-rounding-math;-fopenmp-simd")
 target_link_libraries(compacta_pkg PUBLIC compacta_core
-  PRIVATE CGAL::CGAL ${HDF5_C_LIBRARIES} ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
+  PRIVATE CGAL::CGAL ${HDF5_C_LIBRARIES} ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY} mvec)
 target_include_directories(compacta_pkg SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS} ${CHOLMOD_INCLUDE_DIR})
 
 # ---- the Python module (top-level _compacta; the pure-Python package lives in py/compacta) ----

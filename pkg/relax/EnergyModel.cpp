@@ -2,6 +2,7 @@
 
 #include "core/Scene.hpp"
 #include "pkg/contact/ContactModel.hpp"
+#include "pkg/relax/VectorPow.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -43,23 +44,33 @@ inline void forEachPairContact(const Scene& scene, Touching&& touching) {
     }
 }
 
-// Per touching pair of one Hertzian law (F = c gamma^3/2, W = e F gamma) with centre distance^2 dist2 and
-// R_i + R_j = reach: force, energy, F/d (the gradient is (F/d)(x_j - x_i)) and gamma/(R_i + R_j). Branch-free
-// over plain arrays, so the compiler vectorizes the square roots and the division (this file is built with
-// -fno-math-errno for that): one sqrt for the distance, one division for both 1/d and 1/(R_i + R_j), and a
-// second sqrt for gamma^3/2. Coincident centres (dist2 = 0) give non-finite values the caller replaces.
-void hertzianPairForces(std::size_t count, double c, double e, const double* __restrict dist2,
-                        const double* __restrict reach, double* __restrict force, double* __restrict energy,
-                        double* __restrict scale, double* __restrict relative) {
+// Per touching pair of one law F = C gamma^p, W = F gamma/(p + 1), with centre distance^2 dist2 and
+// R_i + R_j = reach: force, energy, F/d (the gradient is (F/d)(x_j - x_i)) and gamma/(R_i + R_j). Each pass is
+// branch-free over plain arrays, so the compiler vectorizes the square roots and the division (this file is
+// built with -fno-math-errno for that): one sqrt for the distance, one division for both 1/d and
+// 1/(R_i + R_j), then gamma sqrt(gamma) for p = 3/2 or the vector pow. Coincident centres (dist2 = 0) give
+// non-finite values the caller replaces.
+void uniformLawPairForces(std::size_t count, const PowerLaw& law, const double* __restrict dist2,
+                          const double* __restrict reach, double* __restrict gamma, double* __restrict power,
+                          double* __restrict force, double* __restrict energy, double* __restrict scale,
+                          double* __restrict relative) {
     for (std::size_t t = 0; t < count; ++t) {
         const double dist = std::sqrt(dist2[t]);
         const double q = 1.0 / (dist * reach[t]);
-        const double gamma = reach[t] - dist;
-        const double f = c * gamma * std::sqrt(gamma);
-        force[t] = f;
-        energy[t] = f * gamma * e;
-        scale[t] = f * q * reach[t];
-        relative[t] = gamma * q * dist;
+        gamma[t] = reach[t] - dist;
+        scale[t] = q * reach[t];  // 1/d until the force is known
+        relative[t] = gamma[t] * q * dist;
+    }
+    if (law.exponent == 1.5) {
+        for (std::size_t t = 0; t < count; ++t) power[t] = gamma[t] * std::sqrt(gamma[t]);
+    } else {
+        vectorPow(count, gamma, law.exponent, power);
+    }
+    const double c = law.coefficient, e = law.energyFactor;
+    for (std::size_t t = 0; t < count; ++t) {
+        force[t] = c * power[t];
+        energy[t] = force[t] * gamma[t] * e;
+        scale[t] *= force[t];
     }
 }
 
@@ -97,7 +108,7 @@ void EnergyModel::bind(const Scene& scene, const ContactModel& model) {
         const auto& c = scene.wallCandidates[k];
         wallLaws_[k] = model.wall(s[c.particle].radius, scene.walls[c.wall]);
     }
-    uniformHertzian_ = uniform && !pairLaws_.empty() && pairLaws_.front().exponent == 1.5;
+    uniformLaw_ = uniform && !pairLaws_.empty();
     patternStale_ = true;
     boundBuild_ = scene.colliderBuilds;
     boundParticles_ = s.size();
@@ -207,10 +218,9 @@ std::size_t EnergyModel::gatherTouchingPairs(const Scene& scene) const {
 
 void EnergyModel::pairForces(std::size_t touching) const {
     PairScratch& p = scratch_;
-    if (uniformHertzian_) {
-        const PowerLaw& law = pairLaws_.front();
-        hertzianPairForces(touching, law.coefficient, law.energyFactor, p.distance2.data(), p.reach.data(),
-                           p.force.data(), p.energy.data(), p.scale.data(), p.relative.data());
+    if (uniformLaw_) {
+        uniformLawPairForces(touching, pairLaws_.front(), p.distance2.data(), p.reach.data(), p.overlap.data(),
+                             p.power.data(), p.force.data(), p.energy.data(), p.scale.data(), p.relative.data());
         return;
     }
     for (std::size_t t = 0; t < touching; ++t) {
@@ -228,7 +238,7 @@ void EnergyModel::pairForces(std::size_t touching) const {
 
 void EnergyModel::PairScratch::resize(std::size_t candidates) {
     if (pair.size() >= candidates) return;
-    for (auto* v : {&distance2, &reach, &scale, &force, &energy, &relative}) v->resize(candidates);
+    for (auto* v : {&distance2, &reach, &overlap, &power, &scale, &force, &energy, &relative}) v->resize(candidates);
     pair.resize(candidates);
 }
 

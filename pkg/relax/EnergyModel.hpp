@@ -54,7 +54,7 @@ private:
     // touching pairs, a branch-free pass the compiler vectorizes, and the scatter into the gradient.
     struct PairScratch {
         std::vector<int> pair;  // candidate index
-        std::vector<double> distance2, reach, scale, force, energy, relative;
+        std::vector<double> distance2, reach, overlap, power, scale, force, energy, relative;
         void resize(std::size_t candidates);
     };
     std::size_t gatherTouchingPairs(const Scene& scene) const;
@@ -65,7 +65,7 @@ private:
     double forceThreshold_;
     std::vector<PowerLaw> pairLaws_;
     std::vector<PowerLaw> wallLaws_;
-    bool uniformHertzian_ = false;  // one pair law for every candidate, p = 3/2: the vectorized fast path
+    bool uniformLaw_ = false;       // one pair law for every candidate (equal radii): the vectorized fast path
     mutable PairScratch scratch_;   // scratch of the const evaluate(); an EnergyModel serves one solver
     std::vector<int> pairOffset_;  // per pair, per column k of block (j, i): value index of row 3j
     std::vector<int> diagonal_;

@@ -17,6 +17,7 @@
 #include <cmath>
 #include <functional>
 #include <random>
+#include <stdexcept>
 #include <set>
 #include <string>
 #include <utility>
@@ -259,7 +260,8 @@ namespace {
 
 // A random overlapping bed in a die of radius 3R between punches at 0 and 7R, with every candidate overlap
 // kept away from zero (F'' diverges at gamma -> 0 for p < 2, which would spoil the differences, not the code).
-Scene randomOverlappingDieBed(const ContactLaw& law, bool dieCurvature, unsigned seed) {
+// Radii spread over 0.8-1.2 R, or all R: EnergyModel has a vectorized path for one pair law (equal radii).
+Scene randomOverlappingDieBed(const ContactLaw& law, bool dieCurvature, unsigned seed, bool equalRadii) {
     Scene scene;
     const double rD = 3.0 * R, H = 7.0 * R;
     scene.walls = {lowerPunch(), upperPunch(H), {"die", Cylinder{{0.0, 0.0}, rD}}};
@@ -278,8 +280,12 @@ Scene randomOverlappingDieBed(const ContactLaw& law, bool dieCurvature, unsigned
             if (std::abs(wallGap(w, a.position).gap - a.radius) < 2e-2 * R) return false;
         return true;
     };
-    while (scene.spheres.size() < 30) {
-        const double r = R * (0.8 + 0.4 * u(rng));
+    // Random sequential placement under these exclusions fills up sooner with equal radii: fewer spheres.
+    const std::size_t count = equalRadii ? 26 : 30;
+    for (long attempt = 0; scene.spheres.size() < count; ++attempt) {
+        if (attempt > 1000000) throw std::runtime_error("randomOverlappingDieBed: cannot place the spheres");
+        const double spread = u(rng);
+        const double r = equalRadii ? R : R * (0.8 + 0.4 * spread);
         const double rho = (rD - 0.8 * r) * std::sqrt(u(rng)), t = 2 * M_PI * u(rng);
         scene.spheres.push_back({Eigen::Vector3d(rho * std::cos(t), rho * std::sin(t), 0.8 * r + (H - 1.6 * r) * u(rng)), r});
         if (!farFromOnset(scene, scene.spheres.size() - 1)) scene.spheres.pop_back();
@@ -291,6 +297,7 @@ struct FdCase {
     std::string name;
     ContactLaw law;
     bool dieCurvature;
+    bool equalRadii = false;
 };
 
 class EnergyFiniteDifferences : public ::testing::TestWithParam<FdCase> {};
@@ -298,7 +305,7 @@ class EnergyFiniteDifferences : public ::testing::TestWithParam<FdCase> {};
 }  // namespace
 
 TEST_P(EnergyFiniteDifferences, GradientAndHessian) {
-    Scene scene = randomOverlappingDieBed(GetParam().law, GetParam().dieCurvature, 21);
+    Scene scene = randomOverlappingDieBed(GetParam().law, GetParam().dieCurvature, 21, GetParam().equalRadii);
     RegularTriangulationCollider collider({0.5 * R});
     collider.refresh(scene);
     EnergyModel model(5e-6);
@@ -370,7 +377,10 @@ INSTANTIATE_TEST_SUITE_P(Laws, EnergyFiniteDifferences,
                                            FdCase{"storakers_m5", StorakersPlastic({245e9, 5.0}), false},
                                            FdCase{"storakers_m17", StorakersPlastic({245e9, 17.0}), false},
                                            FdCase{"hertz_curved_die", HertzElastic({10e9, 0.3}), true},
-                                           FdCase{"storakers_m5_curved_die", StorakersPlastic({245e9, 5.0}), true}),
+                                           FdCase{"storakers_m5_curved_die", StorakersPlastic({245e9, 5.0}), true},
+                                           FdCase{"hertz_equal_radii", HertzElastic({10e9, 0.3}), false, true},
+                                           FdCase{"storakers_m5_equal_radii", StorakersPlastic({245e9, 5.0}), false, true},
+                                           FdCase{"storakers_m17_equal_radii", StorakersPlastic({245e9, 17.0}), true, true}),
                          [](const ::testing::TestParamInfo<FdCase>& info) { return info.param.name; });
 
 // ---- convergence criterion and errors -------------------------------------------------------------
