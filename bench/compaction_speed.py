@@ -27,11 +27,7 @@ import compacta as cp
 from compacta.compaction import CompactionSettings, build_scene
 spec, m, strain, rho, tol, method, neighbours = (sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4]),
                                                  float(sys.argv[5]), sys.argv[6], sys.argv[7])
-if spec in cp.presets.PRESETS:
-    bed = cp.presets.bed(spec, seed=1)
-else:
-    n, d = spec.split(":")
-    bed = cp.presets.cached_deposit(int(n), float(d), 220e-6, seed=1)
+bed = cp.presets.bed_from_spec(spec, seed=1)
 settings = CompactionSettings(strain=strain, rho_max=rho, tol=tol, relaxation=method, neighbours=neighbours)
 scene = build_scene(bed, cp.StorakersPlastic(kappa=245e9, m=m), settings)
 keys = ["iterations", "fire_iterations", "linear_iterations", "seconds", "assembly_seconds", "factor_seconds",

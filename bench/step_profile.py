@@ -45,11 +45,7 @@ def main():
     ap.add_argument("--cpu-limit", type=float, default=1e9, help="stop after this much CPU time [s]")
     args = ap.parse_args()
 
-    if args.bed in cp.presets.PRESETS:
-        bed = cp.presets.bed(args.bed, seed=1)
-    else:
-        n, d = args.bed.split(":")
-        bed = cp.presets.cached_deposit(int(n), float(d), 220e-6, seed=1)
+    bed = cp.presets.bed_from_spec(args.bed, seed=1)
     scene = cp.Scene.die(bed, cp.StorakersPlastic(kappa=245e9, m=args.m))
     scene.engines = engines(args)
     print(f"{'step':>4} {'rho':>6} {'newton':>6} {'fire':>7} {'factor#':>7} {'solve[s]':>8} {'assembly':>8} "

@@ -73,6 +73,19 @@ def bed(name: str, seed: int = 1, cache_dir=None) -> Bed:
     return cached_deposit(**preset(name), seed=seed, cache_dir=cache_dir)
 
 
+def bed_from_spec(spec: str, radius: float = 220e-6, seed: int = 1, cache_dir=None) -> Bed:
+    """A preset name ("6k", "20k", "40k") or "N:D" (N spheres of `radius` in a die of diameter D metres), as
+    the benchmarks take it on their command lines; cached like `bed`."""
+    if spec in PRESETS:
+        return bed(spec, seed=seed, cache_dir=cache_dir)
+    try:
+        n, d = spec.split(":")
+        n, d = int(n), float(d)
+    except ValueError:
+        raise ValueError(f"bed {spec!r}: expected a preset ({', '.join(PRESETS)}) or N:D, e.g. 1000:5.4e-3") from None
+    return cached_deposit(n, d, radius, seed=seed, cache_dir=cache_dir)
+
+
 def cached_deposit(n, die_diameter, radius, seed=1, cache_dir=None) -> Bed:
     """packing.deposit with an on-disk cache; info["cache"] says whether it was "built" or "loaded"."""
     path = cache_path(n, die_diameter, radius, seed, cache_dir)

@@ -207,3 +207,12 @@ def test_compacta_deposit_command(tmp_path):
     assert bad.returncode != 0 and "die_diameter/2" in bad.stderr
     both = _run([tool, "deposit", "--preset", "6k", "--n", "10"], tmp_path)
     assert both.returncode != 0 and "either --preset" in both.stderr
+
+
+def test_bed_from_spec_reads_n_colon_d_and_names_bad_specs(tmp_path):
+    b = presets.bed_from_spec("40:2.5e-3", radius=220e-6, seed=2, cache_dir=tmp_path)
+    assert (b.n, b.die_diameter, b.radius, b.seed) == (40, 2.5e-3, 220e-6, 2)
+    assert presets.bed_from_spec("40:2.5e-3", radius=220e-6, seed=2, cache_dir=tmp_path).info["cache"] == "loaded"
+    for bad in ("6 k", "40:", "forty:2e-3"):
+        with pytest.raises(ValueError, match="preset .* or N:D"):
+            presets.bed_from_spec(bad, cache_dir=tmp_path)
