@@ -44,23 +44,28 @@ inline void forEachPairContact(const Scene& scene, Touching&& touching) {
     }
 }
 
-// Per touching pair of one law F = C gamma^p, W = F gamma/(p + 1), with centre distance^2 dist2 and
-// R_i + R_j = reach: force, energy, F/d (the gradient is (F/d)(x_j - x_i)) and gamma/(R_i + R_j). Each pass is
-// branch-free over plain arrays, so the compiler vectorizes the square roots and the division (this file is
-// built with -fno-math-errno for that): one sqrt for the distance, one division for both 1/d and
-// 1/(R_i + R_j), then gamma sqrt(gamma) for p = 3/2 or the vector pow. Coincident centres (dist2 = 0) give
-// non-finite values the caller replaces.
-void uniformLawPairForces(std::size_t count, const PowerLaw& law, const double* __restrict dist2,
-                          const double* __restrict reach, double* __restrict gamma, double* __restrict power,
-                          double* __restrict force, double* __restrict energy, double* __restrict scale,
-                          double* __restrict relative) {
+// The passes of evaluate() after the gather, each branch-free over plain arrays so the compiler vectorizes
+// the square roots and the division (this file is built with -fno-math-errno for that).
+// Geometry of each touching pair, from its centre distance^2 dist2 and R_i + R_j = reach: the overlap, 1/d
+// (in scale, until the force multiplies it: the gradient term is (F/d)(x_j - x_i)) and gamma/(R_i + R_j).
+// One sqrt and one division, for both 1/d and 1/(R_i + R_j). Coincident centres (dist2 = 0) give non-finite
+// values the caller replaces.
+void touchingPairGeometry(std::size_t count, const double* __restrict dist2, const double* __restrict reach,
+                          double* __restrict gamma, double* __restrict scale, double* __restrict relative) {
     for (std::size_t t = 0; t < count; ++t) {
         const double dist = std::sqrt(dist2[t]);
         const double q = 1.0 / (dist * reach[t]);
         gamma[t] = reach[t] - dist;
-        scale[t] = q * reach[t];  // 1/d until the force is known
+        scale[t] = q * reach[t];
         relative[t] = gamma[t] * q * dist;
     }
+}
+
+// One law F = C gamma^p, W = F gamma/(p + 1) for every pair: gamma^p as gamma sqrt(gamma) for p = 3/2, else by
+// the vector pow; then force, energy, and F/d in scale.
+void uniformLawForces(std::size_t count, const PowerLaw& law, const double* __restrict gamma,
+                      double* __restrict power, double* __restrict force, double* __restrict energy,
+                      double* __restrict scale) {
     if (law.exponent == 1.5) {
         for (std::size_t t = 0; t < count; ++t) power[t] = gamma[t] * std::sqrt(gamma[t]);
     } else {
@@ -218,21 +223,19 @@ std::size_t EnergyModel::gatherTouchingPairs(const Scene& scene) const {
 
 void EnergyModel::pairForces(std::size_t touching) const {
     PairScratch& p = scratch_;
+    touchingPairGeometry(touching, p.distance2.data(), p.reach.data(), p.overlap.data(), p.scale.data(),
+                         p.relative.data());
     if (uniformLaw_) {
-        uniformLawPairForces(touching, pairLaws_.front(), p.distance2.data(), p.reach.data(), p.overlap.data(),
-                             p.power.data(), p.force.data(), p.energy.data(), p.scale.data(), p.relative.data());
+        uniformLawForces(touching, pairLaws_.front(), p.overlap.data(), p.power.data(), p.force.data(),
+                         p.energy.data(), p.scale.data());
         return;
     }
-    for (std::size_t t = 0; t < touching; ++t) {
-        const double dist = std::sqrt(p.distance2[t]);
-        const double q = 1.0 / (dist * p.reach[t]);
-        const double gamma = p.reach[t] - dist;
+    for (std::size_t t = 0; t < touching; ++t) {  // unequal radii: a law per pair, scalar
         double f, w;
-        pairLaws_[p.pair[t]].forceAndEnergy(gamma, f, w);
+        pairLaws_[p.pair[t]].forceAndEnergy(p.overlap[t], f, w);
         p.force[t] = f;
         p.energy[t] = w;
-        p.scale[t] = f * q * p.reach[t];
-        p.relative[t] = gamma * q * dist;
+        p.scale[t] *= f;
     }
 }
 
