@@ -1,0 +1,120 @@
+"""SPEC §7 hard cases through the `compacta compact` engine list (FIRE, grid candidates), on a 150-sphere
+bed: compaction to rho = 0.97 at m = 1 and m = 17, a punch increment 10x the default, and increments 100x
+smaller than the default through jamming onset, where the first contacts have F' = 0. Every state must meet
+|r|_inf / f_mean <= tol by an independent check on the contact lists, or the run must stop with a
+ConvergenceError; never a NaN. (Crystals, one particle, wall-only contacts, an empty die, duplicate centres,
+rattlers and tiny iteration budgets are tested in tests/cpp and test_engine_scenes.py.)"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+compacta = pytest.importorskip("compacta")
+if compacta._compacta is None:
+    pytest.skip("the compiled module _compacta is not built", allow_module_level=True)
+
+from compacta import packing  # noqa: E402
+from compacta.bed import Bed  # noqa: E402
+from compacta.compaction import CompactionSettings, build_scene, collider_engine, relaxation_engine  # noqa: E402
+
+R = 220e-6
+D = 12 * R
+TOL = 1e-9
+DEFAULT_STRAIN = CompactionSettings().strain
+
+
+@pytest.fixture(scope="module")
+def bed():
+    return packing.deposit(150, D, R, seed=3)
+
+
+def net_force_residual(scene):
+    """|r|_inf / f_mean from the contact lists; None when no contact exceeds the solver's force threshold."""
+    pairs, walls = scene.pair_contacts(), scene.wall_contacts()
+    net = np.zeros((scene.n_particles, 3))
+    np.add.at(net, pairs["i"], -pairs["force"][:, None] * pairs["normal"])
+    np.add.at(net, pairs["j"], pairs["force"][:, None] * pairs["normal"])
+    np.add.at(net, walls["particle"], walls["force"][:, None] * walls["normal"])
+    loaded = np.concatenate([pairs["force"][pairs["overlap"] > 2e-9 * R], walls["force"][walls["overlap"] > 2e-9 * R]])
+    return np.linalg.norm(net, axis=1).max() / loaded.mean() if loaded.size else None
+
+
+def check_state(scene):
+    """The state the step ended with is an equilibrium at TOL, with finite measures; returns sigma_up."""
+    r = scene.relaxation
+    assert r["converged"]
+    measures = scene.measure()
+    assert all(np.isfinite(v) for v in measures.values()), measures
+    assert np.all(np.isfinite(scene.positions))
+    residual = net_force_residual(scene)
+    assert (residual is not None) == r["jammed"]
+    if residual is not None:
+        assert residual <= 1.01 * TOL
+    return measures["sigma_upper"]
+
+
+def compact(scene):
+    """Advance to the punch's target; the sigma_up and jammed flag of every state."""
+    sigma, jammed = [], []
+    while not scene["punch"].done:
+        if not scene.advance():
+            break
+        sigma.append(check_state(scene))
+        jammed.append(scene.relaxation["jammed"])
+    return np.array(sigma), np.array(jammed)
+
+
+@pytest.mark.parametrize("m", [1.0, 17.0])
+def test_compaction_to_097_converges_at_every_step(bed, m):
+    scene = build_scene(bed, compacta.StorakersPlastic(kappa=245e9, m=m), CompactionSettings(rho_max=0.97))
+    sigma, jammed = compact(scene)
+    assert scene.measure()["density"] == pytest.approx(0.97)
+    assert scene.relaxation["max_overlap_ratio"] > 0.3  # overlaps of a third of the radius: a hard case indeed
+    loaded = sigma[jammed]
+    assert loaded.size >= 20 and np.all(loaded > 0)
+    # Past jamming the punch pressure rises over the run (single steps may drop in a rearrangement).
+    assert loaded[-1] > 100 * loaded[0]
+    assert np.all(np.diff(loaded[-10:]) > 0)
+
+
+def test_an_increment_ten_times_the_default_converges_or_retries(bed):
+    scene = build_scene(bed, compacta.StorakersPlastic(kappa=245e9, m=5.0),
+                        CompactionSettings(strain=10 * DEFAULT_STRAIN, rho_max=0.85))
+    sigma, jammed = compact(scene)
+    assert scene.measure()["density"] == pytest.approx(0.85)
+    assert jammed[-1] and sigma[-1] > 0
+
+
+def test_increments_a_hundred_times_smaller_through_jamming_onset(bed):
+    """The default increments find the first jammed step; from the state before it, increments 100x smaller
+    cross the same density range: the bed stays balanced through the first contacts (F' = 0 at onset), is
+    unjammed before them and jammed after, and the pressure at the end matches the default step's within
+    the spread of paths (a few percent)."""
+    law = compacta.StorakersPlastic(kappa=245e9, m=1.0)
+    scene = build_scene(bed, law, CompactionSettings(rho_max=0.75))
+    before = None
+    while scene.advance():
+        check_state(scene)
+        if scene.relaxation["jammed"]:
+            break
+        before = (scene.positions.copy(), scene.measure()["upper_punch_z"])
+    assert before is not None and scene.relaxation["jammed"], "the bed did not jam from an unjammed state"
+    rho_jammed, sigma_jammed = scene.measure()["density"], scene.measure()["sigma_upper"]
+
+    positions, punch_z = before
+    settings = CompactionSettings(strain=DEFAULT_STRAIN / 100, rho_max=rho_jammed)
+    fine = compacta.Scene.die(Bed(positions, R, D), law, upper_punch_z=punch_z)
+    fine.engines = [compacta.PunchController(strain=settings.strain, until=compacta.density(rho_jammed), label="punch"),
+                    collider_engine(settings), relaxation_engine(settings)]
+    sigma, jammed = compact(fine)
+    # The default step shrank the gap by DEFAULT_STRAIN; steps of a hundredth of it need about 100 of them.
+    assert 95 <= fine.step <= 105
+    assert fine.measure()["density"] == pytest.approx(rho_jammed)
+    assert not jammed[0] and jammed[-1]
+    onset = int(np.argmax(jammed))
+    assert np.all(jammed[onset:]), "the bed unjammed again under a rising punch"
+    # Unjammed: overlaps below the threshold of 1e-9 (2R) leave a pressure orders of magnitude below the
+    # loaded one.
+    assert np.all(sigma[:onset] < 1e-6 * sigma[-1])
+    # Measured: 13.49 MPa after the fine steps against 13.01 MPa after the one default step (3.6 %).
+    assert sigma[-1] == pytest.approx(sigma_jammed, rel=0.1)
