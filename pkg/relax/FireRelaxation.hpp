@@ -23,13 +23,20 @@ class Scene;
 // (13.5, so dt_max = 1.35/sqrt(k_max), just inside the bound: against 10 it saved 21 % of the FIRE steps over
 // four test compactions, doc/performance.md). Power-law contacts stiffen as they close, so k_max is
 // recomputed every `stiffnessEvery` steps and after every collider rebuild, and dt clipped to the new dt_max.
+//
+// Displacement cap. When one particle would move more than maxStep R in a step, every velocity is scaled
+// down (the global cap of common FIRE codes), so during a rearrangement one fast particle slows the whole
+// bed. At 0.01 R that cap was active through most jammed increments; at 0.05 R the 6k bed to rho = 0.95
+// (m = 1) took 215 872 FIRE steps instead of 382 344, and four 1000/2000-sphere compactions 22 % fewer
+// (doc/performance.md). 0.1 R and no cap gave the same counts as 0.05 R. Correctness does not depend on
+// the cap: the collider is refreshed after every step, before the forces are evaluated.
 class FireRelaxation final : public Engine {
 public:
     struct Params {
         double tol = 1e-9;              // |r|_inf / f_mean at convergence (as QuasiStaticRelaxation)
         int maxIterations = 200000;     // FIRE steps per scene step before ConvergenceError
         double forceThreshold = 1e-9;   // gamma/(2R) above which a contact counts in f_mean; none: unjammed
-        double maxStep = 0.01;          // [R] largest displacement of any particle in one FIRE step
+        double maxStep = 0.05;          // [R] largest displacement of any particle in one FIRE step (see below)
         int nMin = 5;                   // steps with F.v > 0 before dt may grow and alpha shrink
         double fInc = 1.1;              // dt growth factor
         double fDec = 0.5;              // dt reduction factor when F.v <= 0

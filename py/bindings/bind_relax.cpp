@@ -53,7 +53,7 @@ void bind_fire(py::module_& m) {
                                             std::move(label));
              }),
              py::arg("tol") = 1e-9, py::arg("max_iterations") = 200000, py::arg("force_threshold") = 1e-9,
-             py::arg("max_step") = 0.01, py::arg("n_min") = 5, py::arg("f_inc") = 1.1, py::arg("f_dec") = 0.5,
+             py::arg("max_step") = 0.05, py::arg("n_min") = 5, py::arg("f_inc") = 1.1, py::arg("f_dec") = 0.5,
              py::arg("alpha_start") = 0.1, py::arg("f_alpha") = 0.99, py::arg("dt_scale") = 0.1,
              py::arg("dt_max_factor") = 13.5, py::arg("dt_min_factor") = 0.02, py::arg("initial_delay") = 20,
              py::arg("stiffness_every") = 100, py::arg("fire2") = true, py::arg("label") = "")

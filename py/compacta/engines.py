@@ -96,7 +96,7 @@ class FireRelaxation(_compacta.FireRelaxation):
     displacement per particle per FIRE step; n_min, f_inc, f_dec, alpha_start, f_alpha as in FIRE."""
 
     def __init__(self, tol: float = 1e-9, *, max_iterations: int = 200000, force_threshold: float = 1e-9,
-                 max_step: float = 0.01, n_min: int = 5, f_inc: float = 1.1, f_dec: float = 0.5,
+                 max_step: float = 0.05, n_min: int = 5, f_inc: float = 1.1, f_dec: float = 0.5,
                  alpha_start: float = 0.1, f_alpha: float = 0.99, dt_scale: float = 0.1,
                  dt_max_factor: float = 13.5, dt_min_factor: float = 0.02, initial_delay: int = 20,
                  stiffness_every: int = 100, fire2: bool = True, label: str = ""):

@@ -403,7 +403,9 @@ def test_the_compact_defaults_converge_at_every_step_and_both_searches_agree():
     and the CGAL triangulation finds exactly the grid's candidate pairs on the compacted bed."""
     from compacta.compaction import CompactionSettings, build_scene
     bed = packing.deposit(150, D, R, seed=3)
-    settings = CompactionSettings(strain=2e-2, rho_max=0.75)
+    # rho 0.72: the largest overlap (0.26 R) stays under the triangulation's completeness bound (0.34 R at
+    # the default skin); at 0.75 it reaches 0.35 R and the collider rightly falls back to the grid.
+    settings = CompactionSettings(strain=2e-2, rho_max=0.72)
     assert (settings.relaxation, settings.neighbours) == ("fire", "grid")
     scene = build_scene(bed, compacta.StorakersPlastic(kappa=245e9, m=5), settings)
     jammed = 0
@@ -414,9 +416,12 @@ def test_the_compact_defaults_converge_at_every_step_and_both_searches_agree():
         if residual is not None:
             jammed += 1
             assert residual <= 1.01 * TOL
-    assert jammed >= 5 and scene.measure()["density"] == pytest.approx(0.75)
+    assert jammed >= 5 and scene.measure()["density"] == pytest.approx(0.72)
+    # Both searches on the final positions (the run's own list dates from its last rebuild, up to skin/2 ago).
+    skin = scene["collider"].skin
+    assert compacta.RegularTriangulationCollider(skin=skin, force_grid=True).refresh(scene)
     grid = set(map(tuple, scene.candidate_pairs))
-    tri = compacta.RegularTriangulationCollider(skin=scene["collider"].skin)
+    tri = compacta.RegularTriangulationCollider(skin=skin)
     assert tri.refresh(scene)
     assert not tri.stats["last_used_grid"], tri.stats["last_fallback_reason"]
     assert set(map(tuple, scene.candidate_pairs)) == grid
