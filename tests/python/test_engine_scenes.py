@@ -19,6 +19,7 @@ if compacta._compacta is None:
 import h5py  # noqa: E402
 
 from compacta import packing  # noqa: E402
+from equilibrium import net_force_residual  # noqa: E402
 
 R = 220e-6
 D = 12 * R
@@ -387,17 +388,6 @@ def test_without_adaptive_increments_the_first_failure_stops_the_run():
     assert all(r == 0 for r in retries)
 
 
-def net_force_check(scene):
-    """|r|_inf / f_mean from the contact lists (not the solver's report); None when nothing carries load."""
-    pairs, walls = scene.pair_contacts(), scene.wall_contacts()
-    net = np.zeros((scene.n_particles, 3))
-    np.add.at(net, pairs["i"], -pairs["force"][:, None] * pairs["normal"])
-    np.add.at(net, pairs["j"], pairs["force"][:, None] * pairs["normal"])
-    np.add.at(net, walls["particle"], walls["force"][:, None] * walls["normal"])
-    loaded = np.concatenate([pairs["force"][pairs["overlap"] > 2e-9 * R], walls["force"][walls["overlap"] > 2e-9 * R]])
-    return np.linalg.norm(net, axis=1).max() / loaded.mean() if loaded.size else None
-
-
 def test_the_compact_defaults_converge_at_every_step_and_both_searches_agree():
     """The engine list `compacta compact` builds (FIRE, grid candidates) meets the criterion at every step,
     and the CGAL triangulation finds exactly the grid's candidate pairs on the compacted bed."""
@@ -412,7 +402,7 @@ def test_the_compact_defaults_converge_at_every_step_and_both_searches_agree():
     more = True
     while more:
         more = scene.advance()  # False after the step that reaches rho_max
-        residual = net_force_check(scene)
+        residual = net_force_residual(scene, R)
         if residual is not None:
             jammed += 1
             assert residual <= 1.01 * TOL
@@ -441,7 +431,7 @@ def test_newton_hands_a_crawling_solve_to_fire_at_the_same_criterion():
         r = scene.relaxation
         fire_steps += r["fire_iterations"] > 0
         assert r["iterations"] <= 20 or r["fire_iterations"] == 0
-        residual = net_force_check(scene)
+        residual = net_force_residual(scene, R)
         if residual is not None:
             assert residual <= 1.01 * TOL
     assert fire_steps > 0, "no solve was handed to FIRE: the test lost its point"

@@ -16,6 +16,7 @@ if compacta._compacta is None:
 from compacta import packing  # noqa: E402
 from compacta.bed import Bed  # noqa: E402
 from compacta.compaction import CompactionSettings, build_scene, collider_engine, relaxation_engine  # noqa: E402
+from equilibrium import net_force_residual  # noqa: E402
 
 R = 220e-6
 D = 12 * R
@@ -28,17 +29,6 @@ def bed():
     return packing.deposit(150, D, R, seed=3)
 
 
-def net_force_residual(scene):
-    """|r|_inf / f_mean from the contact lists; None when no contact exceeds the solver's force threshold."""
-    pairs, walls = scene.pair_contacts(), scene.wall_contacts()
-    net = np.zeros((scene.n_particles, 3))
-    np.add.at(net, pairs["i"], -pairs["force"][:, None] * pairs["normal"])
-    np.add.at(net, pairs["j"], pairs["force"][:, None] * pairs["normal"])
-    np.add.at(net, walls["particle"], walls["force"][:, None] * walls["normal"])
-    loaded = np.concatenate([pairs["force"][pairs["overlap"] > 2e-9 * R], walls["force"][walls["overlap"] > 2e-9 * R]])
-    return np.linalg.norm(net, axis=1).max() / loaded.mean() if loaded.size else None
-
-
 def check_state(scene):
     """The state the step ended with is an equilibrium at TOL, with finite measures; returns sigma_up."""
     r = scene.relaxation
@@ -46,7 +36,7 @@ def check_state(scene):
     measures = scene.measure()
     assert all(np.isfinite(v) for v in measures.values()), measures
     assert np.all(np.isfinite(scene.positions))
-    residual = net_force_residual(scene)
+    residual = net_force_residual(scene, R)
     assert (residual is not None) == r["jammed"]
     if residual is not None:
         assert residual <= 1.01 * TOL
