@@ -67,8 +67,7 @@ def one_increment(bed, law, state, tol, strain):
     except cp.ConvergenceError as err:
         return {"ok": False, "why": str(err), "cpu": time.process_time() - start}
     return {"ok": True, "cpu": time.process_time() - start, "fire": scene.relaxation["iterations"],
-            "sigma": scene.measure()["sigma_upper"], "z": contact_number(scene),
-            "residual": scene.relaxation["residual"]}
+            "sigma": scene.measure()["sigma_upper"], "z": contact_number(scene)}
 
 
 def main():
@@ -102,7 +101,7 @@ def main():
         states = reference_states(bed, law, args.states)
         results = {t: [one_increment(bed, law, s, t, args.strain) for s in states] for t in tols}
         for t in tols:
-            print(m, t, [(r.get("fire"), r.get("sigma")) for r in results[t]], flush=True)
+            print(m, t, [(r["fire"], r["sigma"]) if r["ok"] else r["why"] for r in results[t]], flush=True)
         err_sigma = {t: 0.0 for t in tols}
         err_z = {t: 0.0 for t in tols}
         for k in range(len(states)):

@@ -380,7 +380,7 @@ INSTANTIATE_TEST_SUITE_P(Laws, EnergyFiniteDifferences,
                                            FdCase{"storakers_m5_curved_die", StorakersPlastic({245e9, 5.0}), true},
                                            FdCase{"hertz_equal_radii", HertzElastic({10e9, 0.3}), false, true},
                                            FdCase{"storakers_m5_equal_radii", StorakersPlastic({245e9, 5.0}), false, true},
-                                           FdCase{"storakers_m17_equal_radii", StorakersPlastic({245e9, 17.0}), true, true}),
+                                           FdCase{"storakers_m17_equal_radii_curved_die", StorakersPlastic({245e9, 17.0}), true, true}),
                          [](const ::testing::TestParamInfo<FdCase>& info) { return info.param.name; });
 
 // ---- convergence criterion and errors -------------------------------------------------------------
