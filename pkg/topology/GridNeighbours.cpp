@@ -21,8 +21,8 @@ void sortPairs(std::vector<CandidatePair>& pairs) {
 
 namespace {
 // Cells of side 2 r_max + skin over the bounding box: every pair within the cutoff lies in the same or in
-// adjacent cells. Particles are counting-sorted by cell (a dense array, no allocation per cell), so a
-// rebuild of the 6k bed costs a few milliseconds; FIRE rebuilds every ~100 of its steps.
+// adjacent cells. Particles are counting-sorted by cell (a dense array, no allocation per cell). FIRE
+// rebuilds about every 50 of its steps on the 6k bed, so the rebuild is a tenth of a compaction's time.
 struct CellGrid {
     Eigen::Vector3i dims;
     std::vector<int> start;   // per cell, first index into `order` (size cells + 1)
@@ -64,26 +64,59 @@ bool buildDense(const std::vector<Sphere>& spheres, double skin, CellGrid& g) {
     return true;
 }
 
+// Each pair is found once: every cell is paired with itself and with its 13 neighbours "ahead" of it, and
+// the centres and radii are first copied in cell order, so the inner loops read contiguous memory. The pairs
+// are then put in (i, j) order, as the triangulation gives them, by a counting sort on i and an insertion
+// sort of each particle's few j. Against visiting all 27 neighbour cells per particle and sorting its list,
+// the collider's share of a 6k compaction to rho = 0.95 fell from 17.2 s to 10.6 s (doc/performance.md).
 std::vector<CandidatePair> densePairs(const std::vector<Sphere>& spheres, double skin, const CellGrid& g) {
-    std::vector<CandidatePair> pairs;
-    pairs.reserve(8 * spheres.size());
-    std::vector<int> mine;
-    for (int i = 0; i < static_cast<int>(spheres.size()); ++i) {
-        const int c = g.cellOfParticle[i];
-        const int cx = c % g.dims.x(), cy = (c / g.dims.x()) % g.dims.y(), cz = c / (g.dims.x() * g.dims.y());
-        mine.clear();
-        for (int z = std::max(cz - 1, 0); z <= std::min(cz + 1, g.dims.z() - 1); ++z)
-            for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, g.dims.y() - 1); ++y)
-                for (int x = std::max(cx - 1, 0); x <= std::min(cx + 1, g.dims.x() - 1); ++x) {
-                    const int k = g.index(x, y, z);
-                    for (int e = g.start[k]; e < g.start[k + 1]; ++e) {
-                        const int j = g.order[e];
-                        if (j > i && withinCutoff(spheres[i], spheres[j], skin)) mine.push_back(j);
-                    }
-                }
-        std::sort(mine.begin(), mine.end());  // pairs ordered by (i, j), as the triangulation gives them
-        for (int j : mine) pairs.push_back({i, j});
+    const int n = static_cast<int>(spheres.size());
+    struct Packed {
+        double x, y, z, r;
+    };
+    std::vector<Packed> packed(n);
+    for (int e = 0; e < n; ++e) {
+        const Sphere& s = spheres[g.order[e]];
+        packed[e] = {s.position.x(), s.position.y(), s.position.z(), s.radius};
     }
+    auto within = [skin](const Packed& a, const Packed& b) {
+        const double dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z, cutoff = a.r + b.r + skin;
+        return dx * dx + dy * dy + dz * dz < cutoff * cutoff;
+    };
+    std::vector<CandidatePair> found;  // each pair once, as (smaller, larger) particle index
+    found.reserve(8 * spheres.size());
+    std::vector<int> perParticle(n + 1, 0);
+    auto add = [&](int ea, int eb) {
+        const int a = g.order[ea], b = g.order[eb];
+        found.push_back({std::min(a, b), std::max(a, b)});
+        ++perParticle[std::min(a, b) + 1];
+    };
+    for (int z = 0; z < g.dims.z(); ++z)
+        for (int y = 0; y < g.dims.y(); ++y)
+            for (int x = 0; x < g.dims.x(); ++x) {
+                const int c = g.index(x, y, z);
+                const int first = g.start[c], last = g.start[c + 1];
+                for (int ea = first; ea < last; ++ea)
+                    for (int eb = ea + 1; eb < last; ++eb)
+                        if (within(packed[ea], packed[eb])) add(ea, eb);
+                for (int dz = 0; dz <= 1; ++dz)
+                    for (int dy = dz == 0 ? 0 : -1; dy <= 1; ++dy)
+                        for (int dx = (dz == 0 && dy == 0) ? 1 : -1; dx <= 1; ++dx) {
+                            const int nx = x + dx, ny = y + dy, nz = z + dz;
+                            if (nx < 0 || ny < 0 || nx >= g.dims.x() || ny >= g.dims.y() || nz >= g.dims.z()) continue;
+                            const int k = g.index(nx, ny, nz);
+                            for (int ea = first; ea < last; ++ea)
+                                for (int eb = g.start[k]; eb < g.start[k + 1]; ++eb)
+                                    if (within(packed[ea], packed[eb])) add(ea, eb);
+                        }
+            }
+    for (int i = 0; i < n; ++i) perParticle[i + 1] += perParticle[i];
+    std::vector<CandidatePair> pairs(found.size());
+    std::vector<int> fill(perParticle.begin(), perParticle.end() - 1);
+    for (const CandidatePair& p : found) pairs[fill[p.i]++] = p;
+    for (int i = 0; i < n; ++i)  // a particle has ~5 candidates j > i: insertion sort
+        for (int e = perParticle[i] + 1; e < perParticle[i + 1]; ++e)
+            for (int f = e; f > perParticle[i] && pairs[f - 1].j > pairs[f].j; --f) std::swap(pairs[f - 1], pairs[f]);
     return pairs;
 }
 

@@ -358,16 +358,20 @@ TEST(Collider, BadInputThrows) {
 }
 
 TEST(Collider, GridSearchEqualsBruteForceInOrderOnDenseAndSparseBoxes) {
-    // The dense cell array (a compact bed) and the hashed cells it falls back to when one particle sits far
-    // away (too many empty cells): both give brute force's pairs, ordered by (i, j).
-    std::vector<Sphere> s = randomBed(350, 12.0 * R, 0.80, 0.0, 12);
+    // The dense cell array (a compact bed, equal and unequal radii) and the hashed cells it falls back to
+    // when one particle sits far away (too many empty cells): both give brute force's pairs, ordered by (i, j).
     const double skin = 0.3 * R;
-    const std::vector<CandidatePair> dense = gridPairs(s, skin);
-    std::vector<CandidatePair> expected = bruteForcePairs(s, skin);
-    ASSERT_GT(expected.size(), 1000u);
-    ASSERT_EQ(dense.size(), expected.size());
-    for (std::size_t k = 0; k < dense.size(); ++k)
-        EXPECT_TRUE(dense[k].i == expected[k].i && dense[k].j == expected[k].j) << k;
+    for (double poly : {0.0, 0.3}) {
+        const std::vector<Sphere> bed = randomBed(350, 12.0 * R, 0.80, poly, 12);
+        const std::vector<CandidatePair> dense = gridPairs(bed, skin);
+        const std::vector<CandidatePair> expected = bruteForcePairs(bed, skin);
+        ASSERT_GT(expected.size(), 900u);  // not vacuous
+        ASSERT_EQ(dense.size(), expected.size()) << "poly " << poly;
+        for (std::size_t k = 0; k < dense.size(); ++k)
+            EXPECT_TRUE(dense[k].i == expected[k].i && dense[k].j == expected[k].j) << "poly " << poly << ", " << k;
+    }
+    std::vector<Sphere> s = randomBed(350, 12.0 * R, 0.80, 0.0, 12);
+    std::vector<CandidatePair> expected;
     s.push_back({Eigen::Vector3d(1e4 * R, -3e3 * R, 7e3 * R), R});
     const std::vector<CandidatePair> hashed = gridPairs(s, skin);
     expected = bruteForcePairs(s, skin);
