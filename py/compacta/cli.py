@@ -42,6 +42,8 @@ def add_compact_parser(sub):
                         "it crawls through); both stop at the same criterion (doc/performance.md)")
     p.add_argument("--neighbours", choices=["grid", "triangulation"], default="grid",
                    help="candidate pairs from a cell grid (default) or CGAL's regular triangulation")
+    p.add_argument("--max-iterations", type=int, default=None,
+                   help="solver iterations per step before it fails (default: FIRE 200000, Newton 1000)")
     p.add_argument("--double-ended", action="store_true", help="move both punches")
     p.add_argument("--die-curvature", action="store_true", help="concave die wall radius correction")
     p.add_argument("--out", default="compaction.h5", help="recording to write (default compaction.h5)")
@@ -67,7 +69,7 @@ def _compact(args) -> int:
                                   linear_solver=args.linear_solver, relaxation=args.relaxation,
                                   neighbours=args.neighbours,
                                   double_ended=args.double_ended,
-                                  die_curvature=args.die_curvature)
+                                  die_curvature=args.die_curvature, max_iterations=args.max_iterations)
     print(f"bed: N = {bed.n}, D = {bed.die_diameter:g} m, R = {bed.radius:g} m, rho0 = {bed.relative_density():.4f}; "
           f"law {law!r}")
     scene = build_scene(bed, law, settings, out=args.out, parameters={"preset": args.preset or "custom"})

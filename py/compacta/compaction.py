@@ -28,6 +28,9 @@ class CompactionSettings:
                                   # the grid rebuilds 10x faster for monodisperse beds, doc/performance.md)
     double_ended: bool = False
     die_curvature: bool = False
+    max_iterations: int | None = None  # solver iterations per step before ConvergenceError; None: the solver's
+                                       # default (FIRE 200 000 steps, Newton 1 000 iterations). Onset increments
+                                       # of the 20k and 40k beds need up to ~2e5 FIRE steps (doc/performance.md)
     fields: tuple = ("positions", "contacts", "walls", "punch", "solver")
     record_every: int = 1
 
@@ -43,10 +46,11 @@ def law_from(name: str, *, m: float = 5.0, kappa: float = 245e9, E: float = 10e9
 
 def relaxation_engine(settings: CompactionSettings):
     """The static solver a setting names; both stop at the same criterion (pkg/relax/Convergence.hpp)."""
+    budget = {} if settings.max_iterations is None else {"max_iterations": settings.max_iterations}
     if settings.relaxation == "newton":
-        return QuasiStaticRelaxation(tol=settings.tol, linear_solver=settings.linear_solver, label="relax")
+        return QuasiStaticRelaxation(tol=settings.tol, linear_solver=settings.linear_solver, label="relax", **budget)
     if settings.relaxation == "fire":
-        return FireRelaxation(tol=settings.tol, label="relax")
+        return FireRelaxation(tol=settings.tol, label="relax", **budget)
     raise ValueError(f"relaxation must be 'newton' or 'fire', got {settings.relaxation!r}")
 
 

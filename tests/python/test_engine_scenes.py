@@ -419,6 +419,25 @@ def test_the_compact_defaults_converge_at_every_step_and_both_searches_agree():
         build_scene(bed, compacta.StorakersPlastic(kappa=245e9, m=5), CompactionSettings(neighbours="octree"))
 
 
+def test_compaction_settings_pass_the_iteration_budget_to_either_solver(capsys):
+    """max_iterations (CLI --max-iterations) reaches the relaxation: a budget of 2 ends the first step with
+    a ConvergenceError that names it, and a budget below 1 is refused when the scene is built."""
+    from compacta.cli import main
+    from compacta.compaction import CompactionSettings, build_scene
+
+    bed = packing.deposit(150, D, R, seed=3)
+    law = compacta.StorakersPlastic(kappa=245e9, m=5)
+    for relaxation, unit in (("fire", "FIRE steps"), ("newton", "Newton iterations")):
+        scene = build_scene(bed, law, CompactionSettings(max_iterations=2, relaxation=relaxation))
+        scene.max_step_retries = 0
+        with pytest.raises(compacta.ConvergenceError, match=f"after 2 {unit}"):
+            scene.run(1)
+    with pytest.raises(compacta.InputError, match="max_iterations"):
+        build_scene(bed, law, CompactionSettings(max_iterations=0))
+    assert main(["compact", "--n", "150", "--max-iterations", "0", "--quiet", "--out", os.devnull]) != 0
+    assert "max_iterations must be >= 1" in capsys.readouterr().err
+
+
 def test_newton_hands_a_crawling_solve_to_fire_at_the_same_criterion():
     """With fire_after = 20 the solves through jamming onset finish with FIRE; every step still meets
     |r|_inf / f_mean <= tol (checked from the contact lists, not from the solver's own report)."""
