@@ -371,10 +371,9 @@ TEST(Collider, GridSearchEqualsBruteForceInOrderOnDenseAndSparseBoxes) {
             EXPECT_TRUE(dense[k].i == expected[k].i && dense[k].j == expected[k].j) << "poly " << poly << ", " << k;
     }
     std::vector<Sphere> s = randomBed(350, 12.0 * R, 0.80, 0.0, 12);
-    std::vector<CandidatePair> expected;
     s.push_back({Eigen::Vector3d(1e4 * R, -3e3 * R, 7e3 * R), R});
     const std::vector<CandidatePair> hashed = gridPairs(s, skin);
-    expected = bruteForcePairs(s, skin);
+    const std::vector<CandidatePair> expected = bruteForcePairs(s, skin);
     ASSERT_EQ(hashed.size(), expected.size());
     for (std::size_t k = 0; k < hashed.size(); ++k)
         EXPECT_TRUE(hashed[k].i == expected[k].i && hashed[k].j == expected[k].j) << k;
