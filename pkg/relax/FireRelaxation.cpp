@@ -43,7 +43,7 @@ void advance(const Eigen::VectorXd& g, double dt, double alpha, double maxStep, 
 void checkParams(const FireRelaxation::Params& p) {
     auto fail = [](const char* what) { throw InputError(std::string("FireRelaxation: ") + what); };
     if (!(p.tol > 0.0 && p.tol < 1.0)) fail("tol must lie in (0, 1)");
-    if (p.maxIterations < 1) fail("max_iterations must be >= 1");
+    if (p.maxIterations && *p.maxIterations < 1) fail("max_iterations must be >= 1 (or unset: automatic)");
     if (!(p.forceThreshold > 0.0 && p.forceThreshold < 0.1)) fail("force_threshold must lie in (0, 0.1)");
     if (!(p.maxStep > 0.0 && p.maxStep <= 1.0)) fail("max_step must lie in (0, 1] (fraction of the radius)");
     if (p.nMin < 0) fail("n_min must be >= 0");
@@ -63,6 +63,10 @@ void checkParams(const FireRelaxation::Params& p) {
 FireRelaxation::FireRelaxation(Params p, std::string label)
     : Engine(std::move(label)), params_(p), energy_(p.forceThreshold) {
     checkParams(p);
+}
+
+long FireRelaxation::automaticBudget(std::size_t particles) {
+    return std::max(200000L, 25L * static_cast<long>(particles));
 }
 
 void FireRelaxation::bindIfStale(Scene& scene) {
@@ -91,6 +95,7 @@ void FireRelaxation::run(Scene& scene) {
     for (const Sphere& s : scene.spheres) meanRadius += s.radius;
     meanRadius = n == 0 ? 0.0 : meanRadius / n;
     const double maxStep = params_.maxStep * meanRadius;
+    const long budget = params_.maxIterations ? long(*params_.maxIterations) : automaticBudget(n);
     const bool debug = std::getenv("COMPACTA_DEBUG") != nullptr;  // trace on stderr
 
     Eigen::VectorXd g, v = Eigen::VectorXd::Zero(3 * n), back(3 * n);
@@ -127,7 +132,7 @@ void FireRelaxation::run(Scene& scene) {
             throw ConvergenceError(step, std::numeric_limits<double>::quiet_NaN(),
                                    "energy or forces are not finite (check positions and parameters)");
         if (isEquilibrium(ev, params_.tol, params_.forceThreshold)) break;
-        if (stats.iterations >= params_.maxIterations)
+        if (stats.iterations >= budget)
             throw ConvergenceError(step, relativeResidual(ev),
                                    "no equilibrium after " + std::to_string(stats.iterations) +
                                        " FIRE steps (raise max_iterations or use QuasiStaticRelaxation)");

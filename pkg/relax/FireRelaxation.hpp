@@ -2,6 +2,8 @@
 #include "core/Engine.hpp"
 #include "pkg/relax/EnergyModel.hpp"
 
+#include <cstddef>
+#include <optional>
 #include <string>
 
 namespace compacta {
@@ -34,7 +36,7 @@ class FireRelaxation final : public Engine {
 public:
     struct Params {
         double tol = 1e-9;              // |r|_inf / f_mean at convergence (as QuasiStaticRelaxation)
-        int maxIterations = 200000;     // FIRE steps per scene step before ConvergenceError
+        std::optional<int> maxIterations;  // FIRE steps per scene step before ConvergenceError; none: automaticBudget
         double forceThreshold = 1e-9;   // gamma/(2R) above which a contact counts in f_mean; none: unjammed
         double maxStep = 0.05;          // [R] largest displacement of any particle in one FIRE step (see below)
         int nMin = 5;                   // steps with F.v > 0 before dt may grow and alpha shrink
@@ -50,6 +52,11 @@ public:
         bool fire2 = true;              // FIRE 2.0 refinements; false: Bitzek et al. 2006 (Euler integration)
     };
     explicit FireRelaxation(Params p, std::string label = "");
+    // The budget when Params::maxIterations is not set: max(200 000, 25 N) FIRE steps per scene step. The
+    // worst increment of a compaction is a jamming-onset one, and its length grows with the bed: the 6k bed
+    // needed up to 159 609 FIRE steps (24.5 N), the 40k bed 196 720, the 20k bed 218 089, so the old flat
+    // 200 000 stopped the study's 20k preset in its onset (doc/performance.md, fifth session).
+    static long automaticBudget(std::size_t particles);
     void run(Scene& scene) override;
     const char* typeName() const override { return "FireRelaxation"; }
     const Params& params() const { return params_; }

@@ -44,21 +44,23 @@ namespace {
 void bind_fire(py::module_& m) {
     using F = FireRelaxation;
     py::class_<F, Engine, std::shared_ptr<F>>(m, "FireRelaxation")
-        .def(py::init([](double tol, int maxIterations, double forceThreshold, double maxStep, int nMin, double fInc,
-                         double fDec, double alphaStart, double fAlpha, double dtScale, double dtMaxFactor,
+        .def(py::init([](double tol, std::optional<int> maxIterations, double forceThreshold, double maxStep, int nMin,
+                         double fInc, double fDec, double alphaStart, double fAlpha, double dtScale, double dtMaxFactor,
                          double dtMinFactor, int initialDelay, int stiffnessEvery, bool fire2, std::string label) {
                  return std::make_shared<F>(F::Params{tol, maxIterations, forceThreshold, maxStep, nMin, fInc, fDec,
                                                       alphaStart, fAlpha, dtScale, dtMaxFactor, dtMinFactor,
                                                       initialDelay, stiffnessEvery, fire2},
                                             std::move(label));
              }),
-             py::arg("tol") = 1e-9, py::arg("max_iterations") = 200000, py::arg("force_threshold") = 1e-9,
+             py::arg("tol") = 1e-9, py::arg("max_iterations") = py::none(), py::arg("force_threshold") = 1e-9,
              py::arg("max_step") = 0.05, py::arg("n_min") = 5, py::arg("f_inc") = 1.1, py::arg("f_dec") = 0.5,
              py::arg("alpha_start") = 0.1, py::arg("f_alpha") = 0.99, py::arg("dt_scale") = 0.1,
              py::arg("dt_max_factor") = 13.5, py::arg("dt_min_factor") = 0.02, py::arg("initial_delay") = 20,
              py::arg("stiffness_every") = 100, py::arg("fire2") = true, py::arg("label") = "")
         .def_property_readonly("tol", [](const F& f) { return f.params().tol; })
+        // None: FireRelaxation::automaticBudget of the bed it relaxes.
         .def_property_readonly("max_iterations", [](const F& f) { return f.params().maxIterations; })
+        .def_static("automatic_budget", &F::automaticBudget, py::arg("particles"))
         .def_property_readonly("fire2", [](const F& f) { return f.params().fire2; });
 }
 }  // namespace

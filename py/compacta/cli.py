@@ -43,7 +43,8 @@ def add_compact_parser(sub):
     p.add_argument("--neighbours", choices=["grid", "triangulation"], default="grid",
                    help="candidate pairs from a cell grid (default) or CGAL's regular triangulation")
     p.add_argument("--max-iterations", type=int, default=None,
-                   help="solver iterations per step before it fails (default: FIRE 200000, Newton 1000)")
+                   help="solver iterations per step before it fails (default: FIRE max(200000, 25 N) for N "
+                        "spheres, Newton 1000)")
     p.add_argument("--double-ended", action="store_true", help="move both punches")
     p.add_argument("--die-curvature", action="store_true", help="concave die wall radius correction")
     p.add_argument("--out", default="compaction.h5", help="recording to write (default compaction.h5)")

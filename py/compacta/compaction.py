@@ -29,8 +29,8 @@ class CompactionSettings:
     double_ended: bool = False
     die_curvature: bool = False
     max_iterations: int | None = None  # solver iterations per step before ConvergenceError; None: the solver's
-                                       # default (FIRE 200 000 steps, Newton 1 000 iterations). Onset increments
-                                       # of the 20k and 40k beds need up to ~2e5 FIRE steps (doc/performance.md)
+                                       # default (FIRE max(200 000, 25 N) steps, Newton 1 000 iterations). Onset
+                                       # increments of the 20k and 40k beds take ~2e5 FIRE steps (doc/performance.md)
     fields: tuple = ("positions", "contacts", "walls", "punch", "solver")
     record_every: int = 1
 

@@ -93,18 +93,23 @@ class FireRelaxation(_compacta.FireRelaxation):
 
     Unit masses; dt0 = dt_scale / sqrt(k_max) with k_max the largest particle stiffness (sum of F' over its
     contacts) [s], dt_max = dt_max_factor * dt0, dt_min = dt_min_factor * dt0; at most max_step R of
-    displacement per particle per FIRE step; n_min, f_inc, f_dec, alpha_start, f_alpha as in FIRE."""
+    displacement per particle per FIRE step; n_min, f_inc, f_dec, alpha_start, f_alpha as in FIRE.
+    max_iterations: FIRE steps per scene step before ConvergenceError; None: max(200 000, 25 N) for a bed of
+    N spheres (FireRelaxation.automatic_budget), since the jamming-onset increments lengthen with the bed."""
 
-    def __init__(self, tol: float = 1e-9, *, max_iterations: int = 200000, force_threshold: float = 1e-9,
+    def __init__(self, tol: float = 1e-9, *, max_iterations: int | None = None, force_threshold: float = 1e-9,
                  max_step: float = 0.05, n_min: int = 5, f_inc: float = 1.1, f_dec: float = 0.5,
                  alpha_start: float = 0.1, f_alpha: float = 0.99, dt_scale: float = 0.1,
                  dt_max_factor: float = 13.5, dt_min_factor: float = 0.02, initial_delay: int = 20,
                  stiffness_every: int = 100, fire2: bool = True, label: str = ""):
-        for name, value in (("max_iterations", max_iterations), ("n_min", n_min),
-                            ("initial_delay", initial_delay), ("stiffness_every", stiffness_every)):
+        integers = [("n_min", n_min), ("initial_delay", initial_delay), ("stiffness_every", stiffness_every)]
+        if max_iterations is not None:
+            integers.append(("max_iterations", max_iterations))
+        for name, value in integers:
             if not isinstance(value, numbers.Integral) or isinstance(value, bool):
                 raise TypeError(f"{name} must be an integer")
-        super().__init__(tol=float(tol), max_iterations=int(max_iterations), force_threshold=float(force_threshold),
+        budget = None if max_iterations is None else int(max_iterations)
+        super().__init__(tol=float(tol), max_iterations=budget, force_threshold=float(force_threshold),
                          max_step=float(max_step), n_min=int(n_min), f_inc=float(f_inc), f_dec=float(f_dec),
                          alpha_start=float(alpha_start), f_alpha=float(f_alpha), dt_scale=float(dt_scale),
                          dt_max_factor=float(dt_max_factor), dt_min_factor=float(dt_min_factor),

@@ -186,6 +186,29 @@ TEST(Fire, RejectsBadParameters) {
     EXPECT_THROW(FireRelaxation(p, ""), InputError);
 }
 
+// An unset budget is max(200 000, 25 N) FIRE steps, and a run uses it: at a tolerance no arithmetic reaches
+// (the residual of a squeezed column freezes at round-off), the error names the automatic budget.
+TEST(Fire, AnUnsetBudgetIsTheAutomaticOne) {
+    EXPECT_EQ(FireRelaxation::automaticBudget(0), 200000);
+    EXPECT_EQ(FireRelaxation::automaticBudget(8000), 200000);
+    EXPECT_EQ(FireRelaxation::automaticBudget(22180), 554500);
+    EXPECT_EQ(FireRelaxation::automaticBudget(40000), 1000000);
+
+    FireRelaxation::Params p;
+    p.tol = 1e-300;
+    ASSERT_FALSE(p.maxIterations.has_value());
+    Scene scene = makeScene(HertzElastic({10e9, 0.3}),
+                            {{Eigen::Vector3d(0, 0, 0.999 * R), R}, {Eigen::Vector3d(0, 0, 2.997 * R), R}},
+                            {lowerPunch(), upperPunch(3.995 * R)}, std::make_shared<FireRelaxation>(p, "fire"));
+    scene.maxStepRetries = 0;
+    try {
+        scene.run(1);
+        FAIL() << "a tolerance of 1e-300 was met";
+    } catch (const ConvergenceError& e) {
+        EXPECT_NE(std::string(e.what()).find("after 200000 FIRE steps"), std::string::npos) << e.what();
+    }
+}
+
 // Nothing touches: equilibrium at once, no FIRE step, unjammed.
 TEST(Fire, LooseSpheresAreAnUnjammedEquilibrium) {
     Scene scene = makeScene(HertzElastic({10e9, 0.3}),

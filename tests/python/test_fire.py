@@ -91,6 +91,14 @@ def test_fire_reports_like_newton(both):
     assert len(fire.pair_contacts()["force"]) == len(newton.pair_contacts()["force"])
 
 
+def test_fire_budget_is_automatic_unless_given():
+    """No max_iterations: the engine takes max(200 000, 25 N) FIRE steps for the bed it relaxes."""
+    assert compacta.FireRelaxation().max_iterations is None
+    assert compacta.FireRelaxation(max_iterations=7).max_iterations == 7
+    assert compacta.FireRelaxation.automatic_budget(1000) == 200000
+    assert compacta.FireRelaxation.automatic_budget(22180) == 554500
+
+
 def test_fire_convergence_error_on_a_tiny_budget(start):
     with pytest.raises(compacta.ConvergenceError):
         _one_increment(start, compacta.FireRelaxation(tol=TOL, max_iterations=3))
