@@ -11,6 +11,7 @@
 #include <cmath>
 #include <random>
 #include <set>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -134,6 +135,13 @@ void expectComplete(const Built& b, const char* what) {
     EXPECT_EQ(missing(have, withinCutoff).size(), 0u) << what << ": candidates beyond the cutoff";
 }
 
+// The grid's pairs are brute force's pairs in the same (i, j) order.
+void expectSamePairsInOrder(const std::vector<CandidatePair>& found, const std::vector<CandidatePair>& expected,
+                            const std::string& what) {
+    ASSERT_EQ(found.size(), expected.size()) << what;
+    for (std::size_t k = 0; k < found.size(); ++k)
+        EXPECT_TRUE(found[k].i == expected[k].i && found[k].j == expected[k].j) << what << ", " << k;
+}
 }  // namespace
 
 TEST(Collider, RandomMonodisperseBedsAreComplete) {
@@ -366,15 +374,10 @@ TEST(Collider, GridSearchEqualsBruteForceInOrderOnDenseAndSparseBoxes) {
         const std::vector<CandidatePair> dense = gridPairs(bed, skin);
         const std::vector<CandidatePair> expected = bruteForcePairs(bed, skin);
         ASSERT_GT(expected.size(), 900u);  // not vacuous
-        ASSERT_EQ(dense.size(), expected.size()) << "poly " << poly;
-        for (std::size_t k = 0; k < dense.size(); ++k)
-            EXPECT_TRUE(dense[k].i == expected[k].i && dense[k].j == expected[k].j) << "poly " << poly << ", " << k;
+        expectSamePairsInOrder(dense, expected, "dense, poly " + std::to_string(poly));
     }
     std::vector<Sphere> s = randomBed(350, 12.0 * R, 0.80, 0.0, 12);
     s.push_back({Eigen::Vector3d(1e4 * R, -3e3 * R, 7e3 * R), R});
     const std::vector<CandidatePair> hashed = gridPairs(s, skin);
-    const std::vector<CandidatePair> expected = bruteForcePairs(s, skin);
-    ASSERT_EQ(hashed.size(), expected.size());
-    for (std::size_t k = 0; k < hashed.size(); ++k)
-        EXPECT_TRUE(hashed[k].i == expected[k].i && hashed[k].j == expected[k].j) << k;
+    expectSamePairsInOrder(hashed, bruteForcePairs(s, skin), "hashed");
 }
