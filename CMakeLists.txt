@@ -46,6 +46,7 @@ add_library(compacta_pkg STATIC
   pkg/relax/LinearSolver.cpp
   pkg/relax/QuasiStaticRelaxation.cpp
   pkg/relax/FireRelaxation.cpp
+  pkg/relax/LbfgsRelaxation.cpp
   pkg/loading/DieMeasures.cpp
   pkg/loading/PunchController.cpp
   pkg/packing/BallisticDeposition.cpp

@@ -103,7 +103,7 @@ def main():
     ap.add_argument("--strain", type=float, default=1.6e-2)
     ap.add_argument("--rho", type=float, default=0.95)
     ap.add_argument("--tol", type=float, default=1e-9)
-    ap.add_argument("--relaxation", nargs="+", default=["fire"], choices=["fire", "newton"])
+    ap.add_argument("--relaxation", nargs="+", default=["fire"], choices=["fire", "newton", "lbfgs"])
     ap.add_argument("--neighbours", nargs="+", default=["grid"], choices=["grid", "triangulation"])
     ap.add_argument("--timeout", type=float, default=900.0, help="per run [s]")
     ap.add_argument("--out", default=DOC)

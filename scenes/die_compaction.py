@@ -21,9 +21,9 @@ scene.engines = [
     # Candidate pairs within a skin of 0.3 R, rebuilt only when something moved skin/2; force_grid=False
     # takes them from the CGAL regular triangulation instead (same pairs, slower rebuilds).
     cp.RegularTriangulationCollider(force_grid=True, label="collider"),
-    # Static equilibrium at every step: max net force / mean contact force <= 1e-9, by FIRE (the fastest
-    # measured; cp.QuasiStaticRelaxation is the Newton solver, same criterion).
-    cp.FireRelaxation(tol=1e-9, label="relax"),
+    # Static equilibrium at every step: max net force / mean contact force <= 1e-9, by L-BFGS (the fastest
+    # measured; cp.FireRelaxation is FIRE and cp.QuasiStaticRelaxation the Newton solver, same criterion).
+    cp.LbfgsRelaxation(tol=1e-9, label="relax"),
     # Everything, flushed after each step.
     cp.Hdf5Recorder(out, fields=["positions", "contacts", "walls", "punch", "solver"],
                     parameters={"scene": "die_compaction"}),

@@ -57,6 +57,7 @@ void checkParams(const FireRelaxation::Params& p) {
     if (!(p.dtMinFactor > 0.0 && p.dtMinFactor <= 1.0)) fail("dt_min_factor must lie in (0, 1]");
     if (p.initialDelay < 0) fail("initial_delay must be >= 0");
     if (p.stiffnessEvery < 1) fail("stiffness_every must be >= 1");
+    if (p.stallWindow && *p.stallWindow < 1) fail("stall_window must be >= 1 (or unset: automatic)");
 }
 }  // namespace
 
@@ -67,6 +68,10 @@ FireRelaxation::FireRelaxation(Params p, std::string label)
 
 long FireRelaxation::automaticBudget(std::size_t particles) {
     return std::max(200000L, 25L * static_cast<long>(particles));
+}
+
+long FireRelaxation::automaticStallWindow(std::size_t particles) {
+    return std::max(20000L, 2L * static_cast<long>(particles));
 }
 
 void FireRelaxation::bindIfStale(Scene& scene) {
@@ -97,6 +102,7 @@ void FireRelaxation::run(Scene& scene) {
     const double maxStep = params_.maxStep * meanRadius;
     const long budget = params_.maxIterations ? long(*params_.maxIterations) : automaticBudget(n);
     const bool debug = std::getenv("COMPACTA_DEBUG") != nullptr;  // trace on stderr
+    ProgressWatch progress(params_.stallWindow ? long(*params_.stallWindow) : automaticStallWindow(n));
 
     Eigen::VectorXd g, v = Eigen::VectorXd::Zero(3 * n), back(3 * n);
     auto evaluate = [&] {
@@ -136,6 +142,12 @@ void FireRelaxation::run(Scene& scene) {
             throw ConvergenceError(step, relativeResidual(ev),
                                    "no equilibrium after " + std::to_string(stats.iterations) +
                                        " FIRE steps (raise max_iterations or use QuasiStaticRelaxation)");
+        if (progress.stalled(stats.iterations, ev.energy, relativeResidual(ev)))
+            throw ConvergenceError(step, relativeResidual(ev),
+                                   "no progress in the last " + std::to_string(progress.window()) +
+                                       " FIRE steps (energy flat, residual not halving: is tol below the "
+                                       "round-off floor?), stopped after " + std::to_string(stats.iterations) +
+                                       " FIRE steps");
         if (rebuilt || (stats.iterations > 0 && stats.iterations % params_.stiffnessEvery == 0)) updateTimeStep(dt);
         if (!std::isfinite(dt))  // nothing overlaps yet somehow not in equilibrium: cannot happen (0 <= threshold)
             throw ConvergenceError(step, relativeResidual(ev), "no contact stiffness to choose a time step (bug)");

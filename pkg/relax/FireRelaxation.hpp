@@ -50,6 +50,7 @@ public:
         int initialDelay = 20;          // FIRE 2.0: steps without dt decrease at the start
         int stiffnessEvery = 100;       // recompute k_max (and dt0, dt_max, dt_min) every this many steps
         bool fire2 = true;              // FIRE 2.0 refinements; false: Bitzek et al. 2006 (Euler integration)
+        std::optional<int> stallWindow;  // FIRE steps without progress before ConvergenceError; none: automatic
     };
     explicit FireRelaxation(Params p, std::string label = "");
     // The budget when Params::maxIterations is not set: max(200 000, 25 N) FIRE steps per scene step. The
@@ -57,6 +58,11 @@ public:
     // needed up to 159 609 FIRE steps (24.5 N), the 40k bed 196 720, the 20k bed 218 089, so the old flat
     // 200 000 stopped the study's 20k preset in its onset (doc/performance.md, fifth session).
     static long automaticBudget(std::size_t particles);
+    // The stall window when Params::stallWindow is not set: max(20 000, 2 N) FIRE steps without a new
+    // energy low or a halved residual (ProgressWatch, pkg/relax/SolverSupport.hpp). A solve at its
+    // round-off floor ends there instead of at the budget; a false alarm only costs a retry at half the
+    // increment. No increment of the 6k bed to rho = 0.95 (m = 1, 10) comes near it (doc/performance.md).
+    static long automaticStallWindow(std::size_t particles);
     void run(Scene& scene) override;
     const char* typeName() const override { return "FireRelaxation"; }
     const Params& params() const { return params_; }

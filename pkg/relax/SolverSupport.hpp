@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <string>
 
 namespace compacta {
@@ -31,6 +32,35 @@ inline double largestParticleStep(const Eigen::VectorXd& p) {
     for (Eigen::Index i = 0; i < p.size() / 3; ++i) worst2 = std::max(worst2, p.segment<3>(3 * i).squaredNorm());
     return std::sqrt(worst2);
 }
+
+// Tells a solve that has stopped getting anywhere from a slow one, so a failure costs a window of
+// iterations instead of the whole budget (at 40k spheres a FIRE budget is ~10^6 steps, and the punch
+// controller retries a failed step six times). Progress is a new low of the energy by more than its
+// round-off (a relative 1e-12; a sum of ~1e5 positive terms carries ~1e-14), or a residual below half the
+// one at the last progress. A solve stuck at its round-off floor (tol below it) makes neither: its energy
+// stays flat and its residual noise rarely halves. Slow legitimate solves keep lowering the energy: a
+// jammed rearrangement descends a staircase, an unjammed tail loses a decade per few thousand FIRE steps
+// (doc/performance.md).
+class ProgressWatch {
+public:
+    explicit ProgressWatch(long window) : window_(window) {}
+    // True when the last `window` iterations made no progress.
+    bool stalled(long iteration, double energy, double residual) {
+        if (energy < bestEnergy_ - 1e-12 * std::abs(bestEnergy_) || residual < 0.5 * markResidual_) {
+            bestEnergy_ = std::min(bestEnergy_, energy);
+            markResidual_ = residual;
+            mark_ = iteration;
+        }
+        return iteration - mark_ >= window_;
+    }
+    long window() const { return window_; }
+
+private:
+    long window_;
+    long mark_ = 0;
+    double bestEnergy_ = std::numeric_limits<double>::infinity();
+    double markResidual_ = std::numeric_limits<double>::infinity();
+};
 
 // The scene's collider, which every static solver refreshes after moving particles.
 inline Collider& colliderOf(Scene& scene, const char* solver) {

@@ -23,7 +23,7 @@ else:
     from _compacta import (CompactaError, ConvergenceError, InputError, Engine, HertzElastic,
                            StorakersPlastic, PowerLaw)
     from .engines import (PunchController, RegularTriangulationCollider, QuasiStaticRelaxation,
-                          FireRelaxation, Hdf5Recorder, density, pressure)
+                          FireRelaxation, LbfgsRelaxation, Hdf5Recorder, density, pressure)
     from .scene import Scene
     from . import packing, presets  # noqa: F401
 

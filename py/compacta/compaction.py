@@ -8,7 +8,7 @@ import time
 import _compacta
 
 from .bed import Bed
-from .engines import (FireRelaxation, Hdf5Recorder, PunchController, QuasiStaticRelaxation,
+from .engines import (FireRelaxation, Hdf5Recorder, LbfgsRelaxation, PunchController, QuasiStaticRelaxation,
                       RegularTriangulationCollider, density)
 from .scene import Scene
 
@@ -22,14 +22,15 @@ class CompactionSettings:
     rho_max: float = 0.85         # stop at this relative density
     tol: float = 1e-9             # |r|_inf / f_mean
     linear_solver: str = "cholmod"
-    relaxation: str = "fire"      # "fire" (FIRE alone) or "newton" (FIRE finishes solves Newton crawls through);
-                                  # FIRE alone is 3x faster on 1000 spheres (doc/performance.md)
+    relaxation: str = "lbfgs"     # "fire" (FIRE alone), "lbfgs" (L-BFGS: half FIRE's time at m = 10 on the 6k bed,
+                                  # ~15 % more at m = 1) or "newton" (FIRE finishes solves Newton crawls through;
+                                  # 3x slower than FIRE on 1000 spheres), doc/performance.md
     neighbours: str = "grid"      # candidate pairs from a cell "grid" or the CGAL "triangulation" (same pairs;
                                   # the grid rebuilds 10x faster for monodisperse beds, doc/performance.md)
     double_ended: bool = False
     die_curvature: bool = False
     max_iterations: int | None = None  # solver iterations per step before ConvergenceError; None: the solver's
-                                       # default (FIRE max(200 000, 25 N) steps, Newton 1 000 iterations). Onset
+                                       # default (FIRE and L-BFGS max(200 000, 25 N), Newton 1 000). Onset
                                        # increments of the 20k and 40k beds take ~2e5 FIRE steps (doc/performance.md)
     fields: tuple = ("positions", "contacts", "walls", "punch", "solver")
     record_every: int = 1
@@ -51,7 +52,9 @@ def relaxation_engine(settings: CompactionSettings):
         return QuasiStaticRelaxation(tol=settings.tol, linear_solver=settings.linear_solver, label="relax", **budget)
     if settings.relaxation == "fire":
         return FireRelaxation(tol=settings.tol, label="relax", **budget)
-    raise ValueError(f"relaxation must be 'newton' or 'fire', got {settings.relaxation!r}")
+    if settings.relaxation == "lbfgs":
+        return LbfgsRelaxation(tol=settings.tol, label="relax", **budget)
+    raise ValueError(f"relaxation must be 'fire', 'lbfgs' or 'newton', got {settings.relaxation!r}")
 
 
 def collider_engine(settings: CompactionSettings):

@@ -95,16 +95,18 @@ class FireRelaxation(_compacta.FireRelaxation):
     contacts) [s], dt_max = dt_max_factor * dt0, dt_min = dt_min_factor * dt0; at most max_step R of
     displacement per particle per FIRE step; n_min, f_inc, f_dec, alpha_start, f_alpha as in FIRE.
     max_iterations: FIRE steps per scene step before ConvergenceError; None: max(200 000, 25 N) for a bed of
-    N spheres (FireRelaxation.automatic_budget), since the jamming-onset increments lengthen with the bed."""
+    N spheres (FireRelaxation.automatic_budget), since the jamming-onset increments lengthen with the bed.
+    stall_window: FIRE steps without progress (no new energy low, residual not halved) before
+    ConvergenceError; None: max(20 000, 2 N) (FireRelaxation.automatic_stall_window)."""
 
     def __init__(self, tol: float = 1e-9, *, max_iterations: int | None = None, force_threshold: float = 1e-9,
                  max_step: float = 0.05, n_min: int = 5, f_inc: float = 1.1, f_dec: float = 0.5,
                  alpha_start: float = 0.1, f_alpha: float = 0.99, dt_scale: float = 0.1,
                  dt_max_factor: float = 13.5, dt_min_factor: float = 0.02, initial_delay: int = 20,
-                 stiffness_every: int = 100, fire2: bool = True, label: str = ""):
+                 stiffness_every: int = 100, fire2: bool = True, stall_window: int | None = None, label: str = ""):
         integers = [("n_min", n_min), ("initial_delay", initial_delay), ("stiffness_every", stiffness_every)]
-        if max_iterations is not None:
-            integers.append(("max_iterations", max_iterations))
+        integers += [(name, value) for name, value in (("max_iterations", max_iterations),
+                                                        ("stall_window", stall_window)) if value is not None]
         for name, value in integers:
             if not isinstance(value, numbers.Integral) or isinstance(value, bool):
                 raise TypeError(f"{name} must be an integer")
@@ -114,7 +116,29 @@ class FireRelaxation(_compacta.FireRelaxation):
                          alpha_start=float(alpha_start), f_alpha=float(f_alpha), dt_scale=float(dt_scale),
                          dt_max_factor=float(dt_max_factor), dt_min_factor=float(dt_min_factor),
                          initial_delay=int(initial_delay), stiffness_every=int(stiffness_every), fire2=bool(fire2),
-                         label=_label(label))
+                         stall_window=None if stall_window is None else int(stall_window), label=_label(label))
+
+
+class LbfgsRelaxation(_compacta.LbfgsRelaxation):
+    """Limited-memory BFGS static solver with a backtracking line search: same energy, same criterion
+    |r|_inf / f_mean <= tol and same stats as the others (stats "linear_iterations": energy evaluations).
+
+    memory: curvature pairs kept; at most max_step R of displacement per particle per step; armijo: the
+    sufficient-decrease constant.
+    max_iterations: iterations per scene step before ConvergenceError; None: max(200 000, 25 N) as FIRE.
+    stall_window: iterations without progress before ConvergenceError; None: max(20 000, 2 N)."""
+
+    def __init__(self, tol: float = 1e-9, *, max_iterations: int | None = None, force_threshold: float = 1e-9,
+                 max_step: float = 0.05, memory: int = 8, armijo: float = 1e-4,
+                 stall_window: int | None = None, label: str = ""):
+        for name, value in (("memory", memory),
+                            ("max_iterations", max_iterations), ("stall_window", stall_window)):
+            if value is not None and (not isinstance(value, numbers.Integral) or isinstance(value, bool)):
+                raise TypeError(f"{name} must be an integer")
+        super().__init__(tol=float(tol), max_iterations=None if max_iterations is None else int(max_iterations),
+                         force_threshold=float(force_threshold), max_step=float(max_step), memory=int(memory),
+                         armijo=float(armijo),
+                         stall_window=None if stall_window is None else int(stall_window), label=_label(label))
 
 
 class Hdf5Recorder(_compacta.Hdf5Recorder):

@@ -1,6 +1,7 @@
-// FireRelaxation (issue 5) against closed forms and against the Newton solver on the same scene: two
-// unequal spheres between punches and a chain of n spheres (with a rattler) for Hertz and Storakers laws,
-// at tol 1e-9; the reported statistics; ConvergenceError on a tiny step budget; InputError without collider.
+// The matrix-free solvers (issue 5), FireRelaxation and LbfgsRelaxation, against closed forms and against
+// the Newton solver on the same scene: two unequal spheres between punches and a chain of n spheres (with a
+// rattler) for Hertz and Storakers laws, at tol 1e-9; the reported statistics; ConvergenceError on a tiny
+// step budget and on a stalled solve; InputError without collider or with bad parameters.
 #include <gtest/gtest.h>
 
 #include "ClosedForms.hpp"
@@ -10,7 +11,9 @@
 #include "pkg/contact/ContactEvaluation.hpp"
 #include "pkg/contact/ContactModel.hpp"
 #include "pkg/relax/FireRelaxation.hpp"
+#include "pkg/relax/LbfgsRelaxation.hpp"
 #include "pkg/relax/QuasiStaticRelaxation.hpp"
+#include "pkg/relax/SolverSupport.hpp"
 #include "pkg/topology/RegularTriangulationCollider.hpp"
 
 #include <cmath>
@@ -60,6 +63,13 @@ std::shared_ptr<FireRelaxation> fire(double tol = 1e-9, int maxIterations = 2000
     return std::make_shared<FireRelaxation>(p, "fire");
 }
 
+std::shared_ptr<LbfgsRelaxation> lbfgs(double tol = 1e-9, int maxIterations = 50000) {
+    LbfgsRelaxation::Params p;
+    p.tol = tol;
+    p.maxIterations = maxIterations;
+    return std::make_shared<LbfgsRelaxation>(p, "lbfgs");
+}
+
 std::shared_ptr<QuasiStaticRelaxation> newton() {
     return std::make_shared<QuasiStaticRelaxation>(QuasiStaticRelaxation::Params{}, "newton");
 }
@@ -69,13 +79,17 @@ double invert(const PowerLaw& law, double f) { return closed_form::invert(law, f
 using closed_form::relErr;
 using closed_form::solveForce;
 
-void expectFireStats(const Scene& s, double tol) {
+// FIRE reports no linear iterations; L-BFGS reports its energy evaluations there (at least one per iteration).
+void expectMatrixFreeStats(const Scene& s, double tol) {
     const RelaxationStats& st = s.relaxation;
     EXPECT_TRUE(st.converged);
     EXPECT_TRUE(st.jammed);
     EXPECT_LE(st.residual, tol);
     EXPECT_GT(st.iterations, 0);
-    EXPECT_EQ(st.linearIterations, 0);
+    if (s.findEngine<LbfgsRelaxation>())
+        EXPECT_GE(st.linearIterations, st.iterations);
+    else
+        EXPECT_EQ(st.linearIterations, 0);
     EXPECT_EQ(st.factorSeconds, 0.0);
     EXPECT_GT(st.meanForce, 0.0);
     EXPECT_GE(st.seconds, st.assemblySeconds + st.colliderSeconds);
@@ -86,16 +100,18 @@ class FireLaw : public ::testing::TestWithParam<LawCase> {};
 }  // namespace
 
 // Two unequal spheres on the axis between the punches: one force f through the three contacts with
-// delta_1(f) + gamma(f) + delta_2(f) = squeeze; FIRE and Newton agree with it and with each other.
+// delta_1(f) + gamma(f) + delta_2(f) = squeeze; FIRE, L-BFGS and Newton agree with it and with each other.
 TEST_P(FireLaw, TwoSpheresBetweenTwoPunchesMatchNewton) {
     const double r1 = R, r2 = 0.7 * R, squeeze = 3e-3 * R;
     const double H = 2.0 * r1 + 2.0 * r2 - squeeze;
     const std::vector<Sphere> spheres{{Eigen::Vector3d(0, 0, r1), r1}, {Eigen::Vector3d(0, 0, 2 * r1 + r2), r2}};
-    Scene f = makeScene(GetParam().law, spheres, {lowerPunch(), upperPunch(H)}, fire());
     Scene q = makeScene(GetParam().law, spheres, {lowerPunch(), upperPunch(H)}, newton());
-    f.run(1);
     q.run(1);
-    expectFireStats(f, 1e-9);
+    for (const std::shared_ptr<Engine>& solver : {std::shared_ptr<Engine>(fire()), std::shared_ptr<Engine>(lbfgs())}) {
+    SCOPED_TRACE(solver->typeName());
+    Scene f = makeScene(GetParam().law, spheres, {lowerPunch(), upperPunch(H)}, solver);
+    f.run(1);
+    expectMatrixFreeStats(f, 1e-9);
 
     const ContactModel& model = contactModelOf(f);
     const PowerLaw pair = model.pair(r1, r2), w1 = model.wall(r1, f.walls[0]), w2 = model.wall(r2, f.walls[1]);
@@ -111,10 +127,11 @@ TEST_P(FireLaw, TwoSpheresBetweenTwoPunchesMatchNewton) {
         EXPECT_LT(relErr(f.wallContacts[k].force, q.wallContacts[k].force), 1e-6);
     }
     for (const Sphere& s : f.spheres) EXPECT_EQ(s.position.head<2>().norm(), 0.0);
+    }
 }
 
 // A chain of n identical spheres: every contact carries F(gamma), gamma = (2Rn - H)/n; a rattler off the
-// chain stays where it is. FIRE and Newton reach the same forces.
+// chain stays where it is. FIRE, L-BFGS and Newton reach the same forces.
 TEST_P(FireLaw, ChainOfNSpheresMatchesNewton) {
     for (const auto& [n, gammaOverR] : std::vector<std::pair<int, double>>{{2, 2e-3}, {5, 2e-3}, {12, 2e-3}, {5, 0.08}}) {
         const double gamma = gammaOverR * R;
@@ -123,11 +140,14 @@ TEST_P(FireLaw, ChainOfNSpheresMatchesNewton) {
         // Start off the solution: each sphere 0.2 gamma above its equilibrium height.
         for (int k = 0; k < n; ++k) s.push_back({Eigen::Vector3d(0, 0, R - 0.5 * gamma + (2.0 * R - gamma) * k + 0.2 * gamma), R});
         s.push_back({Eigen::Vector3d(6.0 * R, 0.0, 0.5 * H), R});  // rattler
-        Scene f = makeScene(GetParam().law, s, {lowerPunch(), upperPunch(H)}, fire());
         Scene q = makeScene(GetParam().law, s, {lowerPunch(), upperPunch(H)}, newton());
-        f.run(1);
         q.run(1);
-        expectFireStats(f, 1e-9);
+        for (const std::shared_ptr<Engine>& solver :
+             {std::shared_ptr<Engine>(fire()), std::shared_ptr<Engine>(lbfgs())}) {
+        SCOPED_TRACE(solver->typeName());
+        Scene f = makeScene(GetParam().law, s, {lowerPunch(), upperPunch(H)}, solver);
+        f.run(1);
+        expectMatrixFreeStats(f, 1e-9);
         const double force = contactModelOf(f).pair(R, R).force(gamma);
         ASSERT_EQ(f.pairContacts.size(), static_cast<std::size_t>(n - 1));
         ASSERT_EQ(q.pairContacts.size(), f.pairContacts.size());
@@ -141,8 +161,9 @@ TEST_P(FireLaw, ChainOfNSpheresMatchesNewton) {
             EXPECT_LT(relErr(f.wallContacts[k].force, q.wallContacts[k].force), 1e-6);
         }
         EXPECT_EQ(f.spheres[n].position, Eigen::Vector3d(6.0 * R, 0.0, 0.5 * H));
-        std::printf("[ fire     ] %s n=%d gamma/R=%g: %d FIRE steps, %d Newton iterations\n", GetParam().name.c_str(),
-                    n, gammaOverR, f.relaxation.iterations, q.relaxation.iterations);
+        std::printf("[ %-8s ] %s n=%d gamma/R=%g: %d iterations, %d Newton iterations\n", solver->typeName(),
+                    GetParam().name.c_str(), n, gammaOverR, f.relaxation.iterations, q.relaxation.iterations);
+        }
     }
 }
 
@@ -196,6 +217,7 @@ TEST(Fire, AnUnsetBudgetIsTheAutomaticOne) {
 
     FireRelaxation::Params p;
     p.tol = 1e-300;
+    p.stallWindow = 300000;  // past the budget: this test is about the budget (the next one about stalling)
     ASSERT_FALSE(p.maxIterations.has_value());
     Scene scene = makeScene(HertzElastic({10e9, 0.3}),
                             {{Eigen::Vector3d(0, 0, 0.999 * R), R}, {Eigen::Vector3d(0, 0, 2.997 * R), R}},
@@ -209,6 +231,44 @@ TEST(Fire, AnUnsetBudgetIsTheAutomaticOne) {
     }
 }
 
+// A solve stuck at its round-off floor ends after the stall window, long before the budget, with an error
+// that says so (and how far it got).
+TEST(Fire, AStalledSolveEndsAfterTheStallWindow) {
+    EXPECT_EQ(FireRelaxation::automaticStallWindow(6512), 20000);
+    EXPECT_EQ(FireRelaxation::automaticStallWindow(39914), 79828);
+    FireRelaxation::Params p;
+    p.tol = 1e-300;
+    ASSERT_FALSE(p.stallWindow.has_value());
+    Scene scene = makeScene(HertzElastic({10e9, 0.3}),
+                            {{Eigen::Vector3d(0, 0, 0.999 * R), R}, {Eigen::Vector3d(0, 0, 2.997 * R), R}},
+                            {lowerPunch(), upperPunch(3.995 * R)}, std::make_shared<FireRelaxation>(p, "fire"));
+    scene.maxStepRetries = 0;
+    try {
+        scene.run(1);
+        FAIL() << "a tolerance of 1e-300 was met";
+    } catch (const ConvergenceError& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find("no progress in the last 20000 FIRE steps"), std::string::npos) << what;
+        const std::size_t at = what.find("stopped after ");
+        ASSERT_NE(at, std::string::npos) << what;
+        const long steps = std::stol(what.substr(at + 14));
+        EXPECT_GE(steps, 20000);
+        EXPECT_LT(steps, 100000) << "the floor is reached within a few hundred steps";
+    }
+}
+
+TEST(Fire, ProgressIsANewEnergyLowOrAHalvedResidual) {
+    ProgressWatch falling(100);
+    for (long k = 0; k < 1000; ++k) ASSERT_FALSE(falling.stalled(k, 1.0 - 1e-6 * k, 1.0)) << k;
+    ProgressWatch flat(100);
+    long stalledAt = -1;
+    for (long k = 0; k < 1000 && stalledAt < 0; ++k)
+        if (flat.stalled(k, 1.0, 1.0 + 0.1 * (k % 7))) stalledAt = k;  // residual noise that never halves
+    EXPECT_EQ(stalledAt, 100);
+    ProgressWatch converging(100);  // energy at its floor, residual falling a decade per 300 iterations
+    for (long k = 0; k < 3000; ++k) ASSERT_FALSE(converging.stalled(k, 1.0, std::pow(10.0, -k / 300.0))) << k;
+}
+
 // Nothing touches: equilibrium at once, no FIRE step, unjammed.
 TEST(Fire, LooseSpheresAreAnUnjammedEquilibrium) {
     Scene scene = makeScene(HertzElastic({10e9, 0.3}),
@@ -218,4 +278,63 @@ TEST(Fire, LooseSpheresAreAnUnjammedEquilibrium) {
     EXPECT_TRUE(scene.relaxation.converged);
     EXPECT_FALSE(scene.relaxation.jammed);
     EXPECT_EQ(scene.relaxation.iterations, 0);
+}
+
+TEST(Lbfgs, ConvergenceErrorOnATinyBudget) {
+    const int n = 5;
+    const double gamma = 2e-3 * R, H = 2.0 * R * n - n * gamma;
+    std::vector<Sphere> s;
+    for (int k = 0; k < n; ++k) s.push_back({Eigen::Vector3d(0, 0, R + 2.0 * R * k), R});
+    Scene scene = makeScene(HertzElastic({10e9, 0.3}), s, {lowerPunch(), upperPunch(H)}, lbfgs(1e-9, 2));
+    try {
+        scene.run(1);
+        FAIL() << "expected ConvergenceError";
+    } catch (const ConvergenceError& e) {
+        EXPECT_GT(e.residual(), 1e-9);
+        EXPECT_NE(e.why().find("after 2 L-BFGS iterations"), std::string::npos) << e.why();
+    }
+}
+
+// At a tolerance no arithmetic reaches, L-BFGS ends with a clear error, by its stall window or by its
+// line search finding nothing downhill at the round-off floor, never by running out the budget.
+TEST(Lbfgs, AHopelessToleranceEndsEarlyWithAClearError) {
+    EXPECT_EQ(LbfgsRelaxation::automaticBudget(22180), 554500);
+    EXPECT_EQ(LbfgsRelaxation::automaticStallWindow(6512), 20000);
+    LbfgsRelaxation::Params p;
+    p.tol = 1e-300;
+    Scene scene = makeScene(HertzElastic({10e9, 0.3}),
+                            {{Eigen::Vector3d(0, 0, 0.999 * R), R}, {Eigen::Vector3d(0, 0, 2.997 * R), R}},
+                            {lowerPunch(), upperPunch(3.995 * R)}, std::make_shared<LbfgsRelaxation>(p, "lbfgs"));
+    scene.maxStepRetries = 0;
+    try {
+        scene.run(1);
+        FAIL() << "a tolerance of 1e-300 was met";
+    } catch (const ConvergenceError& e) {
+        const std::string why = e.why();
+        EXPECT_TRUE(why.find("no progress in the last 20000 L-BFGS iterations") != std::string::npos ||
+                    why.find("found no downhill step") != std::string::npos)
+            << why;
+        EXPECT_EQ(why.find("after 200000"), std::string::npos) << why;
+    }
+}
+
+TEST(Lbfgs, InputErrorWithoutColliderOrWithBadParameters) {
+    Scene scene;
+    scene.spheres = {{Eigen::Vector3d(0, 0, R), R}};
+    scene.walls = {lowerPunch(), upperPunch(1.99 * R)};
+    scene.contactModel = ContactModel{HertzElastic({10e9, 0.3}), false};
+    scene.engines = {lbfgs()};
+    EXPECT_THROW(scene.run(1), InputError);
+    LbfgsRelaxation::Params p;
+    p.memory = 0;
+    EXPECT_THROW(LbfgsRelaxation(p, ""), InputError);
+    p = {};
+    p.armijo = 0.7;
+    EXPECT_THROW(LbfgsRelaxation(p, ""), InputError);
+    p = {};
+    p.maxIterations = 0;
+    EXPECT_THROW(LbfgsRelaxation(p, ""), InputError);
+    p = {};
+    p.stallWindow = 0;
+    EXPECT_THROW(LbfgsRelaxation(p, ""), InputError);
 }

@@ -389,14 +389,14 @@ def test_without_adaptive_increments_the_first_failure_stops_the_run():
 
 
 def test_the_compact_defaults_converge_at_every_step_and_both_searches_agree():
-    """The engine list `compacta compact` builds (FIRE, grid candidates) meets the criterion at every step,
+    """The engine list `compacta compact` builds (L-BFGS, grid candidates) meets the criterion at every step,
     and the CGAL triangulation finds exactly the grid's candidate pairs on the compacted bed."""
     from compacta.compaction import CompactionSettings, build_scene
     bed = packing.deposit(150, D, R, seed=3)
     # rho 0.72: the largest overlap (0.26 R) stays under the triangulation's completeness bound (0.34 R at
     # the default skin); at 0.75 it reaches 0.35 R and the collider rightly falls back to the grid.
     settings = CompactionSettings(strain=2e-2, rho_max=0.72)
-    assert (settings.relaxation, settings.neighbours) == ("fire", "grid")
+    assert (settings.relaxation, settings.neighbours) == ("lbfgs", "grid")
     scene = build_scene(bed, compacta.StorakersPlastic(kappa=245e9, m=5), settings)
     jammed = 0
     more = True
@@ -419,7 +419,7 @@ def test_the_compact_defaults_converge_at_every_step_and_both_searches_agree():
         build_scene(bed, compacta.StorakersPlastic(kappa=245e9, m=5), CompactionSettings(neighbours="octree"))
 
 
-def test_compaction_settings_pass_the_iteration_budget_to_either_solver(capsys):
+def test_compaction_settings_pass_the_iteration_budget_to_every_solver(capsys):
     """max_iterations (CLI --max-iterations) reaches the relaxation: a budget of 2 ends the first step with
     a ConvergenceError that names it, and a budget below 1 is refused when the scene is built."""
     from compacta.cli import main
@@ -427,7 +427,7 @@ def test_compaction_settings_pass_the_iteration_budget_to_either_solver(capsys):
 
     bed = packing.deposit(150, D, R, seed=3)
     law = compacta.StorakersPlastic(kappa=245e9, m=5)
-    for relaxation, unit in (("fire", "FIRE steps"), ("newton", "Newton iterations")):
+    for relaxation, unit in (("fire", "FIRE steps"), ("lbfgs", "L-BFGS iterations"), ("newton", "Newton iterations")):
         scene = build_scene(bed, law, CompactionSettings(max_iterations=2, relaxation=relaxation))
         scene.max_step_retries = 0
         with pytest.raises(compacta.ConvergenceError, match=f"after 2 {unit}"):

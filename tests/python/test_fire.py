@@ -1,6 +1,7 @@
-"""FireRelaxation (issue 5) through the Python package: on a 150-sphere ballistic bed, deep in the jammed
-regime, one punch increment relaxed by FIRE and by the Newton solver from the same Newton-converged state
-gives the same punch pressure; FIRE's statistics; its errors."""
+"""FireRelaxation and LbfgsRelaxation (issue 5) through the Python package: on a 150-sphere ballistic bed,
+deep in the jammed regime, one punch increment relaxed by FIRE, by L-BFGS and by the Newton solver from the
+same Newton-converged state gives the same punch pressure and the same minimum; their statistics; their
+errors."""
 from __future__ import annotations
 
 import numpy as np
@@ -71,6 +72,18 @@ def test_fire_and_newton_give_the_same_punch_pressure(both):
     assert _distance_up_to_axial_rotation(fire.positions, newton.positions) < 1e-5 * R
 
 
+def test_lbfgs_and_newton_reach_the_same_minimum(start, both):
+    lbfgs, newton = _one_increment(start, compacta.LbfgsRelaxation(tol=TOL, label="relax")), both[1]
+    ml, mn = lbfgs.measure(), newton.measure()
+    assert ml["sigma_upper"] == pytest.approx(mn["sigma_upper"], rel=PRESSURE_RTOL)
+    assert ml["sigma_lower"] == pytest.approx(mn["sigma_lower"], rel=PRESSURE_RTOL)
+    assert _distance_up_to_axial_rotation(lbfgs.positions, newton.positions) < 1e-5 * R
+    st = lbfgs.relaxation
+    assert st["converged"] and st["jammed"] and st["residual"] <= TOL
+    assert st["linear_iterations"] >= st["iterations"] > 0  # energy evaluations, line searches included
+    assert len(lbfgs.pair_contacts()["force"]) == len(newton.pair_contacts()["force"])
+
+
 def _distance_up_to_axial_rotation(a, b):
     """Largest |R(theta) a_i - b_i| for the rotation theta about z that best maps a onto b (least squares)."""
     za, zb = a[:, 0] + 1j * a[:, 1], b[:, 0] + 1j * b[:, 1]
@@ -99,6 +112,16 @@ def test_fire_budget_is_automatic_unless_given():
     assert compacta.FireRelaxation.automatic_budget(22180) == 554500
 
 
+def test_stall_windows_are_automatic_unless_given():
+    """No stall_window: max(20 000, 2 N) iterations without progress end a solve (FIRE and L-BFGS)."""
+    assert compacta.FireRelaxation().stall_window is None
+    assert compacta.FireRelaxation(stall_window=500).stall_window == 500
+    assert compacta.FireRelaxation.automatic_stall_window(1000) == 20000
+    assert compacta.FireRelaxation.automatic_stall_window(39914) == 79828
+    assert compacta.LbfgsRelaxation().max_iterations is None
+    assert compacta.LbfgsRelaxation.automatic_budget(22180) == 554500
+
+
 def test_fire_convergence_error_on_a_tiny_budget(start):
     with pytest.raises(compacta.ConvergenceError):
         _one_increment(start, compacta.FireRelaxation(tol=TOL, max_iterations=3))
@@ -114,6 +137,24 @@ def test_fire_convergence_error_on_a_tiny_budget(start):
 def test_fire_bad_parameters(kwargs, error, text):
     with pytest.raises(error, match=text):
         compacta.FireRelaxation(**kwargs)
+
+
+@pytest.mark.parametrize("kwargs, error, text", [
+    ({"tol": 0.0}, ValueError, "tol"),
+    ({"memory": 0}, ValueError, "memory"),
+    ({"memory": 2.0}, TypeError, "memory"),
+    ({"armijo": 0.9}, ValueError, "armijo"),
+    ({"max_step": 3.0}, ValueError, "max_step"),
+    ({"stall_window": 0}, ValueError, "stall_window"),
+])
+def test_lbfgs_bad_parameters(kwargs, error, text):
+    with pytest.raises(error, match=text):
+        compacta.LbfgsRelaxation(**kwargs)
+
+
+def test_lbfgs_convergence_error_on_a_tiny_budget(start):
+    with pytest.raises(compacta.ConvergenceError, match="L-BFGS"):
+        _one_increment(start, compacta.LbfgsRelaxation(tol=TOL, max_iterations=2))
 
 
 def test_fire_needs_a_collider(start):

@@ -1,5 +1,5 @@
-"""SPEC §7 hard cases through the `compacta compact` engine list (FIRE, grid candidates), on a 150-sphere
-bed: compaction to rho = 0.97 at m = 1 and m = 17, a punch increment 10x the default, and increments 100x
+"""SPEC §7 hard cases through the `compacta compact` engine list (FIRE or L-BFGS, grid candidates), on a
+150-sphere bed: compaction to rho = 0.97 at m = 1 and m = 17, a punch increment 10x the default, and increments 100x
 smaller than the default through jamming onset, where the first contacts have F' = 0. Every state must meet
 |r|_inf / f_mean <= tol by an independent check on the contact lists, or the run must stop with a
 ConvergenceError; never a NaN. (Crystals, one particle, wall-only contacts, an empty die, duplicate centres,
@@ -54,9 +54,11 @@ def compact(scene):
     return np.array(sigma), np.array(jammed)
 
 
+@pytest.mark.parametrize("relaxation", ["fire", "lbfgs"])
 @pytest.mark.parametrize("m", [1.0, 17.0])
-def test_compaction_to_097_converges_at_every_step(bed, m):
-    scene = build_scene(bed, compacta.StorakersPlastic(kappa=245e9, m=m), CompactionSettings(rho_max=0.97))
+def test_compaction_to_097_converges_at_every_step(bed, m, relaxation):
+    scene = build_scene(bed, compacta.StorakersPlastic(kappa=245e9, m=m),
+                        CompactionSettings(rho_max=0.97, relaxation=relaxation))
     sigma, jammed = compact(scene)
     assert scene.measure()["density"] == pytest.approx(0.97)
     assert scene.relaxation["max_overlap_ratio"] > 0.3  # overlaps of a third of the radius: a hard case indeed
@@ -67,20 +69,22 @@ def test_compaction_to_097_converges_at_every_step(bed, m):
     assert np.all(np.diff(loaded[-10:]) > 0)
 
 
-def test_an_increment_ten_times_the_default_converges_or_retries(bed):
+@pytest.mark.parametrize("relaxation", ["fire", "lbfgs"])
+def test_an_increment_ten_times_the_default_converges_or_retries(bed, relaxation):
     scene = build_scene(bed, compacta.StorakersPlastic(kappa=245e9, m=5.0),
-                        CompactionSettings(strain=10 * DEFAULT_STRAIN, rho_max=0.85))
+                        CompactionSettings(strain=10 * DEFAULT_STRAIN, rho_max=0.85, relaxation=relaxation))
     sigma, jammed = compact(scene)
     assert scene.measure()["density"] == pytest.approx(0.85)
     assert jammed[-1] and sigma[-1] > 0
 
 
-def test_increments_a_hundred_times_smaller_through_jamming_onset(bed):
+@pytest.mark.parametrize("relaxation", ["fire", "lbfgs"])
+def test_increments_a_hundred_times_smaller_through_jamming_onset(bed, relaxation):
     """The default increments find the first jammed step; from the state before it, increments 100x smaller
     cross the same density range and one default step more: the bed stays balanced through the first
     contacts (F' = 0 at onset), is unjammed before them and jammed at the end, with a pressure that rises."""
     law = compacta.StorakersPlastic(kappa=245e9, m=1.0)
-    scene = build_scene(bed, law, CompactionSettings(rho_max=0.75))
+    scene = build_scene(bed, law, CompactionSettings(rho_max=0.75, relaxation=relaxation))
     before = None
     while scene.advance():
         check_state(scene)
@@ -93,7 +97,7 @@ def test_increments_a_hundred_times_smaller_through_jamming_onset(bed):
     rho_end, sigma_end = scene.measure()["density"], scene.measure()["sigma_upper"]
 
     positions, punch_z = before
-    settings = CompactionSettings(strain=DEFAULT_STRAIN / 100, rho_max=rho_end)
+    settings = CompactionSettings(strain=DEFAULT_STRAIN / 100, rho_max=rho_end, relaxation=relaxation)
     fine = compacta.Scene.die(Bed(positions, R, D), law, upper_punch_z=punch_z)
     fine.engines = [compacta.PunchController(strain=settings.strain, until=compacta.density(rho_end), label="punch"),
                     collider_engine(settings), relaxation_engine(settings)]

@@ -1,0 +1,238 @@
+#include "pkg/relax/LbfgsRelaxation.hpp"
+
+#include "core/Collider.hpp"
+#include "core/Errors.hpp"
+#include "core/Scene.hpp"
+#include "pkg/contact/ContactEvaluation.hpp"
+#include "pkg/contact/ContactModel.hpp"
+#include "pkg/relax/Convergence.hpp"
+#include "pkg/relax/FireRelaxation.hpp"
+#include "pkg/relax/SolverSupport.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+
+namespace compacta {
+
+namespace {
+void checkParams(const LbfgsRelaxation::Params& p) {
+    auto fail = [](const char* what) { throw InputError(std::string("LbfgsRelaxation: ") + what); };
+    if (!(p.tol > 0.0 && p.tol < 1.0)) fail("tol must lie in (0, 1)");
+    if (p.maxIterations && *p.maxIterations < 1) fail("max_iterations must be >= 1 (or unset: automatic)");
+    if (!(p.forceThreshold > 0.0 && p.forceThreshold < 0.1)) fail("force_threshold must lie in (0, 0.1)");
+    if (!(p.maxStep > 0.0 && p.maxStep <= 1.0)) fail("max_step must lie in (0, 1] (fraction of the radius)");
+    if (p.memory < 1 || p.memory > 100) fail("memory must lie in [1, 100]");
+    if (!(p.armijo > 0.0 && p.armijo < 0.5)) fail("armijo must lie in (0, 0.5)");
+    if (p.stallWindow && *p.stallWindow < 1) fail("stall_window must be >= 1 (or unset: automatic)");
+}
+
+void readPositions(const Scene& scene, Eigen::VectorXd& x) {
+    for (std::size_t i = 0; i < scene.spheres.size(); ++i) x.segment<3>(3 * i) = scene.spheres[i].position;
+}
+
+void writePositions(const Eigen::VectorXd& x0, double step, const Eigen::VectorXd& d, Scene& scene) {
+    for (std::size_t i = 0; i < scene.spheres.size(); ++i)
+        scene.spheres[i].position = x0.segment<3>(3 * i) + step * d.segment<3>(3 * i);
+}
+
+// Fused in blocks that stay in L1: x -= a u, then the dot product w . x of the updated x, returned, so x
+// is swept once. Eigen vectorizes each block's update and its reduction (a plain loop would sum the dot
+// product serially: without -ffast-math the compiler may not reorder it).
+constexpr Eigen::Index kBlock = 512;
+double axpyThenDot(double a, const Eigen::VectorXd& u, const Eigen::VectorXd* w, Eigen::VectorXd& x) {
+    double dot = 0.0;
+    for (Eigen::Index j = 0; j < x.size(); j += kBlock) {
+        const Eigen::Index len = std::min(kBlock, x.size() - j);
+        auto xb = x.segment(j, len);
+        xb.noalias() -= a * u.segment(j, len);
+        if (w) dot += w->segment(j, len).dot(xb);
+    }
+    return dot;
+}
+}  // namespace
+
+LbfgsRelaxation::LbfgsRelaxation(Params p, std::string label)
+    : Engine(std::move(label)), params_(p), energy_(p.forceThreshold) {
+    checkParams(p);
+}
+
+long LbfgsRelaxation::automaticBudget(std::size_t particles) {
+    return FireRelaxation::automaticBudget(particles);
+}
+
+
+long LbfgsRelaxation::automaticStallWindow(std::size_t particles) {
+    return FireRelaxation::automaticStallWindow(particles);
+}
+
+void LbfgsRelaxation::direction(const Eigen::VectorXd& g, double h0, Eigen::VectorXd& d) {
+    // The pairs are read twice per iteration, 4 m sweeps of 3N doubles: each update is fused with the next
+    // pair's dot product, so d is swept once a pair.
+    const int m = params_.memory;
+    auto pair = [&](int k) { return (newest_ - k + m) % m; };  // k = 0: the newest pair
+    d = g;
+    if (stored_ > 0) {
+        double dot = s_[pair(0)].dot(d);
+        for (int k = 0; k < stored_; ++k) {  // newest to oldest: d -= alpha_i y_i
+            const int i = pair(k);
+            alpha_[i] = rho_[i] * dot;
+            dot = axpyThenDot(alpha_[i], y_[i], k + 1 < stored_ ? &s_[pair(k + 1)] : nullptr, d);
+        }
+    }
+    d *= h0;
+    if (stored_ > 0) {
+        double dot = y_[pair(stored_ - 1)].dot(d);
+        for (int k = stored_ - 1; k >= 0; --k) {  // oldest to newest: d += (alpha_i - beta_i) s_i
+            const int i = pair(k);
+            const double c = alpha_[i] - rho_[i] * dot;
+            dot = axpyThenDot(-c, s_[i], k > 0 ? &y_[pair(k - 1)] : nullptr, d);
+        }
+    }
+    d = -d;
+}
+
+void LbfgsRelaxation::run(Scene& scene) {
+    const Stopwatch total;
+    RelaxationStats stats;
+    Collider* collider = &colliderOf(scene, "LbfgsRelaxation");
+    auto refresh = [&] {
+        const Stopwatch t;
+        if (collider->refresh(scene)) ++stats.colliderRebuilds;
+        stats.colliderSeconds += t.seconds();
+        if (!energy_.isBoundTo(scene)) energy_.bind(scene, contactModelOf(scene));
+    };
+    refresh();
+
+    const long step = scene.step();
+    const std::size_t n = scene.spheres.size();
+    const Eigen::Index dofs = 3 * static_cast<Eigen::Index>(n);
+    double meanRadius = 0.0;
+    for (const Sphere& s : scene.spheres) meanRadius += s.radius;
+    meanRadius = n == 0 ? 0.0 : meanRadius / n;
+    const double maxStep = params_.maxStep * meanRadius;
+    const long budget = params_.maxIterations ? long(*params_.maxIterations) : automaticBudget(n);
+    const bool debug = std::getenv("COMPACTA_DEBUG") != nullptr;
+    ProgressWatch progress(params_.stallWindow ? long(*params_.stallWindow) : automaticStallWindow(n));
+
+    const int m = params_.memory;
+    if (static_cast<int>(s_.size()) != m || (m > 0 && s_[0].size() != dofs)) {
+        s_.assign(m, Eigen::VectorXd::Zero(dofs));
+        y_.assign(m, Eigen::VectorXd::Zero(dofs));
+        rho_.assign(m, 0.0);
+        alpha_.assign(m, 0.0);
+        yy_.assign(m, 0.0);
+    }
+    clearHistory();
+
+    Eigen::VectorXd g, gOld, d, x0(dofs);
+    auto evaluate = [&] {
+        const Stopwatch t;
+        const EnergyModel::Evaluation ev = energy_.evaluate(scene, g);
+        stats.assemblySeconds += t.seconds();
+        return ev;
+    };
+    EnergyModel::Evaluation ev = evaluate();
+
+    while (true) {
+        if (!ev.finite)
+            throw ConvergenceError(step, std::numeric_limits<double>::quiet_NaN(),
+                                   "energy or forces are not finite (check positions and parameters)");
+        if (isEquilibrium(ev, params_.tol, params_.forceThreshold)) break;
+        if (stats.iterations >= budget)
+            throw ConvergenceError(step, relativeResidual(ev),
+                                   "no equilibrium after " + std::to_string(stats.iterations) +
+                                       " L-BFGS iterations (raise max_iterations or use FireRelaxation)");
+        if (progress.stalled(stats.iterations, ev.energy, relativeResidual(ev)))
+            throw ConvergenceError(step, relativeResidual(ev),
+                                   "no progress in the last " + std::to_string(progress.window()) +
+                                       " L-BFGS iterations (energy flat, residual not halving: is tol below the "
+                                       "round-off floor?), stopped after " + std::to_string(stats.iterations) +
+                                       " iterations");
+
+        // Initial inverse-Hessian scale: s.y / y.y of the newest pair, else the stiffest particle's 1/k.
+        double h0;
+        if (stored_ > 0) {
+            h0 = 1.0 / (rho_[newest_] * yy_[newest_]);
+        } else {
+            const double k = energy_.particleStiffness(scene, stiffness_);
+            h0 = k > 0.0 ? 1.0 / k : 1.0;  // no stiffness: the displacement cap sets the step
+        }
+        direction(g, h0, d);
+        double slope = g.dot(d);
+        if (!(slope < 0.0)) {  // not downhill (round-off in a stale history): steepest descent
+            clearHistory();
+            d = -h0 * g;
+            slope = g.dot(d);
+        }
+        const double longest = largestParticleStep(d);
+        double t = longest > maxStep ? maxStep / longest : 1.0;
+
+        readPositions(scene, x0);
+        gOld = g;
+        const double e0 = ev.energy;
+        // Round-off of the energy: of the sum (~1e5 positive terms), and of every overlap gamma = r_i + r_j - d,
+        // which cancels to ~eps 2R absolute, i.e. ~eps 2R F per contact: near onset (gamma/2R ~ 1e-9) that
+        // is a relative 1e-7 of the energy, far above the decrease a converging step can show.
+        const double noise = 1e-13 * std::abs(e0) + 1e-14 * 2.0 * meanRadius * ev.meanForce * ev.forceContacts;
+        bool accepted = false;
+        // A direction whose step must shrink a thousandfold is a bad one (a stale history): better to clear
+        // the history than to accept a step of nothing, which the round-off branch below would.
+        const double shortest = 1e-3 * t;
+        while (t >= shortest) {  // each pass shrinks t at least twofold
+            writePositions(x0, t, d, scene);
+            refresh();
+            ev = evaluate();
+            ++stats.linearIterations;  // energy evaluations, line search included
+            const double change = ev.energy - e0;
+            if (ev.finite && (change <= params_.armijo * t * slope ||
+                              (change <= noise && std::abs(g.dot(d)) <= std::abs(slope)))) {
+                accepted = true;
+                break;
+            }
+            // Quadratic interpolation of the energy along d, kept within [0.1, 0.5] of the last step.
+            const double quadratic = ev.finite ? -slope * t * t / (2.0 * (change - slope * t)) : 0.1 * t;
+            t = std::clamp(quadratic, 0.1 * t, 0.5 * t);
+        }
+        ++stats.iterations;
+        if (!accepted) {
+            writePositions(x0, 0.0, d, scene);
+            refresh();
+            ev = evaluate();
+            if (stored_ == 0)  // steepest descent, and from this state it will fail again: give up
+                throw ConvergenceError(step, relativeResidual(ev),
+                                       "the L-BFGS line search found no downhill step from the steepest-descent "
+                                       "direction (round-off floor above tol?)");
+            clearHistory();
+            continue;
+        }
+        // Curvature pair; skipped when s.y is not safely positive (a region of negative curvature).
+        const int next = (newest_ + 1) % m;
+        s_[next] = t * d;
+        y_[next] = g - gOld;
+        const double sy = s_[next].dot(y_[next]), yy = y_[next].squaredNorm();
+        if (sy > 1e-12 * s_[next].norm() * std::sqrt(yy)) {
+            yy_[next] = yy;
+            rho_[next] = 1.0 / sy;
+            newest_ = next;
+            stored_ = std::min(stored_ + 1, m);
+        }
+        if (debug && stats.iterations % 1000 == 0)
+            std::fprintf(stderr, "lbfgs %d evals %ld res %.3e nF %d E %.9e t %.3e stored %d rebuilds %d\n",
+                         stats.iterations, stats.linearIterations, relativeResidual(ev), ev.forceContacts, ev.energy,
+                         t, stored_, stats.colliderRebuilds);
+    }
+
+    stats.converged = true;
+    stats.jammed = ev.forceContacts > 0;
+    stats.residual = relativeResidual(ev);
+    stats.meanForce = ev.meanForce;
+    stats.maxOverlapRatio = ev.maxOverlapRatio;
+    evaluateContacts(scene);
+    stats.seconds = total.seconds();
+    scene.relaxation = stats;
+}
+
+}  // namespace compacta
