@@ -46,6 +46,7 @@ add_library(compacta_pkg STATIC
   pkg/relax/LinearSolver.cpp
   pkg/relax/QuasiStaticRelaxation.cpp
   pkg/relax/FireRelaxation.cpp
+  pkg/relax/LbfgsKernels.cpp
   pkg/relax/LbfgsRelaxation.cpp
   pkg/loading/DieMeasures.cpp
   pkg/loading/PunchController.cpp
@@ -62,6 +63,8 @@ add_library(compacta_pkg STATIC
 set_source_files_properties(pkg/relax/EnergyModel.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-rounding-math")
 # glibc's vector pow is declared only under -ffast-math; the file holds that one loop and nothing else.
 set_source_files_properties(pkg/relax/VectorPow.cpp PROPERTIES COMPILE_OPTIONS "-ffast-math;-fno-rounding-math;-fopenmp-simd")
+# Reassociated sums, so the L-BFGS sweeps vectorize (pkg/relax/LbfgsKernels.hpp); no other math relaxed.
+set_source_files_properties(pkg/relax/LbfgsKernels.cpp PROPERTIES COMPILE_OPTIONS "-fassociative-math;-fno-signed-zeros;-fno-trapping-math")
 target_link_libraries(compacta_pkg PUBLIC compacta_core
   PRIVATE CGAL::CGAL ${HDF5_C_LIBRARIES} ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY} mvec)
 target_include_directories(compacta_pkg SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS} ${CHOLMOD_INCLUDE_DIR})

@@ -74,23 +74,13 @@ long FireRelaxation::automaticStallWindow(std::size_t particles) {
     return std::max(20000L, 2L * static_cast<long>(particles));
 }
 
-void FireRelaxation::bindIfStale(Scene& scene) {
-    if (!energy_.isBoundTo(scene)) energy_.bind(scene, contactModelOf(scene));
-}
-
 void FireRelaxation::run(Scene& scene) {
     const Stopwatch total;
     RelaxationStats stats;
     Collider* collider = &colliderOf(scene, "FireRelaxation");
     bool rebuilt = false;
     auto refresh = [&] {
-        const Stopwatch t;
-        if (collider->refresh(scene)) {
-            ++stats.colliderRebuilds;
-            rebuilt = true;
-        }
-        stats.colliderSeconds += t.seconds();
-        bindIfStale(scene);
+        if (refreshCandidates(scene, *collider, energy_, stats)) rebuilt = true;
     };
     refresh();
 
@@ -134,20 +124,9 @@ void FireRelaxation::run(Scene& scene) {
     int positive = 0;  // consecutive steps with F.v > 0
 
     while (true) {
-        if (!ev.finite)
-            throw ConvergenceError(step, std::numeric_limits<double>::quiet_NaN(),
-                                   "energy or forces are not finite (check positions and parameters)");
-        if (isEquilibrium(ev, params_.tol, params_.forceThreshold)) break;
-        if (stats.iterations >= budget)
-            throw ConvergenceError(step, relativeResidual(ev),
-                                   "no equilibrium after " + std::to_string(stats.iterations) +
-                                       " FIRE steps (raise max_iterations or use QuasiStaticRelaxation)");
-        if (progress.stalled(stats.iterations, ev.energy, relativeResidual(ev)))
-            throw ConvergenceError(step, relativeResidual(ev),
-                                   "no progress in the last " + std::to_string(progress.window()) +
-                                       " FIRE steps (energy flat, residual not halving: is tol below the "
-                                       "round-off floor?), stopped after " + std::to_string(stats.iterations) +
-                                       " FIRE steps");
+        if (matrixFreeSolveDone(step, ev, params_.tol, params_.forceThreshold, stats.iterations, budget, progress,
+                                "FIRE steps", "raise max_iterations or use QuasiStaticRelaxation"))
+            break;
         if (rebuilt || (stats.iterations > 0 && stats.iterations % params_.stiffnessEvery == 0)) updateTimeStep(dt);
         if (!std::isfinite(dt))  // nothing overlaps yet somehow not in equilibrium: cannot happen (0 <= threshold)
             throw ConvergenceError(step, relativeResidual(ev), "no contact stiffness to choose a time step (bug)");

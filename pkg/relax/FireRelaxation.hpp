@@ -68,7 +68,6 @@ public:
     const Params& params() const { return params_; }
 
 private:
-    void bindIfStale(Scene& scene);
 
     Params params_;
     EnergyModel energy_;

@@ -7,6 +7,7 @@
 #include "pkg/contact/ContactModel.hpp"
 #include "pkg/relax/Convergence.hpp"
 #include "pkg/relax/FireRelaxation.hpp"
+#include "pkg/relax/LbfgsKernels.hpp"
 #include "pkg/relax/SolverSupport.hpp"
 
 #include <algorithm>
@@ -37,21 +38,6 @@ void writePositions(const Eigen::VectorXd& x0, double step, const Eigen::VectorX
     for (std::size_t i = 0; i < scene.spheres.size(); ++i)
         scene.spheres[i].position = x0.segment<3>(3 * i) + step * d.segment<3>(3 * i);
 }
-
-// Fused in blocks that stay in L1: x -= a u, then the dot product w . x of the updated x, returned, so x
-// is swept once. Eigen vectorizes each block's update and its reduction (a plain loop would sum the dot
-// product serially: without -ffast-math the compiler may not reorder it).
-constexpr Eigen::Index kBlock = 512;
-double axpyThenDot(double a, const Eigen::VectorXd& u, const Eigen::VectorXd* w, Eigen::VectorXd& x) {
-    double dot = 0.0;
-    for (Eigen::Index j = 0; j < x.size(); j += kBlock) {
-        const Eigen::Index len = std::min(kBlock, x.size() - j);
-        auto xb = x.segment(j, len);
-        xb.noalias() -= a * u.segment(j, len);
-        if (w) dot += w->segment(j, len).dot(xb);
-    }
-    return dot;
-}
 }  // namespace
 
 LbfgsRelaxation::LbfgsRelaxation(Params p, std::string label)
@@ -69,26 +55,27 @@ long LbfgsRelaxation::automaticStallWindow(std::size_t particles) {
 }
 
 void LbfgsRelaxation::direction(const Eigen::VectorXd& g, double h0, Eigen::VectorXd& d) {
-    // The pairs are read twice per iteration, 4 m sweeps of 3N doubles: each update is fused with the next
-    // pair's dot product, so d is swept once a pair.
+    // Each update is fused with the next pair's dot product, so d is swept once a pair.
     const int m = params_.memory;
+    const std::size_t size = static_cast<std::size_t>(g.size());
     auto pair = [&](int k) { return (newest_ - k + m) % m; };  // k = 0: the newest pair
     d = g;
     if (stored_ > 0) {
-        double dot = s_[pair(0)].dot(d);
+        double dot = lbfgs::dot(s_[pair(0)].data(), d.data(), size);
         for (int k = 0; k < stored_; ++k) {  // newest to oldest: d -= alpha_i y_i
             const int i = pair(k);
             alpha_[i] = rho_[i] * dot;
-            dot = axpyThenDot(alpha_[i], y_[i], k + 1 < stored_ ? &s_[pair(k + 1)] : nullptr, d);
+            dot = lbfgs::axpyThenDot(alpha_[i], y_[i].data(), k + 1 < stored_ ? s_[pair(k + 1)].data() : nullptr,
+                                     d.data(), size);
         }
     }
     d *= h0;
     if (stored_ > 0) {
-        double dot = y_[pair(stored_ - 1)].dot(d);
+        double dot = lbfgs::dot(y_[pair(stored_ - 1)].data(), d.data(), size);
         for (int k = stored_ - 1; k >= 0; --k) {  // oldest to newest: d += (alpha_i - beta_i) s_i
             const int i = pair(k);
             const double c = alpha_[i] - rho_[i] * dot;
-            dot = axpyThenDot(-c, s_[i], k > 0 ? &y_[pair(k - 1)] : nullptr, d);
+            dot = lbfgs::axpyThenDot(-c, s_[i].data(), k > 0 ? y_[pair(k - 1)].data() : nullptr, d.data(), size);
         }
     }
     d = -d;
@@ -98,12 +85,7 @@ void LbfgsRelaxation::run(Scene& scene) {
     const Stopwatch total;
     RelaxationStats stats;
     Collider* collider = &colliderOf(scene, "LbfgsRelaxation");
-    auto refresh = [&] {
-        const Stopwatch t;
-        if (collider->refresh(scene)) ++stats.colliderRebuilds;
-        stats.colliderSeconds += t.seconds();
-        if (!energy_.isBoundTo(scene)) energy_.bind(scene, contactModelOf(scene));
-    };
+    auto refresh = [&] { refreshCandidates(scene, *collider, energy_, stats); };
     refresh();
 
     const long step = scene.step();
@@ -119,8 +101,8 @@ void LbfgsRelaxation::run(Scene& scene) {
 
     const int m = params_.memory;
     if (static_cast<int>(s_.size()) != m || (m > 0 && s_[0].size() != dofs)) {
-        s_.assign(m, Eigen::VectorXd::Zero(dofs));
-        y_.assign(m, Eigen::VectorXd::Zero(dofs));
+        s_.assign(m, Eigen::VectorXf::Zero(dofs));
+        y_.assign(m, Eigen::VectorXf::Zero(dofs));
         rho_.assign(m, 0.0);
         alpha_.assign(m, 0.0);
         yy_.assign(m, 0.0);
@@ -137,20 +119,9 @@ void LbfgsRelaxation::run(Scene& scene) {
     EnergyModel::Evaluation ev = evaluate();
 
     while (true) {
-        if (!ev.finite)
-            throw ConvergenceError(step, std::numeric_limits<double>::quiet_NaN(),
-                                   "energy or forces are not finite (check positions and parameters)");
-        if (isEquilibrium(ev, params_.tol, params_.forceThreshold)) break;
-        if (stats.iterations >= budget)
-            throw ConvergenceError(step, relativeResidual(ev),
-                                   "no equilibrium after " + std::to_string(stats.iterations) +
-                                       " L-BFGS iterations (raise max_iterations or use FireRelaxation)");
-        if (progress.stalled(stats.iterations, ev.energy, relativeResidual(ev)))
-            throw ConvergenceError(step, relativeResidual(ev),
-                                   "no progress in the last " + std::to_string(progress.window()) +
-                                       " L-BFGS iterations (energy flat, residual not halving: is tol below the "
-                                       "round-off floor?), stopped after " + std::to_string(stats.iterations) +
-                                       " iterations");
+        if (matrixFreeSolveDone(step, ev, params_.tol, params_.forceThreshold, stats.iterations, budget, progress,
+                                "L-BFGS iterations", "raise max_iterations or use FireRelaxation"))
+            break;
 
         // Initial inverse-Hessian scale: s.y / y.y of the newest pair, else the stiffest particle's 1/k.
         double h0;
@@ -210,10 +181,15 @@ void LbfgsRelaxation::run(Scene& scene) {
         }
         // Curvature pair; skipped when s.y is not safely positive (a region of negative curvature).
         const int next = (newest_ + 1) % m;
-        s_[next] = t * d;
-        y_[next] = g - gOld;
-        const double sy = s_[next].dot(y_[next]), yy = y_[next].squaredNorm();
-        if (sy > 1e-12 * s_[next].norm() * std::sqrt(yy)) {
+        // s.y and y.y of the single-precision copies the recursion uses, so each pair is consistent.
+        for (Eigen::Index j = 0; j < dofs; ++j) {
+            s_[next][j] = static_cast<float>(t * d[j]);
+            y_[next][j] = static_cast<float>(g[j] - gOld[j]);
+        }
+        const std::size_t size = static_cast<std::size_t>(dofs);
+        const float *sv = s_[next].data(), *yv = y_[next].data();
+        const double sy = lbfgs::dot(sv, yv, size), yy = lbfgs::dot(yv, yv, size), ss = lbfgs::dot(sv, sv, size);
+        if (sy > 1e-6 * std::sqrt(ss * yy)) {  // float pairs: s.y resolved to ~1e-7 of |s||y|
             yy_[next] = yy;
             rho_[next] = 1.0 / sy;
             newest_ = next;

@@ -58,7 +58,7 @@ private:
     Params params_;
     EnergyModel energy_;
     std::vector<double> stiffness_;        // per particle, scratch of the initial scaling
-    std::vector<Eigen::VectorXd> s_, y_;   // ring buffer of curvature pairs
+    std::vector<Eigen::VectorXf> s_, y_;   // ring buffer of curvature pairs, single precision (LbfgsKernels)
     std::vector<double> rho_, alpha_, yy_;  // 1/(s.y), the recursion's coefficients, y.y
     int newest_ = -1, stored_ = 0;
 };

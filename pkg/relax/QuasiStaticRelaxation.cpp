@@ -71,20 +71,11 @@ bool QuasiStaticRelaxation::converged(const EnergyModel::Evaluation& ev) const {
     return isEquilibrium(ev, params_.tol, params_.forceThreshold);
 }
 
-void QuasiStaticRelaxation::bindIfStale(Scene& scene) {
-    if (!energy_.isBoundTo(scene)) energy_.bind(scene, contactModelOf(scene));
-}
-
 void QuasiStaticRelaxation::run(Scene& scene) {
     const Stopwatch total;
     RelaxationStats stats;
     Collider* collider = &colliderOf(scene, "QuasiStaticRelaxation");
-    auto refresh = [&] {
-        const Stopwatch t;
-        if (collider->refresh(scene)) ++stats.colliderRebuilds;
-        stats.colliderSeconds += t.seconds();
-        bindIfStale(scene);
-    };
+    auto refresh = [&] { refreshCandidates(scene, *collider, energy_, stats); };
     refresh();
 
     const long step = scene.step();

@@ -43,7 +43,6 @@ private:
     struct Trial;
     double residualOf(const EnergyModel::Evaluation& ev) const;
     bool converged(const EnergyModel::Evaluation& ev) const;
-    void bindIfStale(Scene& scene);
 
     void finishWithFire(Scene& scene, const RelaxationStats& newton, double elapsed);
 

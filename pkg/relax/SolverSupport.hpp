@@ -2,6 +2,8 @@
 #include "core/Collider.hpp"
 #include "core/Errors.hpp"
 #include "core/Scene.hpp"
+#include "pkg/contact/ContactModel.hpp"
+#include "pkg/relax/Convergence.hpp"
 
 #include <Eigen/Core>
 
@@ -13,7 +15,7 @@
 
 namespace compacta {
 
-// Small pieces both static solvers use (QuasiStaticRelaxation, FireRelaxation).
+// Small pieces the static solvers share (QuasiStaticRelaxation, FireRelaxation, LbfgsRelaxation).
 
 // Wall time since construction, for the per-part timings of RelaxationStats.
 class Stopwatch {
@@ -69,6 +71,38 @@ inline Collider& colliderOf(Scene& scene, const char* solver) {
         throw InputError(std::string(solver) +
                          " needs a collider in scene.engines (e.g. RegularTriangulationCollider)");
     return *collider;
+}
+
+// After particles moved: refresh the candidates (timed into stats), rebind the energy's laws if they
+// changed. True when the collider rebuilt its lists.
+inline bool refreshCandidates(Scene& scene, Collider& collider, EnergyModel& energy, RelaxationStats& stats) {
+    const Stopwatch t;
+    const bool rebuilt = collider.refresh(scene);
+    if (rebuilt) ++stats.colliderRebuilds;
+    stats.colliderSeconds += t.seconds();
+    if (!energy.isBoundTo(scene)) energy.bind(scene, contactModelOf(scene));
+    return rebuilt;
+}
+
+// The tests a matrix-free solver (FIRE, L-BFGS) makes before each iteration: true at equilibrium (SPEC 3);
+// a ConvergenceError when the state is not finite, the budget is spent or the solve has stalled. `unit`
+// names the iterations in the message ("FIRE steps"), `hint` what to try instead.
+inline bool matrixFreeSolveDone(long step, const EnergyModel::Evaluation& ev, double tol, double forceThreshold,
+                                long iterations, long budget, ProgressWatch& progress, const std::string& unit,
+                                const std::string& hint) {
+    if (!ev.finite)
+        throw ConvergenceError(step, std::numeric_limits<double>::quiet_NaN(),
+                               "energy or forces are not finite (check positions and parameters)");
+    if (isEquilibrium(ev, tol, forceThreshold)) return true;
+    if (iterations >= budget)
+        throw ConvergenceError(step, relativeResidual(ev),
+                               "no equilibrium after " + std::to_string(iterations) + " " + unit + " (" + hint + ")");
+    if (progress.stalled(iterations, ev.energy, relativeResidual(ev)))
+        throw ConvergenceError(step, relativeResidual(ev),
+                               "no progress in the last " + std::to_string(progress.window()) + " " + unit +
+                                   " (energy flat, residual not halving: is tol below the round-off floor?), "
+                                   "stopped after " + std::to_string(iterations) + " " + unit);
+    return false;
 }
 
 }  // namespace compacta

@@ -95,6 +95,39 @@ void expectMatrixFreeStats(const Scene& s, double tol) {
     EXPECT_GE(st.seconds, st.assemblySeconds + st.colliderSeconds);
 }
 
+// Two spheres squeezed between the punches: at a tolerance no arithmetic reaches (tol 1e-300) the residual
+// freezes at round-off. The ConvergenceError's text, without retries.
+std::string whyAHopelessSolveFails(std::shared_ptr<Engine> solver) {
+    Scene scene = makeScene(HertzElastic({10e9, 0.3}),
+                            {{Eigen::Vector3d(0, 0, 0.999 * R), R}, {Eigen::Vector3d(0, 0, 2.997 * R), R}},
+                            {lowerPunch(), upperPunch(3.995 * R)}, std::move(solver));
+    scene.maxStepRetries = 0;
+    try {
+        scene.run(1);
+    } catch (const ConvergenceError& e) {
+        return e.why();
+    }
+    ADD_FAILURE() << "a tolerance of 1e-300 was met";
+    return "";
+}
+
+// A chain of five spheres relaxed with a budget of a few iterations: the ConvergenceError of step 0.
+void expectBudgetError(std::shared_ptr<Engine> solver, const std::string& text) {
+    const int n = 5;
+    const double gamma = 2e-3 * R, H = 2.0 * R * n - n * gamma;
+    std::vector<Sphere> s;
+    for (int k = 0; k < n; ++k) s.push_back({Eigen::Vector3d(0, 0, R + 2.0 * R * k), R});
+    Scene scene = makeScene(HertzElastic({10e9, 0.3}), s, {lowerPunch(), upperPunch(H)}, std::move(solver));
+    try {
+        scene.run(1);
+        FAIL() << "expected ConvergenceError";
+    } catch (const ConvergenceError& e) {
+        EXPECT_EQ(e.step(), 0);
+        EXPECT_GT(e.residual(), 1e-9);
+        EXPECT_NE(e.why().find(text), std::string::npos) << e.why();
+    }
+}
+
 class FireLaw : public ::testing::TestWithParam<LawCase> {};
 
 }  // namespace
@@ -170,21 +203,7 @@ TEST_P(FireLaw, ChainOfNSpheresMatchesNewton) {
 INSTANTIATE_TEST_SUITE_P(Laws, FireLaw, ::testing::ValuesIn(laws()),
                          [](const ::testing::TestParamInfo<LawCase>& info) { return info.param.name; });
 
-TEST(Fire, ConvergenceErrorOnATinyStepBudget) {
-    const int n = 5;
-    const double gamma = 2e-3 * R, H = 2.0 * R * n - n * gamma;
-    std::vector<Sphere> s;
-    for (int k = 0; k < n; ++k) s.push_back({Eigen::Vector3d(0, 0, R + 2.0 * R * k), R});
-    Scene scene = makeScene(HertzElastic({10e9, 0.3}), s, {lowerPunch(), upperPunch(H)}, fire(1e-9, 3));
-    try {
-        scene.run(1);
-        FAIL() << "expected ConvergenceError";
-    } catch (const ConvergenceError& e) {
-        EXPECT_EQ(e.step(), 0);
-        EXPECT_GT(e.residual(), 1e-9);
-        EXPECT_NE(e.why().find("3 FIRE steps"), std::string::npos) << e.why();
-    }
-}
+TEST(Fire, ConvergenceErrorOnATinyStepBudget) { expectBudgetError(fire(1e-9, 3), "after 3 FIRE steps"); }
 
 TEST(Fire, InputErrorWithoutCollider) {
     Scene scene;
@@ -219,16 +238,8 @@ TEST(Fire, AnUnsetBudgetIsTheAutomaticOne) {
     p.tol = 1e-300;
     p.stallWindow = 300000;  // past the budget: this test is about the budget (the next one about stalling)
     ASSERT_FALSE(p.maxIterations.has_value());
-    Scene scene = makeScene(HertzElastic({10e9, 0.3}),
-                            {{Eigen::Vector3d(0, 0, 0.999 * R), R}, {Eigen::Vector3d(0, 0, 2.997 * R), R}},
-                            {lowerPunch(), upperPunch(3.995 * R)}, std::make_shared<FireRelaxation>(p, "fire"));
-    scene.maxStepRetries = 0;
-    try {
-        scene.run(1);
-        FAIL() << "a tolerance of 1e-300 was met";
-    } catch (const ConvergenceError& e) {
-        EXPECT_NE(std::string(e.what()).find("after 200000 FIRE steps"), std::string::npos) << e.what();
-    }
+    const std::string why = whyAHopelessSolveFails(std::make_shared<FireRelaxation>(p, "fire"));
+    EXPECT_NE(why.find("after 200000 FIRE steps"), std::string::npos) << why;
 }
 
 // A solve stuck at its round-off floor ends after the stall window, long before the budget, with an error
@@ -239,22 +250,13 @@ TEST(Fire, AStalledSolveEndsAfterTheStallWindow) {
     FireRelaxation::Params p;
     p.tol = 1e-300;
     ASSERT_FALSE(p.stallWindow.has_value());
-    Scene scene = makeScene(HertzElastic({10e9, 0.3}),
-                            {{Eigen::Vector3d(0, 0, 0.999 * R), R}, {Eigen::Vector3d(0, 0, 2.997 * R), R}},
-                            {lowerPunch(), upperPunch(3.995 * R)}, std::make_shared<FireRelaxation>(p, "fire"));
-    scene.maxStepRetries = 0;
-    try {
-        scene.run(1);
-        FAIL() << "a tolerance of 1e-300 was met";
-    } catch (const ConvergenceError& e) {
-        const std::string what = e.what();
-        EXPECT_NE(what.find("no progress in the last 20000 FIRE steps"), std::string::npos) << what;
-        const std::size_t at = what.find("stopped after ");
-        ASSERT_NE(at, std::string::npos) << what;
-        const long steps = std::stol(what.substr(at + 14));
-        EXPECT_GE(steps, 20000);
-        EXPECT_LT(steps, 100000) << "the floor is reached within a few hundred steps";
-    }
+    const std::string why = whyAHopelessSolveFails(std::make_shared<FireRelaxation>(p, "fire"));
+    EXPECT_NE(why.find("no progress in the last 20000 FIRE steps"), std::string::npos) << why;
+    const std::size_t at = why.find("stopped after ");
+    ASSERT_NE(at, std::string::npos) << why;
+    const long steps = std::stol(why.substr(at + 14));
+    EXPECT_GE(steps, 20000);
+    EXPECT_LT(steps, 100000) << "the floor is reached within a few hundred steps";
 }
 
 TEST(Fire, ProgressIsANewEnergyLowOrAHalvedResidual) {
@@ -280,42 +282,18 @@ TEST(Fire, LooseSpheresAreAnUnjammedEquilibrium) {
     EXPECT_EQ(scene.relaxation.iterations, 0);
 }
 
-TEST(Lbfgs, ConvergenceErrorOnATinyBudget) {
-    const int n = 5;
-    const double gamma = 2e-3 * R, H = 2.0 * R * n - n * gamma;
-    std::vector<Sphere> s;
-    for (int k = 0; k < n; ++k) s.push_back({Eigen::Vector3d(0, 0, R + 2.0 * R * k), R});
-    Scene scene = makeScene(HertzElastic({10e9, 0.3}), s, {lowerPunch(), upperPunch(H)}, lbfgs(1e-9, 2));
-    try {
-        scene.run(1);
-        FAIL() << "expected ConvergenceError";
-    } catch (const ConvergenceError& e) {
-        EXPECT_GT(e.residual(), 1e-9);
-        EXPECT_NE(e.why().find("after 2 L-BFGS iterations"), std::string::npos) << e.why();
-    }
-}
+TEST(Lbfgs, ConvergenceErrorOnATinyBudget) { expectBudgetError(lbfgs(1e-9, 2), "after 2 L-BFGS iterations"); }
 
 // At a tolerance no arithmetic reaches, L-BFGS ends with a clear error, by its stall window or by its
 // line search finding nothing downhill at the round-off floor, never by running out the budget.
 TEST(Lbfgs, AHopelessToleranceEndsEarlyWithAClearError) {
     EXPECT_EQ(LbfgsRelaxation::automaticBudget(22180), 554500);
     EXPECT_EQ(LbfgsRelaxation::automaticStallWindow(6512), 20000);
-    LbfgsRelaxation::Params p;
-    p.tol = 1e-300;
-    Scene scene = makeScene(HertzElastic({10e9, 0.3}),
-                            {{Eigen::Vector3d(0, 0, 0.999 * R), R}, {Eigen::Vector3d(0, 0, 2.997 * R), R}},
-                            {lowerPunch(), upperPunch(3.995 * R)}, std::make_shared<LbfgsRelaxation>(p, "lbfgs"));
-    scene.maxStepRetries = 0;
-    try {
-        scene.run(1);
-        FAIL() << "a tolerance of 1e-300 was met";
-    } catch (const ConvergenceError& e) {
-        const std::string why = e.why();
-        EXPECT_TRUE(why.find("no progress in the last 20000 L-BFGS iterations") != std::string::npos ||
-                    why.find("found no downhill step") != std::string::npos)
-            << why;
-        EXPECT_EQ(why.find("after 200000"), std::string::npos) << why;
-    }
+    const std::string why = whyAHopelessSolveFails(lbfgs(1e-300, 200000));
+    EXPECT_TRUE(why.find("no progress in the last 20000 L-BFGS iterations") != std::string::npos ||
+                why.find("found no downhill step") != std::string::npos)
+        << why;
+    EXPECT_EQ(why.find("after 200000"), std::string::npos) << why;
 }
 
 TEST(Lbfgs, InputErrorWithoutColliderOrWithBadParameters) {
