@@ -86,21 +86,13 @@ void FireRelaxation::run(Scene& scene) {
 
     const long step = scene.step();
     const std::size_t n = scene.spheres.size();
-    double meanRadius = 0.0;
-    for (const Sphere& s : scene.spheres) meanRadius += s.radius;
-    meanRadius = n == 0 ? 0.0 : meanRadius / n;
-    const double maxStep = params_.maxStep * meanRadius;
+    const double maxStep = params_.maxStep * meanRadiusOf(scene);
     const long budget = params_.maxIterations ? long(*params_.maxIterations) : automaticBudget(n);
     const bool debug = std::getenv("COMPACTA_DEBUG") != nullptr;  // trace on stderr
     ProgressWatch progress(params_.stallWindow ? long(*params_.stallWindow) : automaticStallWindow(n));
 
     Eigen::VectorXd g, v = Eigen::VectorXd::Zero(3 * n), back(3 * n);
-    auto evaluate = [&] {
-        const Stopwatch t;
-        const EnergyModel::Evaluation ev = energy_.evaluate(scene, g);
-        stats.assemblySeconds += t.seconds();
-        return ev;
-    };
+    auto evaluate = [&] { return evaluateTimed(energy_, scene, g, stats); };
     EnergyModel::Evaluation ev = evaluate();
 
     // Time-step bounds from the stiffest particle (see the header); k_max = 0 (nothing overlaps) leaves

@@ -91,9 +91,7 @@ void LbfgsRelaxation::run(Scene& scene) {
     const long step = scene.step();
     const std::size_t n = scene.spheres.size();
     const Eigen::Index dofs = 3 * static_cast<Eigen::Index>(n);
-    double meanRadius = 0.0;
-    for (const Sphere& s : scene.spheres) meanRadius += s.radius;
-    meanRadius = n == 0 ? 0.0 : meanRadius / n;
+    const double meanRadius = meanRadiusOf(scene);
     const double maxStep = params_.maxStep * meanRadius;
     const long budget = params_.maxIterations ? long(*params_.maxIterations) : automaticBudget(n);
     const bool debug = std::getenv("COMPACTA_DEBUG") != nullptr;
@@ -110,12 +108,7 @@ void LbfgsRelaxation::run(Scene& scene) {
     clearHistory();
 
     Eigen::VectorXd g, gOld, d, x0(dofs);
-    auto evaluate = [&] {
-        const Stopwatch t;
-        const EnergyModel::Evaluation ev = energy_.evaluate(scene, g);
-        stats.assemblySeconds += t.seconds();
-        return ev;
-    };
+    auto evaluate = [&] { return evaluateTimed(energy_, scene, g, stats); };
     EnergyModel::Evaluation ev = evaluate();
 
     while (true) {

@@ -79,9 +79,7 @@ void QuasiStaticRelaxation::run(Scene& scene) {
     refresh();
 
     const long step = scene.step();
-    double meanRadius = 0.0;
-    for (const Sphere& s : scene.spheres) meanRadius += s.radius;
-    meanRadius = scene.spheres.empty() ? 0.0 : meanRadius / scene.spheres.size();
+    const double meanRadius = meanRadiusOf(scene);
     const double maxStep = params_.maxStep * meanRadius;
 
     Eigen::VectorXd x, g, gTrial, p;

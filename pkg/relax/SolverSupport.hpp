@@ -28,6 +28,22 @@ private:
     std::chrono::steady_clock::time_point start_;
 };
 
+// Mean sphere radius (0 for an empty scene): the unit of every solver's displacement cap.
+inline double meanRadiusOf(const Scene& scene) {
+    double sum = 0.0;
+    for (const Sphere& s : scene.spheres) sum += s.radius;
+    return scene.spheres.empty() ? 0.0 : sum / scene.spheres.size();
+}
+
+// Energy and gradient at the current positions, timed into stats.assemblySeconds.
+inline EnergyModel::Evaluation evaluateTimed(const EnergyModel& energy, const Scene& scene, Eigen::VectorXd& gradient,
+                                             RelaxationStats& stats) {
+    const Stopwatch t;
+    const EnergyModel::Evaluation ev = energy.evaluate(scene, gradient);
+    stats.assemblySeconds += t.seconds();
+    return ev;
+}
+
 // Largest displacement of any particle in a stacked (3N) displacement vector.
 inline double largestParticleStep(const Eigen::VectorXd& p) {
     double worst2 = 0.0;
