@@ -22,7 +22,7 @@ spheres, same die) the script
      unbalancedForce() < 1e-4 at --relax-at; results in <out-dir>/yade_<bed>.json, log in yade_<bed>.log;
   3. runs compacta in a subprocess limited to --timeout seconds: law_from("hertz", E=10e9, nu=0.3),
      build_scene with CompactionSettings() as it is (at commit a01a130: strain 1.6e-2, tol 1e-9, FIRE alone,
-     grid neighbours; --relaxation newton|fire overrides the solver; the JSON records the settings used)
+     grid neighbours; --relaxation lbfgs|newton|fire overrides the solver; the JSON records the settings used)
      to rho = 0.85; per step sigma_up, sigma_low, the solver's |r|_inf/f_mean and YADE's measures computed
      on compacta's state (mean and max over particles of |net force|, over the mean force of all
      touching contacts, walls included: utils.unbalancedForce() and unbalancedForce(True));
@@ -329,7 +329,7 @@ def markdown(name, y, c, rows):
                f"({y['states'][-1]['iter'] if y['states'] else 0} steps; relaxation branches not included).")
     res = c.get("result") or {}
     src = c.get("source", {})
-    relax = {"newton": "Newton + FIRE hand-over", "fire": "FIRE alone"}.get(cs.get("relaxation"), cs.get("relaxation"))
+    relax = {"newton": "Newton + FIRE hand-over", "fire": "FIRE alone", "lbfgs": "L-BFGS"}.get(cs.get("relaxation"), cs.get("relaxation"))
     out.append(f"compacta (commit {src.get('commit', '?')}"
                f"{', uncommitted changes in ' + str(len(src['uncommitted'])) + ' source files' if src.get('uncommitted') else ''}): "
                f"{cs.get('law')}, CompactionSettings defaults (strain {cs.get('strain')}, tol {cs.get('tol', 0):g}, "
@@ -406,7 +406,7 @@ def main():
     ap.add_argument("--skip-yade", action="store_true", help="reuse <out-dir>/yade_<bed>.json")
     ap.add_argument("--skip-compacta", action="store_true", help="reuse <out-dir>/compacta_<bed>.json")
     ap.add_argument("--yade-only", action="store_true", help="run YADE and stop (no compacta, no report)")
-    ap.add_argument("--relaxation", choices=["default", "newton", "fire"], default="default",
+    ap.add_argument("--relaxation", choices=["default", "lbfgs", "newton", "fire"], default="default",
                     help="compacta's static solver; default: CompactionSettings' default")
     ap.add_argument("--timeout", type=float, default=1200.0, help="compacta's wall-time limit per bed [s]")
     ap.add_argument("--rho", type=float, default=0.85, help="final relative density")

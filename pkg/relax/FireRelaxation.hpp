@@ -61,14 +61,13 @@ public:
     // The stall window when Params::stallWindow is not set: max(20 000, 2 N) FIRE steps without a new
     // energy low or a halved residual (ProgressWatch, pkg/relax/SolverSupport.hpp). A solve at its
     // round-off floor ends there instead of at the budget; a false alarm only costs a retry at half the
-    // increment. No increment of the 6k bed to rho = 0.95 (m = 1, 10) comes near it (doc/performance.md).
+    // increment. No increment of the 6k bed to rho = 0.95 (m = 1, 10) triggers it (doc/performance.md).
     static long automaticStallWindow(std::size_t particles);
     void run(Scene& scene) override;
     const char* typeName() const override { return "FireRelaxation"; }
     const Params& params() const { return params_; }
 
 private:
-
     Params params_;
     EnergyModel energy_;
     std::vector<double> stiffness_;  // per particle, scratch of the time-step update

@@ -49,7 +49,6 @@ long LbfgsRelaxation::automaticBudget(std::size_t particles) {
     return FireRelaxation::automaticBudget(particles);
 }
 
-
 long LbfgsRelaxation::automaticStallWindow(std::size_t particles) {
     return FireRelaxation::automaticStallWindow(particles);
 }

@@ -41,8 +41,8 @@ public:
     };
     explicit LbfgsRelaxation(Params p, std::string label = "");
     // The budget when Params::maxIterations is not set: FireRelaxation's, max(200 000, 25 N) iterations per
-    // scene step (the worst L-BFGS increments measured are shorter than FIRE's: 44 388 against 51 528 at 6k,
-    // m = 1; a solve that gets nowhere ends at the stall window long before).
+    // scene step (the worst L-BFGS increments measured are shorter than FIRE's: on the 6k bed 20 627 against
+    // 51 528 at m = 1, 17 702 against 94 245 at m = 10; a solve that gets nowhere ends at the stall window).
     static long automaticBudget(std::size_t particles);
     // The stall window when Params::stallWindow is not set: FireRelaxation's rule, max(20 000, 2 N).
     static long automaticStallWindow(std::size_t particles);
