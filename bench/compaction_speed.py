@@ -1,12 +1,12 @@
 """Time full die compactions and write doc/performance.md (issue 5).
 
 Each run compacts a cached ballistic bed with the engine list `compacta compact` builds
-(compacta.compaction.build_scene: punch, collider, relaxation; no recorder) and reports wall and CPU time, steps, Newton iterations, factorizations, where the solve time
+(compacta.compaction.build_scene: punch, collider, relaxation; no recorder) and reports wall and CPU time, steps, solver iterations, factorizations (L-BFGS: energy evaluations), where the solve time
 went (assembly, factorization, linear solves, collider) and the peak resident memory of the run. Each run
 is a separate process, so peak memory is the run's own.
 
     PYTHONPATH=build/python:py /usr/bin/python3 bench/compaction_speed.py --beds 300:3.5e-3 1000:5.4e-3 \
-        --m 1 10 --strain 1.6e-2 --rho 0.95 --timeout 900 [--relaxation fire newton] [--neighbours grid triangulation]
+        --m 1 10 --strain 1.6e-2 --rho 0.95 --timeout 900 [--relaxation fire lbfgs newton] [--neighbours grid triangulation]
     (--beds also takes preset names: 6k 20k 40k)
 """
 from __future__ import annotations
@@ -79,8 +79,8 @@ def table(rows, args):
     lines = [f"Storakers kappa = 245 GPa, strain {args.strain} per step, to rho = {args.rho}, tol {args.tol}; "
              f"measured {time.strftime('%Y-%m-%d')} by", "",
              "    PYTHONPATH=build/python:py /usr/bin/python3 bench/compaction_speed.py " + " ".join(sys.argv[1:]), "",
-             "| bed | N | m | method | neighbours | status | steps | final rho | wall [s] | cpu [s] | Newton its | FIRE steps | worst step | factorizations "
-             "| assembly [s] | factor [s] | solves [s] | collider [s] | peak RSS [MB] |",
+             "| bed | N | m | method | neighbours | status | steps | final rho | wall [s] | cpu [s] | Newton / L-BFGS its "
+             "| FIRE steps | worst step | factorizations / L-BFGS evaluations | assembly [s] | factor [s] | solves [s] | collider [s] | peak RSS [MB] |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if r.get("method") == "fire" and "iterations" in r:  # FireRelaxation counts its steps as iterations
