@@ -97,7 +97,7 @@ void LbfgsRelaxation::run(Scene& scene) {
     ProgressWatch progress(params_.stallWindow ? long(*params_.stallWindow) : automaticStallWindow(n));
 
     const int m = params_.memory;
-    if (static_cast<int>(s_.size()) != m || (m > 0 && s_[0].size() != dofs)) {
+    if (static_cast<int>(s_.size()) != m || s_[0].size() != dofs) {  // memory >= 1 (checkParams)
         s_.assign(m, Eigen::VectorXf::Zero(dofs));
         y_.assign(m, Eigen::VectorXf::Zero(dofs));
         rho_.assign(m, 0.0);

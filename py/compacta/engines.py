@@ -36,6 +36,17 @@ def _positive(name, value):
         raise ValueError(f"{name} must be a positive number, got {value!r}")
 
 
+def _integers(**values):
+    """TypeError unless every value given is an integer (not a bool); None stands for "automatic"."""
+    for name, value in values.items():
+        if value is not None and (not isinstance(value, numbers.Integral) or isinstance(value, bool)):
+            raise TypeError(f"{name} must be an integer")
+
+
+def _optional_int(value):
+    return None if value is None else int(value)
+
+
 def _label(label):
     if not isinstance(label, str):
         raise TypeError(f"label must be a string, got {type(label).__name__}")
@@ -104,19 +115,14 @@ class FireRelaxation(_compacta.FireRelaxation):
                  alpha_start: float = 0.1, f_alpha: float = 0.99, dt_scale: float = 0.1,
                  dt_max_factor: float = 13.5, dt_min_factor: float = 0.02, initial_delay: int = 20,
                  stiffness_every: int = 100, fire2: bool = True, stall_window: int | None = None, label: str = ""):
-        integers = [("n_min", n_min), ("initial_delay", initial_delay), ("stiffness_every", stiffness_every)]
-        integers += [(name, value) for name, value in (("max_iterations", max_iterations),
-                                                        ("stall_window", stall_window)) if value is not None]
-        for name, value in integers:
-            if not isinstance(value, numbers.Integral) or isinstance(value, bool):
-                raise TypeError(f"{name} must be an integer")
-        budget = None if max_iterations is None else int(max_iterations)
-        super().__init__(tol=float(tol), max_iterations=budget, force_threshold=float(force_threshold),
+        _integers(n_min=n_min, initial_delay=initial_delay, stiffness_every=stiffness_every,
+                  max_iterations=max_iterations, stall_window=stall_window)
+        super().__init__(tol=float(tol), max_iterations=_optional_int(max_iterations), force_threshold=float(force_threshold),
                          max_step=float(max_step), n_min=int(n_min), f_inc=float(f_inc), f_dec=float(f_dec),
                          alpha_start=float(alpha_start), f_alpha=float(f_alpha), dt_scale=float(dt_scale),
                          dt_max_factor=float(dt_max_factor), dt_min_factor=float(dt_min_factor),
                          initial_delay=int(initial_delay), stiffness_every=int(stiffness_every), fire2=bool(fire2),
-                         stall_window=None if stall_window is None else int(stall_window), label=_label(label))
+                         stall_window=_optional_int(stall_window), label=_label(label))
 
 
 class LbfgsRelaxation(_compacta.LbfgsRelaxation):
@@ -131,14 +137,10 @@ class LbfgsRelaxation(_compacta.LbfgsRelaxation):
     def __init__(self, tol: float = 1e-9, *, max_iterations: int | None = None, force_threshold: float = 1e-9,
                  max_step: float = 0.05, memory: int = 8, armijo: float = 1e-4,
                  stall_window: int | None = None, label: str = ""):
-        for name, value in (("memory", memory),
-                            ("max_iterations", max_iterations), ("stall_window", stall_window)):
-            if value is not None and (not isinstance(value, numbers.Integral) or isinstance(value, bool)):
-                raise TypeError(f"{name} must be an integer")
-        super().__init__(tol=float(tol), max_iterations=None if max_iterations is None else int(max_iterations),
+        _integers(memory=memory, max_iterations=max_iterations, stall_window=stall_window)
+        super().__init__(tol=float(tol), max_iterations=_optional_int(max_iterations),
                          force_threshold=float(force_threshold), max_step=float(max_step), memory=int(memory),
-                         armijo=float(armijo),
-                         stall_window=None if stall_window is None else int(stall_window), label=_label(label))
+                         armijo=float(armijo), stall_window=_optional_int(stall_window), label=_label(label))
 
 
 class Hdf5Recorder(_compacta.Hdf5Recorder):

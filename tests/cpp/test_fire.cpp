@@ -128,6 +128,16 @@ void expectBudgetError(std::shared_ptr<Engine> solver, const std::string& text) 
     }
 }
 
+// A one-sphere scene whose engine list holds the solver alone: InputError (no collider to refresh).
+void expectInputErrorWithoutCollider(std::shared_ptr<Engine> solver) {
+    Scene scene;
+    scene.spheres = {{Eigen::Vector3d(0, 0, R), R}};
+    scene.walls = {lowerPunch(), upperPunch(1.99 * R)};
+    scene.contactModel = ContactModel{HertzElastic({10e9, 0.3}), false};
+    scene.engines = {std::move(solver)};
+    EXPECT_THROW(scene.run(1), InputError);
+}
+
 class FireLaw : public ::testing::TestWithParam<LawCase> {};
 
 }  // namespace
@@ -205,14 +215,7 @@ INSTANTIATE_TEST_SUITE_P(Laws, FireLaw, ::testing::ValuesIn(laws()),
 
 TEST(Fire, ConvergenceErrorOnATinyStepBudget) { expectBudgetError(fire(1e-9, 3), "after 3 FIRE steps"); }
 
-TEST(Fire, InputErrorWithoutCollider) {
-    Scene scene;
-    scene.spheres = {{Eigen::Vector3d(0, 0, R), R}};
-    scene.walls = {lowerPunch(), upperPunch(1.99 * R)};
-    scene.contactModel = ContactModel{HertzElastic({10e9, 0.3}), false};
-    scene.engines = {fire()};
-    EXPECT_THROW(scene.run(1), InputError);
-}
+TEST(Fire, InputErrorWithoutCollider) { expectInputErrorWithoutCollider(fire()); }
 
 TEST(Fire, RejectsBadParameters) {
     FireRelaxation::Params p;
@@ -297,12 +300,7 @@ TEST(Lbfgs, AHopelessToleranceEndsEarlyWithAClearError) {
 }
 
 TEST(Lbfgs, InputErrorWithoutColliderOrWithBadParameters) {
-    Scene scene;
-    scene.spheres = {{Eigen::Vector3d(0, 0, R), R}};
-    scene.walls = {lowerPunch(), upperPunch(1.99 * R)};
-    scene.contactModel = ContactModel{HertzElastic({10e9, 0.3}), false};
-    scene.engines = {lbfgs()};
-    EXPECT_THROW(scene.run(1), InputError);
+    expectInputErrorWithoutCollider(lbfgs());
     LbfgsRelaxation::Params p;
     p.memory = 0;
     EXPECT_THROW(LbfgsRelaxation(p, ""), InputError);
