@@ -2,7 +2,8 @@
 with the tightest one, and write doc/accuracy.md plus doc/accuracy_frontier.png (issue 5).
 
 For each setting a compaction of the same cached ballistic bed is recorded and analysed with
-compacta.stats; its error against the reference run (tightest tolerance and smallest increment) is
+compacta.stats; its error against the reference run (per m: the smallest increment, then the tightest
+tolerance, then the first solver of --relaxation, among the runs that finished) is
 - sigma: the largest relative difference of sigma_up(rho), interpolated at the reference's densities in the
   loaded range rho_c + 0.05 .. rho_max;
 - Z: the largest absolute difference of the bulk coordination Z(rho) over the same densities;
@@ -12,13 +13,17 @@ compacta.stats; its error against the reference run (tightest tolerance and smal
     PYTHONPATH=build/python:py /usr/bin/python3 bench/accuracy_cost.py --n 300 --diameter 3.5e-3 --m 1 10
     PYTHONPATH=build/python:py /usr/bin/python3 bench/accuracy_cost.py --preset 6k --name 6k --m 1 ...
 
-Each run uses the collider and static solver `compacta compact` builds (compacta.compaction), with the
-solver named by --relaxation. --name writes doc/accuracy_<name>.md and doc/accuracy_<name>_frontier.png
-instead of doc/accuracy.md (whose reading of the 300-sphere sweep is kept by hand below its table).
+Each run builds the engine list `compacta compact` builds (compacta.compaction.build_scene), with each
+solver named by --relaxation (several give one frontier line per solver). --name writes
+doc/accuracy_<name>.md and doc/accuracy_<name>_frontier.png instead of doc/accuracy.md (whose reading of
+the 300-sphere sweep is kept by hand below its table). --results FILE keeps every finished run (cost and
+curves, one JSON line each) and reuses it when the same bed, solver, m, increment and tolerance come again:
+a killed sweep resumes, and sweeps run in separate processes (one per m, say) can be written up as one.
 """
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import tempfile
 import time
@@ -27,21 +32,20 @@ import numpy as np
 
 import compacta as cp
 from compacta import stats
-from compacta.compaction import CompactionSettings, collider_engine
+from compacta.compaction import CompactionSettings, build_scene
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DOC_DIR = os.path.join(HERE, "..", "doc")
 
 
 def compact(bed, m, strain, tol, rho_max, path, max_iterations, relaxation):
-    scene = cp.Scene.die(bed, cp.StorakersPlastic(kappa=245e9, m=m))
-    relax = (cp.QuasiStaticRelaxation(tol=tol, max_iterations=max_iterations, label="relax")
-             if relaxation == "newton" else cp.FireRelaxation(tol=tol, label="relax"))
-    scene.engines = [cp.PunchController(strain=strain, until=cp.density(rho_max), label="punch"),
-                     collider_engine(CompactionSettings()), relax,
-                     cp.Hdf5Recorder(path, fields=["positions", "contacts", "walls", "punch", "solver"])]
+    # Newton's budget is its own (iterations of ~1 000 per step are normal for it); FIRE and L-BFGS keep their
+    # automatic ones.
+    settings = CompactionSettings(strain=strain, rho_max=rho_max, tol=tol, relaxation=relaxation,
+                                  max_iterations=max_iterations if relaxation == "newton" else None)
+    scene = build_scene(bed, cp.StorakersPlastic(kappa=245e9, m=m), settings, out=path)
     cpu, its, lin = time.process_time(), 0, 0
-    status = "ok"
+    status, why = "ok", ""
     try:
         while not scene["punch"].done:
             if not scene.advance():
@@ -49,16 +53,17 @@ def compact(bed, m, strain, tol, rho_max, path, max_iterations, relaxation):
             its += scene.relaxation["iterations"] + scene.relaxation["fire_iterations"]
             lin += scene.relaxation["linear_iterations"]
     except cp.ConvergenceError as err:
-        status = f"failed at step {err.step} (residual {err.residual:.1e})"
+        status, why = f"failed at step {err.step} (residual {err.residual:.1e})", str(err)
     scene.engines = []  # closes the recorder's file before analysis
     return {"cpu": time.process_time() - cpu, "iterations": its, "factorizations": lin, "status": status,
-            "steps": scene.step}
+            "error": why, "steps": scene.step}
 
 
 def summary(path):
     result = stats.analyze(path).json
     steps = result["steps"]
-    out = {"rho": np.array(steps["rho"]), "sigma": np.array(steps["sigma_upper"]), "Z": np.array(steps["Z"], float)}
+    out = {"rho": np.array(steps["rho"], float), "sigma": np.array(steps["sigma_upper"], float),
+           "Z": np.array(steps["Z"], float)}
     for key in ("rho_c", "theta"):
         out[key] = (result["jamming"].get(key) or {}).get("value", np.nan)
     out["beta"] = (result["pressure"].get("beta") or {}).get("value", np.nan)
@@ -86,11 +91,47 @@ def errors(run, ref):
             "alpha_pp": abs(run["alpha_pp"] / ref["alpha_pp"] - 1)}
 
 
+class ResultStore:
+    """Finished runs (cost and curves) in a JSON-lines file, keyed by bed, solver, m, increment and tolerance."""
+
+    def __init__(self, path, bed):
+        self.path, self.bed_key, self.runs = path, f"{bed.n}:{bed.die_diameter:g}:{bed.seed}", {}
+        if path and os.path.exists(path):
+            with open(path) as fh:
+                for number, line in enumerate(fh, 1):
+                    try:
+                        entry = json.loads(line)
+                        key = tuple(entry["key"])
+                    except (ValueError, KeyError, TypeError) as err:
+                        raise SystemExit(f"{path}:{number}: not a result line of accuracy_cost.py ({err})")
+                    self.runs[key] = (entry["cost"], _arrays(entry["summary"]))
+
+    def key(self, relaxation, m, strain, tol):
+        return (self.bed_key, relaxation, float(m), float(strain), float(tol))
+
+    def get(self, *setting):
+        return self.runs.get(self.key(*setting))
+
+    def put(self, setting, cost, summ):
+        key = self.key(*setting)
+        self.runs[key] = (cost, summ)
+        if self.path:
+            plain = None if summ is None else {k: (v.tolist() if isinstance(v, np.ndarray) else v)
+                                               for k, v in summ.items()}
+            with open(self.path, "a") as fh:
+                fh.write(json.dumps({"key": list(key), "cost": cost, "summary": plain}) + "\n")
+
+
+def _arrays(summ):
+    return None if summ is None else {k: (np.array(v, float) if isinstance(v, list) else float(v))
+                                      for k, v in summ.items()}
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--preset", choices=sorted(cp.presets.PRESETS), help="a campaign bed instead of --n/--diameter")
     ap.add_argument("--name", default="", help="write doc/accuracy_<name>.md and its figure")
-    ap.add_argument("--relaxation", choices=["fire", "newton"], default="fire")
+    ap.add_argument("--relaxation", nargs="+", choices=["lbfgs", "fire", "newton"], default=["lbfgs"])
     ap.add_argument("--n", type=int, default=300)
     ap.add_argument("--diameter", type=float, default=3.5e-3)
     ap.add_argument("--m", nargs="+", type=float, default=[1.0, 10.0])
@@ -100,30 +141,37 @@ def main():
     ap.add_argument("--base-strain", type=float, default=1.6e-2, help="increment of the tolerance sweep")
     ap.add_argument("--base-tol", type=float, default=1e-9, help="tolerance of the increment sweep")
     ap.add_argument("--max-iterations", type=int, default=3000, help="Newton iterations per step")
+    ap.add_argument("--results", default="", help="JSON-lines file of finished runs, read and appended")
     args = ap.parse_args()
     bed = (cp.presets.bed(args.preset, seed=1) if args.preset else
            cp.presets.cached_deposit(args.n, args.diameter, 220e-6, seed=1))
+    store = ResultStore(args.results, bed)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for m in args.m:
             settings = [(min(args.strains), min(args.tols))] + [(args.base_strain, t) for t in args.tols] + \
                        [(s, args.base_tol) for s in args.strains]
-            seen, results = set(), {}
-            for strain, tol in settings:
-                if (strain, tol) in seen:
-                    continue
-                seen.add((strain, tol))
-                path = os.path.join(tmp, f"m{m:g}_s{strain:g}_t{tol:g}.h5")
-                cost = compact(bed, m, strain, tol, args.rho_max, path, args.max_iterations, args.relaxation)
-                results[(strain, tol)] = (cost, summary(path) if cost["status"] == "ok" else None)
-                print(m, strain, tol, cost, flush=True)
-            # Reference: the smallest increment, then the tightest tolerance, among the runs that finished.
-            finished = sorted((k for k, (c, s_) in results.items() if s_ is not None))
+            settings = [(r, s, t) for r in args.relaxation for s, t in dict.fromkeys(settings)]
+            results = {}
+            for relaxation, strain, tol in settings:
+                found = store.get(relaxation, m, strain, tol)
+                if found is None:
+                    path = os.path.join(tmp, f"{relaxation}_m{m:g}_s{strain:g}_t{tol:g}.h5")
+                    cost = compact(bed, m, strain, tol, args.rho_max, path, args.max_iterations, relaxation)
+                    found = (cost, summary(path) if cost["status"] == "ok" else None)
+                    store.put((relaxation, m, strain, tol), *found)
+                results[(relaxation, strain, tol)] = found
+                print(relaxation, m, strain, tol, found[0], flush=True)
+            # Reference: the smallest increment, then the tightest tolerance, then the first solver named.
+            order = {r: i for i, r in enumerate(args.relaxation)}
+            finished = sorted((k for k, (c, s_) in results.items() if s_ is not None),
+                              key=lambda k: (k[1], k[2], order[k[0]]))
             ref_key = finished[0] if finished else None
             ref = results[ref_key][1] if ref_key else None
-            for (strain, tol), (cost, summ) in results.items():
+            for (relaxation, strain, tol), (cost, summ) in results.items():
                 err = errors(summ, ref) if (summ is not None and ref is not None) else {}
-                rows.append(dict(m=m, strain=strain, tol=tol, reference=(strain, tol) == ref_key,
+                rows.append(dict(relaxation=relaxation, m=m, strain=strain, tol=tol,
+                                 reference=(relaxation, strain, tol) == ref_key,
                                  **cost, **{f"err_{k}": v for k, v in err.items()}))
     write_doc(rows, args, bed)
 
@@ -134,11 +182,14 @@ def write_doc(rows, args, bed):
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     for ax, sweep in zip(axes, ("tolerance", "increment")):
-        for m in args.m:
-            pts = [r for r in rows if r["m"] == m and not r["reference"] and "err_sigma" in r and
+        for relaxation, m in ((r, m) for r in args.relaxation for m in args.m):
+            pts = [r for r in rows if r["m"] == m and r["relaxation"] == relaxation and not r["reference"] and
+                   "err_sigma" in r and
                    (r["strain"] == args.base_strain if sweep == "tolerance" else r["tol"] == args.base_tol)]
             pts.sort(key=lambda r: r["cpu"])
-            ax.loglog([r["cpu"] for r in pts], [max(r["err_sigma"], 1e-12) for r in pts], "o-", label=f"m = {m:g}")
+            label = f"{relaxation}, m = {m:g}" if len(args.relaxation) > 1 else f"m = {m:g}"
+            ax.loglog([r["cpu"] for r in pts], [max(r["err_sigma"], 1e-12) for r in pts],
+                      "o-" if relaxation == args.relaxation[0] else "s--", label=label)
             for r in pts:
                 ax.annotate(f"{r['tol']:.0e}" if sweep == "tolerance" else f"{r['strain']:.1e}",
                             (r["cpu"], max(r["err_sigma"], 1e-12)), fontsize=7, xytext=(3, 3),
@@ -155,7 +206,7 @@ def write_doc(rows, args, bed):
             ax.set_xscale("linear")
         if ys and max(ys) < 10 * min(ys):
             ax.set_yscale("linear")
-        ax.legend(loc="lower right")
+        ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
     stem = f"accuracy_{args.name}" if args.name else "accuracy"
     figure = f"{stem}_frontier.png"
@@ -167,18 +218,26 @@ def write_doc(rows, args, bed):
              f"{time.strftime('%Y-%m-%d')} by", "",
              "    PYTHONPATH=build/python:py /usr/bin/python3 bench/accuracy_cost.py " +
              " ".join(f"--{k.replace('_', '-')} {' '.join(map(str, v)) if isinstance(v, list) else v}"
-                      for k, v in vars(args).items()), "",
+                      for k, v in vars(args).items()
+                      if v not in ("", None) and not (args.preset and k in ("n", "diameter"))), "",
              f"![accuracy-cost frontier]({figure})", "",
-             f"Solver: {args.relaxation}; 'solver its' counts Newton iterations plus FIRE steps.", "",
-             "| m | strain/step | tol | status | steps | CPU [s] | solver its | factorizations | err σ (rel) | err Z̄ | "
-             "err ρ_c | err θ | err β | err α_pp (rel) |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             f"Solvers: {', '.join(args.relaxation)}. 'solver its' counts Newton iterations plus FIRE steps, or "
+             "L-BFGS iterations; 'evaluations' counts Newton's factorizations or L-BFGS's energy evaluations.", "",
+             "| solver | m | strain/step | tol | status | steps | CPU [s] | solver its | evaluations | err σ (rel) | "
+             "err Z̄ | err ρ_c | err θ | err β | err α_pp (rel) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     def g(r, k):
         return f"{r[k]:.2e}" if k in r and np.isfinite(r[k]) else "–"
     for r in rows:
         tag = " (ref)" if r["reference"] else ""
-        lines.append(f"| {r['m']:g} | {r['strain']:g}{tag} | {r['tol']:g} | {r['status']} | {r['steps']} | {r['cpu']:.1f} | "
+        lines.append(f"| {r['relaxation']} | {r['m']:g} | {r['strain']:g}{tag} | {r['tol']:g} | {r['status']} | {r['steps']} | {r['cpu']:.1f} | "
                      f"{r['iterations']} | {r['factorizations']} | {g(r, 'err_sigma')} | {g(r, 'err_Z')} | "
                      f"{g(r, 'err_rho_c')} | {g(r, 'err_theta')} | {g(r, 'err_beta')} | {g(r, 'err_alpha_pp')} |")
+    failures = [r for r in rows if r.get("error")]
+    if failures:
+        lines += ["", "Failed runs (the solver's message):", ""]
+        lines += [f"- {r['relaxation']}, m = {r['m']:g}, {r['strain']:g} per step, tol {r['tol']:g}: {r['error']}"
+                  for r in failures]
     with open(os.path.join(DOC_DIR, f"{stem}.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
     print("\n".join(lines))
