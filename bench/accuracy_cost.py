@@ -230,7 +230,8 @@ def write_doc(rows, args, bed):
         return f"{r[k]:.2e}" if k in r and np.isfinite(r[k]) else "–"
     for r in rows:
         tag = " (ref)" if r["reference"] else ""
-        lines.append(f"| {r['relaxation']} | {r['m']:g} | {r['strain']:g}{tag} | {r['tol']:g} | {r['status']} | {r['steps']} | {r['cpu']:.1f} | "
+        lines.append(f"| {r['relaxation']} | {r['m']:g} | {r['strain']:g}{tag} | {r['tol']:g} | {r['status']} | "
+                     f"{r['steps']} | {r['cpu']:.1f} | "
                      f"{r['iterations']} | {r['factorizations']} | {g(r, 'err_sigma')} | {g(r, 'err_Z')} | "
                      f"{g(r, 'err_rho_c')} | {g(r, 'err_theta')} | {g(r, 'err_beta')} | {g(r, 'err_alpha_pp')} |")
     failures = [r for r in rows if r.get("error")]

@@ -86,8 +86,9 @@ def tolerance_summary(tols, results, count):
             r = results[t][k]
             err_sigma[t] = max(err_sigma[t], abs(r["sigma"] / ref["sigma"] - 1))
             err_z[t] = max(err_z[t], abs(r["z"] - ref["z"]))
-    return [{"tol": t, "converged": sum(r["ok"] for r in results[t]), "its": sum(r["its"] for r in results[t] if r["ok"]),
-             "cpu": sum(r["cpu"] for r in results[t]), "err_sigma": err_sigma[t], "err_z": err_z[t]} for t in tols]
+    return [{"tol": t, "converged": sum(r["ok"] for r in results[t]),
+             "its": sum(r["its"] for r in results[t] if r["ok"]), "cpu": sum(r["cpu"] for r in results[t]),
+             "err_sigma": err_sigma[t], "err_z": err_z[t]} for t in tols]
 
 
 def draw_frontier(summaries, path):
@@ -134,7 +135,8 @@ def main():
              "    " + command, "",
              f"Bed {args.bed}: {bed.n} spheres, D = {bed.die_diameter * 1e3:g} mm, R = {bed.radius * 1e6:g} µm; "
              f"Storåkers κ = 245 GPa. From the converged states of a default compaction (L-BFGS, tol 1e-9, "
-             f"{args.strain:g} per step) at the first jammed steps past ρ = " + ", ".join(f"{s:g}" for s in args.states) +
+             f"{args.strain:g} per step) at the first jammed steps past ρ = " +
+             ", ".join(f"{s:g}" for s in args.states) +
              f", one increment of {args.strain:g} relaxed by each solver at each tolerance (fresh scene, collider "
              "and solver; a solver's iterates do not depend on the tolerance, only where it stops). Errors are "
              "against the same solver's tightest tolerance that converged from the same state; Z is the number "

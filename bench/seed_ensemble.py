@@ -136,7 +136,8 @@ def write_doc(args, densities, runs, costs):
                 dz, ez = mean_and_error(z - z_ref[:, j])
                 row += f" {ds:+.1%} ± {es:.1%} | {dz:+.3f} ± {ez:.3f} |"
             lines.append(row)
-        lines += ["", "| strain/step | CPU [s] (mean) | solver its (mean) | ρ_c mean | ρ_c spread | β mean | β spread |",
+        lines += ["", "| strain/step | CPU [s] (mean) | solver its (mean) | ρ_c mean | ρ_c spread | β mean | "
+                  "β spread |",
                   "|---|---|---|---|---|---|---|"]
         for st in args.strains:
             fits = [runs[(m, st, s)] for s in ok_seeds]
