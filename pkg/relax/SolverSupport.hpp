@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 
@@ -64,6 +65,7 @@ public:
     explicit ProgressWatch(long window) : window_(window) {}
     // True when the last `window` iterations made no progress.
     bool stalled(long iteration, double energy, double residual) {
+        bestResidual_ = std::min(bestResidual_, residual);
         if (energy < bestEnergy_ - 1e-12 * std::abs(bestEnergy_) || residual < 0.5 * markResidual_) {
             bestEnergy_ = std::min(bestEnergy_, energy);
             markResidual_ = residual;
@@ -72,12 +74,15 @@ public:
         return iteration - mark_ >= window_;
     }
     long window() const { return window_; }
+    // The lowest residual seen: where a stalled solve's round-off floor lies (a tol below it is unreachable).
+    double bestResidual() const { return bestResidual_; }
 
 private:
     long window_;
     long mark_ = 0;
     double bestEnergy_ = std::numeric_limits<double>::infinity();
     double markResidual_ = std::numeric_limits<double>::infinity();
+    double bestResidual_ = std::numeric_limits<double>::infinity();
 };
 
 // The scene's collider, which every static solver refreshes after moving particles.
@@ -113,11 +118,15 @@ inline bool matrixFreeSolveDone(long step, const EnergyModel::Evaluation& ev, do
     if (iterations >= budget)
         throw ConvergenceError(step, relativeResidual(ev),
                                "no equilibrium after " + std::to_string(iterations) + " " + unit + " (" + hint + ")");
-    if (progress.stalled(iterations, ev.energy, relativeResidual(ev)))
+    if (progress.stalled(iterations, ev.energy, relativeResidual(ev))) {
+        char lowest[32];
+        std::snprintf(lowest, sizeof lowest, "%.2g", progress.bestResidual());
         throw ConvergenceError(step, relativeResidual(ev),
                                "no progress in the last " + std::to_string(progress.window()) + " " + unit +
-                                   " (energy flat, residual not halving: is tol below the round-off floor?), "
-                                   "stopped after " + std::to_string(iterations) + " " + unit);
+                                   " (energy flat, residual not halving: is tol below the round-off floor? the "
+                                   "lowest |r|_inf/f_mean reached was " + lowest + "), stopped after " +
+                                   std::to_string(iterations) + " " + unit);
+    }
     return false;
 }
 

@@ -255,6 +255,13 @@ TEST(Fire, AStalledSolveEndsAfterTheStallWindow) {
     ASSERT_FALSE(p.stallWindow.has_value());
     const std::string why = whyAHopelessSolveFails(std::make_shared<FireRelaxation>(p, "fire"));
     EXPECT_NE(why.find("no progress in the last 20000 FIRE steps"), std::string::npos) << why;
+    // It names the floor it reached: a residual far above tol = 1e-300, far below any tol a user asks for.
+    const std::string lowestTag = "the lowest |r|_inf/f_mean reached was ";
+    const std::size_t low = why.find(lowestTag);
+    ASSERT_NE(low, std::string::npos) << why;
+    const double lowest = std::stod(why.substr(low + lowestTag.size()));
+    EXPECT_GT(lowest, 1e-300) << why;
+    EXPECT_LT(lowest, 1e-9) << why;
     const std::size_t at = why.find("stopped after ");
     ASSERT_NE(at, std::string::npos) << why;
     const long steps = std::stol(why.substr(at + 14));
@@ -272,6 +279,10 @@ TEST(Fire, ProgressIsANewEnergyLowOrAHalvedResidual) {
     EXPECT_EQ(stalledAt, 100);
     ProgressWatch converging(100);  // energy at its floor, residual falling a decade per 300 iterations
     for (long k = 0; k < 3000; ++k) ASSERT_FALSE(converging.stalled(k, 1.0, std::pow(10.0, -k / 300.0))) << k;
+    // The lowest residual is kept whether or not it counted as progress.
+    ProgressWatch noisy(100);
+    for (double r : {1.0, 0.7, 0.9, 0.6, 0.8}) noisy.stalled(0, 1.0, r);
+    EXPECT_EQ(noisy.bestResidual(), 0.6);
 }
 
 // Nothing touches: equilibrium at once, no FIRE step, unjammed.
