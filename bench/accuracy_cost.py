@@ -95,7 +95,8 @@ class ResultStore:
     """Finished runs (cost and curves) in a JSON-lines file, keyed by bed, solver, m, increment and tolerance."""
 
     def __init__(self, path, bed):
-        self.path, self.bed_key, self.runs = path, f"{bed.n}:{bed.die_diameter:g}:{bed.seed}", {}
+        self.path, self.bed, self.runs = path, bed, {}
+        self.bed_key = f"{bed.n}:{bed.die_diameter:g}:{bed.seed}"
         if path and os.path.exists(path):
             with open(path) as fh:
                 for number, line in enumerate(fh, 1):
@@ -106,20 +107,22 @@ class ResultStore:
                         raise SystemExit(f"{path}:{number}: not a result line of accuracy_cost.py ({err})")
                     self.runs[key] = (entry["cost"], _arrays(entry["summary"]))
 
-    def key(self, relaxation, m, strain, tol):
-        return (self.bed_key, relaxation, float(m), float(strain), float(tol))
-
-    def get(self, *setting):
-        return self.runs.get(self.key(*setting))
-
-    def put(self, setting, cost, summ):
-        key = self.key(*setting)
+    def run(self, relaxation, m, strain, tol, rho_max, max_iterations, scratch_dir):
+        """(cost, summary) of this setting on the store's bed: the stored run, else a new compaction (recorded in
+        scratch_dir, analysed, stored). The summary is None when the run failed."""
+        key = (self.bed_key, relaxation, float(m), float(strain), float(tol))
+        if key in self.runs:
+            return self.runs[key]
+        path = os.path.join(scratch_dir, f"{relaxation}_seed{self.bed.seed}_m{m:g}_s{strain:g}_t{tol:g}.h5")
+        cost = compact(self.bed, m, strain, tol, rho_max, path, max_iterations, relaxation)
+        summ = summary(path) if cost["status"] == "ok" else None
         self.runs[key] = (cost, summ)
         if self.path:
             plain = None if summ is None else {k: (v.tolist() if isinstance(v, np.ndarray) else v)
                                                for k, v in summ.items()}
             with open(self.path, "a") as fh:
                 fh.write(json.dumps({"key": list(key), "cost": cost, "summary": plain}) + "\n")
+        return cost, summ
 
 
 def _arrays(summ):
@@ -154,12 +157,7 @@ def main():
             settings = [(r, s, t) for r in args.relaxation for s, t in dict.fromkeys(settings)]
             results = {}
             for relaxation, strain, tol in settings:
-                found = store.get(relaxation, m, strain, tol)
-                if found is None:
-                    path = os.path.join(tmp, f"{relaxation}_m{m:g}_s{strain:g}_t{tol:g}.h5")
-                    cost = compact(bed, m, strain, tol, args.rho_max, path, args.max_iterations, relaxation)
-                    found = (cost, summary(path) if cost["status"] == "ok" else None)
-                    store.put((relaxation, m, strain, tol), *found)
+                found = store.run(relaxation, m, strain, tol, args.rho_max, args.max_iterations, tmp)
                 results[(relaxation, strain, tol)] = found
                 print(relaxation, m, strain, tol, found[0], flush=True)
             # Reference: the smallest increment, then the tightest tolerance, then the first solver named.

@@ -26,7 +26,7 @@ import time
 import numpy as np
 
 import compacta as cp
-from accuracy_cost import ResultStore, compact, summary
+from accuracy_cost import ResultStore
 from machine import cpu
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -82,13 +82,7 @@ def main():
             store = ResultStore(args.results, bed)
             for m in args.m:
                 for strain in args.strains:
-                    found = store.get(args.relaxation, m, strain, args.tol)
-                    if found is None:
-                        path = os.path.join(tmp, f"seed{seed}_m{m:g}_s{strain:g}.h5")
-                        cost = compact(bed, m, strain, args.tol, args.rho_max, path, args.max_iterations,
-                                       args.relaxation)
-                        found = (cost, summary(path) if cost["status"] == "ok" else None)
-                        store.put((args.relaxation, m, strain, args.tol), *found)
+                    found = store.run(args.relaxation, m, strain, args.tol, args.rho_max, args.max_iterations, tmp)
                     costs[(m, strain, seed)], runs[(m, strain, seed)] = found
                     print(seed, m, strain, found[0], flush=True)
     write_doc(args, densities, runs, costs)
