@@ -6,7 +6,8 @@
 
 The fitting pieces are usable on their own: fit_jamming, fit_pressure, fit_beta_of_m, fit_k_of_m
 (compaction-curve and campaign fits with profile-likelihood intervals), fit_forces, fit_radii (maximum
-likelihood) and the fabric functions. Nothing here needs the compiled module.
+likelihood) and the fabric functions; structure.summary (bond-orientational order, crystalline
+fraction, layering, g(r) of one state). Nothing here needs the compiled module.
 """
 from .analysis import AnalysisResult, analyze, select_states
 from .coordination import bulk_mask, non_rattlers, nonzero_pairs, nonzero_walls
@@ -16,6 +17,9 @@ from .fabric import fabric_summary, fit_expansion, projection
 from .jamming import fit_beta_of_m, fit_jamming, fit_k_of_m, fit_pressure, pressure_envelope
 from .lsq import FitError
 from .schema import SCHEMA_NAME, SCHEMA_VERSION
+from . import lattices, structure
+from .structure import bond_order, layered_bond_fraction, layering_profiles, radial_distribution
+from .structure import summary as structure_summary
 
 
 def write_plots(result, directory):
@@ -28,4 +32,5 @@ __all__ = ["AnalysisResult", "analyze", "select_states", "bulk_mask", "non_rattl
            "nonzero_pairs", "nonzero_walls", "fit_distribution", "fit_forces", "fit_radii", "force_model",
            "hardening_q", "radius_model", "Estimate", "fabric_summary", "fit_expansion", "projection",
            "fit_beta_of_m", "fit_jamming", "fit_k_of_m", "fit_pressure", "pressure_envelope", "FitError",
-           "SCHEMA_NAME", "SCHEMA_VERSION", "write_plots"]
+           "SCHEMA_NAME", "SCHEMA_VERSION", "write_plots", "lattices", "structure", "bond_order",
+           "layered_bond_fraction", "layering_profiles", "radial_distribution", "structure_summary"]
