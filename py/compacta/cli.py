@@ -91,8 +91,10 @@ def main(argv=None) -> int:
     run.set_defaults(func=_run)
     add_compact_parser(sub)
     from . import analyze_cli, deposit_cli
+    from .campaign import cli as campaign_cli
     deposit_cli.add_parser(sub)
     analyze_cli.add_parser(sub)
+    campaign_cli.add_parser(sub)
     args = parser.parse_args(argv)
     try:
         return args.func(args) or 0

@@ -1,0 +1,237 @@
+"""The campaign directory: one recording and one analysis per run, named by the run's hash.
+
+    DIR/campaign.toml          the table the last `campaign run` used
+    DIR/plan.json              its runs: name, hash, complete settings (status and report read only this)
+    DIR/runs/NAME.h5           the recording (doc/file-format.md)
+    DIR/runs/NAME.json         the analysis (doc/statistics.md) plus a "campaign" key; its presence marks the
+                               run done, so it is written last, atomically (temporary file + rename)
+    DIR/runs/NAME.error.json   a failed run: exception type, message, traceback, where it stopped
+    DIR/runs/NAME.curve.txt    the compaction curve as `compacta compact` prints it
+    DIR/log.jsonl              one line per event (submitted, done, failed) with time, host and pid
+    DIR/client.json            the running client: pid, host, the runs on workers now
+    DIR/summary.json, DIR/figures/   written by `campaign report` (and at the end of `campaign run`)
+
+Only the client writes here (workers hand their results back), and a lock file lets one client at a time
+run a campaign directory.
+"""
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import json
+import os
+import socket
+import tempfile
+import time
+from pathlib import Path
+
+from .table import CampaignError
+
+PLAN_FORMAT = "compacta-campaign-plan"
+PLAN_VERSION = 1
+
+
+def write_atomic(path: Path, data: bytes | str) -> None:
+    """Write a file so that readers see either the old content or the whole new one."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".tmp-{path.name}.", suffix=".part")
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data.encode() if isinstance(data, str) else data)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def write_json(path: Path, value) -> None:
+    write_atomic(path, json.dumps(value, indent=1, allow_nan=False) + "\n")
+
+
+class CampaignDirectory:
+    def __init__(self, root):
+        self.root = Path(root)
+        self.runs_dir = self.root / "runs"
+        self.figures_dir = self.root / "figures"
+
+    # ---- paths
+    def recording(self, name: str) -> Path:
+        return self.runs_dir / f"{name}.h5"
+
+    def analysis(self, name: str) -> Path:
+        return self.runs_dir / f"{name}.json"
+
+    def error(self, name: str) -> Path:
+        return self.runs_dir / f"{name}.error.json"
+
+    def curve(self, name: str) -> Path:
+        return self.runs_dir / f"{name}.curve.txt"
+
+    @property
+    def plan_path(self) -> Path:
+        return self.root / "plan.json"
+
+    @property
+    def client_path(self) -> Path:
+        return self.root / "client.json"
+
+    @property
+    def log_path(self) -> Path:
+        return self.root / "log.jsonl"
+
+    # ---- the plan
+    def create(self, campaign, planned: list) -> None:
+        self.runs_dir.mkdir(parents=True, exist_ok=True)
+        write_atomic(self.root / "campaign.toml", campaign.source)
+        write_json(self.plan_path, {"format": PLAN_FORMAT, "format_version": PLAN_VERSION, "name": campaign.name,
+                                    "runs": planned})
+
+    def plan(self) -> dict:
+        if not self.plan_path.exists():
+            raise CampaignError(f"{self.root}: not a campaign directory (no plan.json; "
+                                f"'compacta campaign run TABLE --out {self.root}' makes one)")
+        try:
+            plan = json.loads(self.plan_path.read_text())
+        except (OSError, ValueError) as err:
+            raise CampaignError(f"{self.plan_path}: unreadable ({err})") from None
+        if plan.get("format") != PLAN_FORMAT or plan.get("format_version") != PLAN_VERSION:
+            raise CampaignError(f"{self.plan_path}: not a version-{PLAN_VERSION} campaign plan")
+        return plan
+
+    # ---- run state
+    def load_analysis(self, name: str, digest: str) -> dict | None:
+        """The run's analysis when it is complete (and belongs to this hash), else None."""
+        path = self.analysis(name)
+        try:
+            data = json.loads(path.read_text())
+        except (OSError, ValueError):
+            return None
+        if data.get("campaign", {}).get("hash") != digest or not self.recording(name).exists():
+            return None
+        return data
+
+    def load_error(self, name: str) -> dict | None:
+        try:
+            return json.loads(self.error(name).read_text())
+        except (OSError, ValueError):
+            return None
+
+    def is_done(self, name: str, digest: str) -> bool:
+        return self.load_analysis(name, digest) is not None
+
+    def client(self) -> dict | None:
+        """The running client's record, or None when there is none (or it died: pid gone on this host)."""
+        try:
+            data = json.loads(self.client_path.read_text())
+        except (OSError, ValueError):
+            return None
+        if data.get("host") == socket.gethostname() and not _alive(int(data.get("pid", -1))):
+            return None
+        return data
+
+    def states(self) -> list:
+        """[(planned run, state)] with state one of done, failed, running, pending."""
+        plan = self.plan()
+        client = self.client()
+        running = set(client.get("running", [])) if client else set()
+        out = []
+        for run in plan["runs"]:
+            if self.is_done(run["name"], run["hash"]):
+                state = "done"
+            elif run["name"] in running:
+                state = "running"
+            elif self.error(run["name"]).exists():
+                state = "failed"
+            else:
+                state = "pending"
+            out.append((run, state))
+        return out
+
+    # ---- writing results (client only)
+    def store(self, run: dict, result: dict) -> str:
+        """Write a worker's result; returns "done" or "failed"."""
+        name = run["name"]
+        if result["status"] != "done":
+            write_json(self.error(name), {"run": name, "hash": run["hash"], "host": result.get("host"),
+                                          "pid": result.get("pid"), "seconds": result.get("seconds"),
+                                          **result["error"]})
+            self.log("failed", name, host=result.get("host"), error=result["error"]["type"],
+                     message=result["error"]["message"][:300])
+            return "failed"
+        if "recording_bytes" in result:
+            write_atomic(self.recording(name), result["recording_bytes"])
+        else:
+            os.replace(result["recording_path"], self.recording(name))
+        write_atomic(self.curve(name), result.get("curve", ""))
+        analysis = dict(result["analysis"])
+        analysis["source"] = {**analysis["source"], "path": self.recording(name).name}
+        analysis["campaign"] = {"run": name, "hash": run["hash"], "spec": run["spec"],
+                                "versions": run["versions"], "host": result["host"], "pid": result["pid"],
+                                "seconds": result["seconds"], "compaction": result["compaction"],
+                                "analysis_seconds": analysis.get("timing", {}).get("seconds")}
+        with contextlib.suppress(FileNotFoundError):
+            self.error(name).unlink()         # a retried run that now finished
+        write_json(self.analysis(name), analysis)
+        self.log("done", name, host=result["host"], seconds=result["seconds"])
+        return "done"
+
+    def log(self, event: str, name: str, **extra) -> None:
+        line = json.dumps({"time": time.time(), "event": event, "run": name, "client_pid": os.getpid(), **extra})
+        with open(self.log_path, "a") as handle:
+            handle.write(line + "\n")
+
+    def events(self) -> list:
+        try:
+            lines = self.log_path.read_text().splitlines()
+        except FileNotFoundError:
+            return []
+        out = []
+        for line in lines:
+            with contextlib.suppress(ValueError):
+                out.append(json.loads(line))     # a line cut by a kill is skipped
+        return out
+
+    def set_running(self, running, started: float) -> None:
+        write_json(self.client_path, {"pid": os.getpid(), "host": socket.gethostname(), "started": started,
+                                      "updated": time.time(), "running": sorted(running)})
+
+    def clear_client(self) -> None:
+        with contextlib.suppress(FileNotFoundError):
+            self.client_path.unlink()
+
+    def remove_stale_temporaries(self) -> None:
+        """Temporary files of a killed client or its workers (only one client runs at a time)."""
+        for path in self.runs_dir.glob(".tmp-*"):
+            with contextlib.suppress(OSError):
+                path.unlink()
+
+    @contextlib.contextmanager
+    def exclusive(self):
+        """One client per campaign directory."""
+        self.root.mkdir(parents=True, exist_ok=True)
+        with open(self.root / ".lock", "a") as handle:
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise CampaignError(f"{self.root}: another 'compacta campaign run' is using this directory") \
+                    from None
+            try:
+                yield
+            finally:
+                fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def _alive(pid: int) -> bool:
+    if pid <= 0:
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True

@@ -1,0 +1,116 @@
+"""`compacta campaign report DIR`: the campaign's summary JSON and figures from its runs' analyses.
+
+summary.json (format "compacta-campaign-summary", version 1):
+  campaign, counts {done, failed, running, pending}
+  runs     one row per planned run, in plan order: name, bed, m, seed, state; for a done run rho_c, Z_c, Z_0,
+           theta (jamming fit), K, beta, K_over_kappa (pressure fit), each {value, ci95} or null, final_rho,
+           steps, and timing {seconds, compaction_seconds, analysis_seconds, host}; for a failed run
+           error {type, message, stage, step, density}
+  fits     per bed: beta and K, K_over_kappa across m (fits.py)
+  states   per bed, per done run: the force and radius distribution parameters and the fabric coefficients
+           of each analysed state (rho, pp/pw fits, all/strong a20, a40, a60)
+  structure  per done run whose analysis has a "structure" entry: that entry (absent otherwise)
+"""
+from __future__ import annotations
+
+from . import fits
+from .store import CampaignDirectory, write_json
+
+SUMMARY_FORMAT = "compacta-campaign-summary"
+SUMMARY_VERSION = 1
+JAMMING_KEYS = ("rho_c", "Z_c", "Z_0", "theta")
+PRESSURE_KEYS = ("K", "beta", "K_over_kappa")
+
+
+def summarize(directory: CampaignDirectory) -> dict:
+    plan = directory.plan()
+    rows, states, structure = [], {}, {}
+    counts = {"done": 0, "failed": 0, "running": 0, "pending": 0}
+    for run, state in directory.states():
+        spec = run["spec"]
+        row = {"name": run["name"], "bed": spec["bed"]["name"], "m": spec["law"]["m"], "seed": spec["bed"]["seed"],
+               "state": state}
+        counts[state] += 1
+        if state == "done":
+            analysis = directory.load_analysis(run["name"], run["hash"])
+            row.update(_fitted(analysis))
+            states.setdefault(row["bed"], []).append(_states(row, analysis))
+            if "structure" in analysis:
+                structure[run["name"]] = {"bed": row["bed"], "m": row["m"], "seed": row["seed"],
+                                          "structure": analysis["structure"]}
+        elif state == "failed":
+            error = directory.load_error(run["name"]) or {}
+            row["error"] = {k: error.get(k) for k in ("type", "message", "stage", "step", "density")}
+        rows.append(row)
+    by_bed = {}
+    for row in rows:
+        if row["state"] == "done":
+            by_bed.setdefault(row["bed"], []).append(row)
+    fitted = {bed: {"beta": fits.fit_beta(bed_rows), "K": fits.fit_k(bed_rows, "K"),
+                    "K_over_kappa": fits.fit_k(bed_rows, "K_over_kappa")} for bed, bed_rows in by_bed.items()}
+    summary = {"format": SUMMARY_FORMAT, "format_version": SUMMARY_VERSION, "campaign": plan.get("name"),
+               "counts": counts, "runs": rows, "fits": fitted, "states": states}
+    if structure:
+        summary["structure"] = structure
+    return summary
+
+
+def _fitted(analysis: dict) -> dict:
+    jam, pr = analysis.get("jamming", {}), analysis.get("pressure", {})
+    out = {key: _estimate(jam.get(key)) for key in JAMMING_KEYS}
+    out.update({key: _estimate(pr.get(key)) for key in PRESSURE_KEYS})
+    fit_errors = {name: part["error"] for name, part in (("jamming", jam), ("pressure", pr)) if "error" in part}
+    if fit_errors:
+        out["fit_errors"] = fit_errors
+    campaign = analysis.get("campaign", {})
+    compaction = campaign.get("compaction", {})
+    out["final_rho"] = compaction.get("final", {}).get("density")
+    out["steps"] = compaction.get("steps")
+    out["timing"] = {"seconds": campaign.get("seconds"), "compaction_seconds": compaction.get("seconds"),
+                     "analysis_seconds": campaign.get("analysis_seconds"), "host": campaign.get("host")}
+    return out
+
+
+def _estimate(entry):
+    if not isinstance(entry, dict) or "value" not in entry:
+        return None
+    return {"value": entry["value"], "ci95": entry.get("ci95")}
+
+
+def _parameter(fit: dict, name: str):
+    """A distribution parameter, fitted or derived."""
+    if not isinstance(fit, dict) or "error" in fit:
+        return None
+    entry = fit.get(name, fit.get("derived", {}).get(name))
+    return _estimate(entry)
+
+
+def _states(row: dict, analysis: dict) -> dict:
+    out = {"name": row["name"], "m": row["m"], "seed": row["seed"], "states": []}
+    forces = analysis.get("forces", {}).get("states", [])
+    radii = analysis.get("radii", {}).get("states", [])
+    fabric = analysis.get("fabric", {}).get("states", [])
+    for force_state, radius_state, fabric_state in zip(forces, radii, fabric):
+        entry = {"record": force_state["record"], "rho": force_state["rho"]}
+        for contact in ("pp", "pw"):
+            entry[f"forces_{contact}"] = {p: _parameter(force_state.get(contact), p)
+                                          for p in ("alpha", "gamma", "lambda", "f_0")}
+            entry[f"radii_{contact}"] = {p: _parameter(radius_state.get(contact), p)
+                                         for p in ("alpha", "gamma", "lambda", "a_0")}
+        for group in ("all", "strong"):
+            projection = fabric_state.get(group, {}).get("count", {}).get("projection", {})
+            entry[f"fabric_{group}"] = {c: _estimate(projection.get(c)) for c in ("a20", "a40", "a60")}
+        out["states"].append(entry)
+    return out
+
+
+def write(directory, bed: str | None = None) -> dict:
+    """Write DIR/summary.json and DIR/figures/*.png; returns their paths."""
+    from . import figures
+    directory = directory if isinstance(directory, CampaignDirectory) else CampaignDirectory(directory)
+    summary = summarize(directory)
+    path = directory.root / "summary.json"
+    write_json(path, summary)
+    directory.figures_dir.mkdir(exist_ok=True)
+    written = figures.write_all(summary, directory.figures_dir, bed=bed)
+    return {"summary": path, "figures": written}

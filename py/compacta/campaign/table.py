@@ -1,0 +1,255 @@
+"""The campaign table: a TOML file naming beds, hardening exponents, seeds and settings (doc/campaign.md).
+
+    [campaign]
+    beds = ["6k", "20k", "40k"]          # presets (compacta.presets) or names defined under [bed.NAME]
+    m = [1, 1.5, 2, 3]                   # Storakers hardening exponents
+    seeds = [1]                          # deposition seeds
+    kappa = 245e9                        # plastic stiffness [Pa]
+
+    [compaction]                         # fields of compacta.compaction.CompactionSettings
+    rho_max = 0.95
+
+    [analysis]                           # keyword arguments of compacta.stats.analyze
+    auto_states = 8
+
+    [bed.tiny]                           # a custom bed: N spheres of radius R in a die of diameter D [m]
+    n = 300
+    die_diameter = 3.6e-3
+    radius = 220e-6
+
+    [[override]]                         # settings for the grid runs that match bed / m / seed
+    bed = "40k"
+    compaction = { max_iterations = 400000 }
+
+    [[run]]                              # a run outside the grid, with its own settings
+    bed = "tiny"
+    m = 2
+    compaction = { max_iterations = 1 }
+
+The grid is beds x m x seeds; every run is a RunSpec whose settings are complete (defaults filled in), so its
+identity (identity.py) does not depend on how the table spelled it.
+"""
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..presets import PRESETS
+
+CAMPAIGN_KEYS = {"beds", "m", "seeds", "kappa", "name"}
+TOP_KEYS = {"campaign", "compaction", "analysis", "bed", "override", "run"}
+BED_KEYS = {"n", "die_diameter", "radius"}
+RUN_KEYS = {"bed", "m", "seed", "compaction", "analysis"}
+OVERRIDE_KEYS = RUN_KEYS
+DEFAULT_KAPPA = 245e9
+
+
+class CampaignError(ValueError):
+    """A campaign table or directory that cannot be used, with the reason."""
+
+
+@dataclass
+class RunSpec:
+    """One compaction and its analysis: everything that decides its result."""
+
+    bed: dict                 # name, n, die_diameter, radius, seed
+    law: dict                 # name = "storakers", m, kappa
+    compaction: dict          # every CompactionSettings field
+    analysis: dict            # every keyword of stats.analyze that the table may set
+
+    @property
+    def m(self) -> float:
+        return self.law["m"]
+
+    def to_json(self) -> dict:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_json(cls, data: dict) -> "RunSpec":
+        return cls(**{k: data[k] for k in ("bed", "law", "compaction", "analysis")})
+
+
+@dataclass
+class Campaign:
+    name: str
+    runs: list = field(default_factory=list)      # RunSpec, grid order then [[run]] order
+    source: str = ""                              # the TOML text, copied into the campaign directory
+
+
+def compaction_defaults() -> dict:
+    from ..compaction import CompactionSettings
+    values = dataclasses.asdict(CompactionSettings())
+    values["fields"] = list(values["fields"])
+    return values
+
+
+def analysis_defaults() -> dict:
+    from ..stats.analysis import analyze
+    return {name: p.default for name, p in inspect.signature(analyze).parameters.items()
+            if p.default is not inspect.Parameter.empty}
+
+
+def load(path) -> Campaign:
+    """Parse and check a campaign table; CampaignError names the first problem."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as err:
+        raise CampaignError(f"{path}: cannot read the campaign table ({err.strerror})") from None
+    return parse(text, name=path.stem)
+
+
+def parse(text: str, name: str = "campaign") -> Campaign:
+    try:
+        table = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise CampaignError(f"campaign table is not valid TOML: {err}") from None
+    _unknown(table, TOP_KEYS, "the table")
+    head = table.get("campaign")
+    if not isinstance(head, dict):
+        raise CampaignError("the table needs a [campaign] section with beds and m")
+    _unknown(head, CAMPAIGN_KEYS, "[campaign]")
+    beds = _bed_definitions(table.get("bed", {}))
+    bed_names = _list(head, "beds", str, "[campaign]")
+    for b in bed_names:
+        if b not in beds:
+            raise CampaignError(f"[campaign] beds: unknown bed {b!r}; presets are {', '.join(PRESETS)}, "
+                                f"custom beds are defined under [bed.NAME]")
+    m_values = [_exponent(m, "[campaign] m") for m in _list(head, "m", (int, float), "[campaign]")]
+    seeds = _list(head, "seeds", int, "[campaign]") if "seeds" in head else [1]
+    kappa = _positive(head.get("kappa", DEFAULT_KAPPA), "[campaign] kappa")
+    compaction_base, compaction_known = compaction_defaults(), None
+    compaction_known = set(compaction_base)
+    analysis_base = analysis_defaults()
+    compaction = _settings(table.get("compaction", {}), compaction_known, "[compaction]")
+    analysis = _settings(table.get("analysis", {}), set(analysis_base), "[analysis]")
+    overrides = [_entry(o, OVERRIDE_KEYS, f"[[override]] {k + 1}", compaction_known, analysis_base)
+                 for k, o in enumerate(_tables(table.get("override", []), "override"))]
+
+    def make(bed_name, m, seed, extra_compaction=None, extra_analysis=None):
+        comp = {**compaction_base, **compaction}
+        ana = {**analysis_base, **analysis}
+        if extra_compaction is None:            # a grid run: the overrides that match it apply
+            for o in overrides:
+                if all(o.get(key, value) == value for key, value in (("bed", bed_name), ("m", m), ("seed", seed))):
+                    comp.update(o.get("compaction", {}))
+                    ana.update(o.get("analysis", {}))
+        else:
+            comp.update(extra_compaction)
+            ana.update(extra_analysis or {})
+        comp["fields"] = list(comp["fields"])
+        return RunSpec(bed={"name": bed_name, **beds[bed_name], "seed": seed},
+                       law={"name": "storakers", "m": float(m), "kappa": kappa},
+                       compaction=comp, analysis=ana)
+
+    runs = [make(b, m, s) for b in bed_names for m in m_values for s in seeds]
+    for k, extra in enumerate(_tables(table.get("run", []), "run")):
+        entry = _entry(extra, RUN_KEYS, f"[[run]] {k + 1}", compaction_known, analysis_base)
+        for key in ("bed", "m"):
+            if key not in entry:
+                raise CampaignError(f"[[run]] {k + 1} needs '{key}'")
+        if entry["bed"] not in beds:
+            raise CampaignError(f"[[run]] {k + 1}: unknown bed {entry['bed']!r}")
+        runs.append(make(entry["bed"], entry["m"], entry.get("seed", seeds[0]),
+                         entry.get("compaction", {}), entry.get("analysis", {})))
+    if not runs:
+        raise CampaignError("the campaign has no runs: give [campaign] beds and m, or [[run]] tables")
+    return Campaign(name=str(head.get("name", name)), runs=runs, source=text)
+
+
+def restrict(campaign: Campaign, beds) -> Campaign:
+    """The campaign's runs on these beds only (their identities unchanged)."""
+    names = {r.bed["name"] for r in campaign.runs}
+    unknown = sorted(set(beds) - names)
+    if unknown:
+        raise CampaignError(f"bed(s) {', '.join(unknown)} have no runs in campaign {campaign.name!r} "
+                            f"(its beds: {', '.join(sorted(names))})")
+    return Campaign(name=campaign.name, runs=[r for r in campaign.runs if r.bed["name"] in set(beds)],
+                    source=campaign.source)
+
+
+def _bed_definitions(custom) -> dict:
+    beds = {name: dict(values) for name, values in PRESETS.items()}
+    if not isinstance(custom, dict):
+        raise CampaignError("[bed] must be tables [bed.NAME] with n, die_diameter, radius")
+    for name, values in custom.items():
+        where = f"[bed.{name}]"
+        if name in PRESETS:
+            raise CampaignError(f"{where}: {name!r} is a preset name; give the custom bed another name")
+        if not isinstance(values, dict):
+            raise CampaignError(f"{where} must be a table with n, die_diameter, radius")
+        _unknown(values, BED_KEYS, where)
+        missing = BED_KEYS - set(values)
+        if missing:
+            raise CampaignError(f"{where} lacks {', '.join(sorted(missing))}")
+        n = values["n"]
+        if not isinstance(n, int) or isinstance(n, bool) or n < 1:
+            raise CampaignError(f"{where} n must be a positive integer, got {n!r}")
+        beds[name] = {"n": n, "die_diameter": _positive(values["die_diameter"], f"{where} die_diameter"),
+                      "radius": _positive(values["radius"], f"{where} radius")}
+    return beds
+
+
+def _entry(entry, keys, where, compaction_known, analysis_base) -> dict:
+    _unknown(entry, keys, where)
+    out = dict(entry)
+    if "m" in out:
+        out["m"] = _exponent(out["m"], f"{where} m")
+    if "seed" in out and (not isinstance(out["seed"], int) or isinstance(out["seed"], bool)):
+        raise CampaignError(f"{where} seed must be an integer, got {out['seed']!r}")
+    if "compaction" in out:
+        out["compaction"] = _settings(out["compaction"], compaction_known, f"{where} compaction")
+    if "analysis" in out:
+        out["analysis"] = _settings(out["analysis"], set(analysis_base), f"{where} analysis")
+    return out
+
+
+def _settings(values, known, where) -> dict:
+    if not isinstance(values, dict):
+        raise CampaignError(f"{where} must be a table")
+    _unknown(values, known, where)
+    return dict(values)
+
+
+def _unknown(values: dict, known: set, where: str) -> None:
+    extra = sorted(set(values) - set(known))
+    if extra:
+        raise CampaignError(f"{where}: unknown key(s) {', '.join(extra)}; known: {', '.join(sorted(known))}")
+
+
+def _tables(value, key):
+    if isinstance(value, dict):
+        value = [value]
+    if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+        raise CampaignError(f"[[{key}]] entries must be tables")
+    return value
+
+
+def _list(values, key, kind, where) -> list:
+    if key not in values:
+        raise CampaignError(f"{where} needs '{key}'")
+    items = values[key]
+    if not isinstance(items, list) or not items:
+        raise CampaignError(f"{where} {key} must be a non-empty list, got {items!r}")
+    for item in items:
+        if not isinstance(item, kind) or isinstance(item, bool):
+            raise CampaignError(f"{where} {key}: {item!r} is not a {getattr(kind, '__name__', 'number')}")
+    if len(set(items)) != len(items):
+        raise CampaignError(f"{where} {key} lists a value twice: {items}")
+    return list(items)
+
+
+def _exponent(m, where) -> float:
+    if not isinstance(m, (int, float)) or isinstance(m, bool) or not math.isfinite(m) or m < 1:
+        raise CampaignError(f"{where}: hardening exponents are numbers >= 1, got {m!r}")
+    return float(m)
+
+
+def _positive(value, where) -> float:
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value) or value <= 0:
+        raise CampaignError(f"{where} must be a positive number, got {value!r}")
+    return float(value)

@@ -1,0 +1,101 @@
+"""What a worker does for one run: deposit (or find) the bed, compact, analyse, and hand back the result.
+
+`execute` never raises for a failed run: a ConvergenceError or any other exception comes back as
+{"status": "failed", "error": {...}} so that one bad run cannot stop a campaign. It runs the same way in a
+local pool process and on a dask worker:
+
+- tmp_dir given (the local pool, or --workers-write on a cluster with a shared filesystem): the recording is
+  written to a temporary file in tmp_dir and only its path comes back; the client renames it into place.
+- tmp_dir None (a dask cluster, the default): the recording is written to the worker's own temporary
+  directory and its bytes come back with the analysis; the client writes both. No shared filesystem needed.
+
+The bed comes from compacta.presets' cache on the worker (~/.cache/compacta/beds or $COMPACTA_CACHE): a
+worker that lacks it deposits it (deterministic for a seed; 0.3 s for 6k) under the cache's file lock.
+"""
+from __future__ import annotations
+
+import io
+import os
+import socket
+import tempfile
+import time
+import traceback
+
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
+
+
+def single_thread_environment(env=os.environ) -> None:
+    """One thread per worker process: the campaign's parallelism is one run per core."""
+    for name in THREAD_VARIABLES:
+        env[name] = "1"
+
+
+def execute(spec_json: dict, name: str, tmp_dir: str | None = None) -> dict:
+    """Compact and analyse one run; returns a picklable dict (see the module docstring)."""
+    single_thread_environment()
+    from .table import RunSpec
+    spec = RunSpec.from_json(spec_json)
+    result = {"name": name, "host": socket.gethostname(), "pid": os.getpid(), "started": time.time()}
+    own_dir = None
+    if tmp_dir is None:
+        own_dir = tempfile.mkdtemp(prefix="compacta-campaign-")
+    folder = tmp_dir or own_dir
+    recording = os.path.join(folder, f".tmp-{name}-{os.getpid()}.h5")
+    stage = "bed"
+    try:
+        bed = _bed(spec)
+        stage = "compaction"
+        compaction, curve = _compact(spec, bed, name, recording)
+        result["compaction"] = compaction
+        result["curve"] = curve
+        stage = "analysis"
+        from ..stats.analysis import analyze
+        analysis = analyze(recording, **spec.analysis)
+        result["analysis"] = analysis.json
+        result["status"] = "done"
+        if tmp_dir is None:
+            with open(recording, "rb") as handle:
+                result["recording_bytes"] = handle.read()
+        else:
+            result["recording_path"] = recording
+            recording = None                    # the client renames it
+    except Exception as err:  # noqa: BLE001 - every failure is recorded, none stops the campaign
+        result["status"] = "failed"
+        result["error"] = {"type": type(err).__name__, "message": str(err), "stage": stage,
+                           "traceback": traceback.format_exc(), **getattr(err, "campaign_context", {})}
+    finally:
+        if recording is not None and os.path.exists(recording):
+            os.unlink(recording)
+        if own_dir is not None:
+            os.rmdir(own_dir)
+    result["seconds"] = time.time() - result["started"]
+    return result
+
+
+def _bed(spec):
+    from .. import presets
+    b = spec.bed
+    return presets.cached_deposit(b["n"], b["die_diameter"], b["radius"], seed=b["seed"])
+
+
+def _compact(spec, bed, name, recording):
+    from ..compaction import CompactionSettings, build_scene, law_from, run_compaction
+    values = dict(spec.compaction)
+    values["fields"] = tuple(values["fields"])
+    settings = CompactionSettings(**values)
+    law = law_from(spec.law["name"], m=spec.law["m"], kappa=spec.law["kappa"])
+    scene = build_scene(bed, law, settings, out=recording,
+                        parameters={"preset": spec.bed["name"], "campaign_run": name})
+    curve = io.StringIO()
+    try:
+        summary = run_compaction(scene, echo=curve)
+    except Exception as err:
+        # Where it stopped, for the error record: the last converged step and its density.
+        err.campaign_context = {"step": int(scene.step), "density": float(scene.measure()["density"]),
+                                "curve": curve.getvalue()}
+        raise
+    finally:
+        scene["recorder"].close()
+    summary = {"steps": summary["steps"], "seconds": summary["seconds"],
+               "final": {k: float(v) for k, v in summary["final"].items()}}
+    return summary, curve.getvalue()
