@@ -91,7 +91,41 @@ class Recording:
         return self._records
 
     def __repr__(self):
-        return f"Recording({self.path!r}, records={self._records}, particles={self.n_particles})"
+        """A summary: N, law, walls, the density and pressure range, the last record's contacts."""
+        from .inspection import recording_summary
+        if self._file is None:
+            return f"Recording({self.path!r}, closed)"
+        return recording_summary(self)
+
+    # -- states (compacta.inspection): rec[k], rec.at(rho=0.8), iteration
+    def __getitem__(self, k):
+        """Record k as a compacta.inspection.State (negative k counts from the end); a slice gives a list."""
+        from .inspection import state_of_record
+        if isinstance(k, slice):
+            return [state_of_record(self, i) for i in range(*k.indices(self._records))]
+        if not isinstance(k, (int, np.integer)) or isinstance(k, bool):
+            raise TypeError(f"records are indexed by integers, got {type(k).__name__}")
+        return state_of_record(self, int(k))
+
+    def __iter__(self):
+        for k in range(self._records):
+            yield self[k]
+
+    def at(self, *, rho: float | None = None, step: int | None = None, **options):
+        """The State at the recorded density nearest `rho`, or at recorded scene step `step`.
+        options (eps_tol, gap_in_radii) go to the State."""
+        from .inspection import state_of_record
+        if (rho is None) == (step is None):
+            raise ValueError("give exactly one of rho= or step=")
+        if self._records == 0:
+            raise RecordingError(f"{self.path}: the recording has no complete records")
+        if rho is not None:
+            density = self.observable("density")
+            return state_of_record(self, int(np.argmin(np.abs(density - float(rho)))), **options)
+        found = np.flatnonzero(np.asarray(self.steps) == int(step))
+        if found.size == 0:
+            raise KeyError(f"step {step} was not recorded (recorded steps {int(self.steps[0])}..{int(self.steps[-1])})")
+        return state_of_record(self, int(found[0]), **options)
 
     @property
     def n_particles(self) -> int:

@@ -62,6 +62,7 @@ class Scene(_compacta.Scene):
         self._engines = engines
 
     def __getitem__(self, label: str):
+        """The engine with this label: scene["punch"].done, scene["relax"].tol."""
         for e in self._engine_list:
             if e.label == label:
                 return e
@@ -82,6 +83,17 @@ class Scene(_compacta.Scene):
     def measure(self) -> dict:
         """Density, punch pressures and die reaction of the current state."""
         return _compacta.measure_die(self)
+
+    def state(self, **options):
+        """The current state as a compacta.inspection.State: .particles, .pairs, .walls, .bulk, .rattlers,
+        .strong (options: eps_tol, gap_in_radii)."""
+        from .inspection import state_of_scene
+        return state_of_scene(self, **options)
+
+    def __repr__(self):
+        """A summary: N, law, walls, engines and their state, rho, sigma, contact counts."""
+        from .inspection import scene_summary
+        return scene_summary(self)
 
     def wall_index(self, name: str) -> int:
         for k, w in enumerate(self.walls):

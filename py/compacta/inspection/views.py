@@ -1,0 +1,169 @@
+"""Numpy views of one state: its particles, pair contacts and wall contacts.
+
+A view holds the state it belongs to and the rows it shows; indexing a view with a boolean mask or an
+index array gives a smaller view of the same state (`state.particles[state.bulk]`). Every column is a
+plain numpy array, computed once per state.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+class _View:
+    """Rows `index` of a table of length `size` owned by a State."""
+
+    _columns: tuple = ()
+    _what = "rows"
+
+    def __init__(self, state, index=None):
+        self._state = state
+        self.index = np.arange(self._size()) if index is None else np.asarray(index, np.int64)
+
+    def _size(self) -> int:
+        raise NotImplementedError
+
+    def __len__(self):
+        return int(self.index.size)
+
+    def __getitem__(self, selection):
+        selection = np.asarray(selection)
+        if selection.dtype == bool:
+            if selection.shape != (len(self),):
+                raise IndexError(f"a boolean selection of {self._what} needs {len(self)} entries, "
+                                 f"got shape {selection.shape}")
+            return type(self)(self._state, self.index[selection])
+        if selection.dtype.kind not in "iu":
+            raise IndexError(f"select {self._what} with a boolean mask or integer indices, "
+                             f"got {selection.dtype}")
+        return type(self)(self._state, self.index[selection])
+
+    def _column(self, table: dict, name: str) -> np.ndarray:
+        return table[name][self.index]
+
+    def as_dict(self) -> dict:
+        """Every column as a dict of numpy arrays (e.g. for pandas.DataFrame)."""
+        return {name: getattr(self, name) for name in self._columns}
+
+    def __repr__(self):
+        return f"<{type(self).__name__}: {len(self)} {self._what} of {self._state.label}>"
+
+
+class Particles(_View):
+    """Particles of a state. Columns: position (n, 3), x, y, z, radius, r_perp (distance from the die
+    axis), contacts (non-zero contacts, pairs and walls, SPEC section 5's eps_tol), overlap_sum (sum of
+    the contacts' overlap gamma), force_sum (sum of contact force magnitudes: the load a particle carries),
+    net_force (vector sum of its contact forces, the equilibrium residual) and net_force_magnitude, q6
+    (Steinhardt q6 over geometric neighbours, compacta.stats.structure)."""
+
+    _columns = ("position", "radius", "contacts", "overlap_sum", "force_sum", "net_force_magnitude")
+    _what = "particles"
+
+    def _size(self):
+        return self._state.n
+
+    @property
+    def position(self):
+        return self._state.positions[self.index]
+
+    @property
+    def x(self):
+        return self.position[:, 0]
+
+    @property
+    def y(self):
+        return self.position[:, 1]
+
+    @property
+    def z(self):
+        return self.position[:, 2]
+
+    @property
+    def r_perp(self):
+        return np.hypot(self.x, self.y)
+
+    @property
+    def radius(self):
+        return self._state.radii[self.index]
+
+    @property
+    def contacts(self):
+        return self._state.per_particle["contacts"][self.index]
+
+    @property
+    def overlap_sum(self):
+        return self._state.per_particle["overlap_sum"][self.index]
+
+    @property
+    def force_sum(self):
+        return self._state.per_particle["force_sum"][self.index]
+
+    @property
+    def net_force(self):
+        return self._state.per_particle["net_force"][self.index]
+
+    @property
+    def net_force_magnitude(self):
+        return np.linalg.norm(self.net_force, axis=1)
+
+    @property
+    def q6(self):
+        return self._state.q6[self.index]
+
+
+class Pairs(_View):
+    """Pair contacts of a state (positive overlap, as recorded). Columns: i, j (particle indices),
+    overlap (gamma, m), force (N), contact_radius (m), normal (unit, from i to j), nonzero (gamma/(R_i+R_j)
+    above eps_tol)."""
+
+    _columns = ("i", "j", "overlap", "force", "contact_radius", "normal")
+    _what = "pair contacts"
+
+    def _size(self):
+        return int(self._state.pair_table["i"].size)
+
+    def __getattr__(self, name):
+        if name in self._columns:
+            return self._column(self._state.pair_table, name)
+        raise AttributeError(name)
+
+    @property
+    def nonzero(self):
+        return self._state.nonzero_pairs[self.index]
+
+    @property
+    def branch(self):
+        """x_j - x_i (n, 3) [m]."""
+        p = self._state.positions
+        return p[self.j] - p[self.i]
+
+
+class WallContacts(_View):
+    """Wall contacts of a state. Columns: particle, wall (index into state.wall_names), wall_name,
+    overlap (gamma_w = 2 delta, m), force (N), contact_radius (m), normal (from the wall into the bed),
+    nonzero."""
+
+    _columns = ("particle", "wall", "overlap", "force", "contact_radius", "normal")
+    _what = "wall contacts"
+
+    def _size(self):
+        return int(self._state.wall_table["particle"].size)
+
+    def __getattr__(self, name):
+        if name in self._columns:
+            return self._column(self._state.wall_table, name)
+        raise AttributeError(name)
+
+    @property
+    def wall_name(self):
+        names = np.asarray(self._state.wall_names + ["?"], dtype=object)
+        return names[np.where(self.wall < len(self._state.wall_names), self.wall, -1)]
+
+    @property
+    def nonzero(self):
+        return self._state.nonzero_walls[self.index]
+
+    def on(self, wall: str) -> "WallContacts":
+        """The contacts with one wall, by name (e.g. "upper_punch")."""
+        if wall not in self._state.wall_names:
+            raise KeyError(f"no wall named {wall!r} (walls: {self._state.wall_names})")
+        return self[self.wall == self._state.wall_names.index(wall)]
