@@ -6,7 +6,8 @@ cd "$(dirname "$0")/.."
 PACKAGES=(cmake g++ make libcgal-dev libeigen3-dev libboost-dev libhdf5-dev libsuitesparse-dev libtbb-dev
           libgtest-dev googletest pybind11-dev python3-dev python3-pybind11 python3-numpy python3-scipy
           python3-h5py python3-pytest python3-matplotlib python3-distributed python3-tqdm
-          libopenblas0-pthread)  # OpenBLAS: CHOLMOD's supernodal factorization is 5x faster than with reference BLAS
+          libopenblas0-pthread  # OpenBLAS: CHOLMOD's supernodal factorization is 5x faster than with reference BLAS
+          python3-vtk9 chromium chromium-driver python3-selenium)  # VTK export (ParaView); the viewer's browser test
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

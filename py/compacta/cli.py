@@ -94,6 +94,8 @@ def main(argv=None) -> int:
     from .campaign import cli as campaign_cli
     deposit_cli.add_parser(sub)
     analyze_cli.add_parser(sub)
+    from . import inspect_cli
+    inspect_cli.add_parsers(sub)
     campaign_cli.add_parser(sub)
     args = parser.parse_args(argv)
     try:
