@@ -12,6 +12,7 @@ def add_parsers(sub):
     p.add_argument("--records", default="all", help="'all' (default), a:b[:c], or a comma list of record indices")
     p.add_argument("--no-order", action="store_true", help="leave out the q6 order field (saves its cost)")
     p.set_defaults(func=_export)
+    add_render_parser(sub)
 
 
 def _export(args) -> int:
@@ -20,4 +21,56 @@ def _export(args) -> int:
         records = export_vtk.parse_records(args.records, len(rec))
         pvd = export_vtk.export(rec, args.vtk, records=records, order=not args.no_order)
     print(f"wrote {len(records)} records ({3 * len(records)} .vtp files) and {pvd}")
+    return 0
+
+
+def add_state_choice(p):
+    """--record / --step / --rho: which recorded state a command looks at (default the last)."""
+    which = p.add_mutually_exclusive_group()
+    which.add_argument("--record", type=int, default=None, help="record index (negative from the end; default -1)")
+    which.add_argument("--step", type=int, default=None, help="the recorded scene step")
+    which.add_argument("--rho", type=float, default=None, help="the record nearest this relative density")
+
+
+def chosen_state(rec, args):
+    try:
+        if args.step is not None:
+            return rec.at(step=args.step)
+        if args.rho is not None:
+            return rec.at(rho=args.rho)
+        return rec[-1 if args.record is None else args.record]
+    except (IndexError, KeyError) as err:      # the CLI reports ValueErrors as bad input
+        raise ValueError(str(err).strip("'\"")) from None
+
+
+def add_render_parser(sub):
+    from .render import COLORINGS
+    p = sub.add_parser("render", help="draw a recorded state as shaded spheres into a PNG (no display needed)",
+                       description="Ray-cast shaded spheres (orthographic, depth-buffered) coloured by a "
+                                   "quantity; optionally cut open along the die axis and with the force "
+                                   "network of the slice through the axis.")
+    p.add_argument("recording", help="RUN.h5")
+    add_state_choice(p)
+    p.add_argument("--out", default="bed.png", help="PNG to write (default bed.png)")
+    p.add_argument("--color", choices=list(COLORINGS), default="force",
+                   help="force (sum of contact forces), overlap (summed overlap / R), coordination (non-zero "
+                        "contacts), order (q6), height (z)")
+    p.add_argument("--cut", action="store_true", help="remove the particles at y > 0: look at the cut face")
+    p.add_argument("--force-network", action="store_true",
+                   help="draw the contacts of the slice |y| < R as lines whose width follows the force")
+    p.add_argument("--width", type=int, default=1200, help="image width of the bed in pixels (default 1200)")
+    p.add_argument("--elevation", type=float, default=None,
+                   help="camera elevation in degrees (default 20, or 0 with --cut / --force-network)")
+    p.set_defaults(func=_render)
+
+
+def _render(args) -> int:
+    from . import recording
+    from .render import render
+    with recording.open(args.recording) as rec:
+        state = chosen_state(rec, args)
+        info = render(state, args.out, color=args.color, cut=args.cut, force_network=args.force_network,
+                      width=args.width, elevation=args.elevation)
+    print(f"wrote {args.out}: {info['width']} x {info['height']} px bed, {info['visible']} spheres visible"
+          + (f", {info['lines']} force-network lines" if args.force_network else ""))
     return 0

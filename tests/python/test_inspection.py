@@ -10,7 +10,8 @@ from synthetic_recording import make_compaction
 
 import compacta
 
-DOCTEST_MODULES = ["compacta.inspection.state", "compacta.inspection.summary", "compacta.inspection.views"]
+DOCTEST_MODULES = ["compacta.inspection.state", "compacta.inspection.summary", "compacta.inspection.views",
+                   "compacta.render"]
 
 
 @pytest.mark.parametrize("name", DOCTEST_MODULES)

@@ -1,0 +1,208 @@
+"""Pictures of a bed: shaded spheres coloured by a quantity, drawn without a display.
+
+    compacta render run.h5 --step -1 --out bed.png --color order --cut --force-network
+
+The spheres are ray-cast exactly in an orthographic view: every pixel of a sphere's disc gets the depth
+and normal of the sphere's front surface there, and a depth buffer keeps the nearest surface, so
+overlapping (compacted) spheres intersect correctly. The shading is Lambert plus a Blinn-Phong highlight
+from one light. numpy does the depth buffer; matplotlib (Agg, no display) writes the PNG with a colour
+bar. VTK's Debian build needs an X display to render (it aborts without one), so it is not used here.
+
+View: the die axis is vertical; the camera looks at the bed from the +y side, raised by `elevation`
+degrees. `cut` removes the particles whose centre lies at y > 0 and looks at the cut face from the front.
+`force_network` draws the pair contacts of the slice |y| < R through the axis as black lines whose width
+is proportional to the contact force, over the spheres (lightened so the lines read).
+
+>>> import os, tempfile
+>>> import numpy as np
+>>> from compacta.render import render_image
+>>> g = np.arange(4) * 2e-3
+>>> centres = np.array([(x, y, z) for x in g for y in g for z in g])        # 64 touching spheres
+>>> image, info = render_image(centres, np.full(64, 1e-3), centres[:, 2], width=160)
+>>> image.shape[1], info["visible"] > 16                     # the spheres in front and on top show
+(160, True)
+>>> bool(np.ptp(image[..., :3]) > 0.5)                      # shaded: dark and bright pixels
+True
+"""
+from __future__ import annotations
+
+import numpy as np
+
+COLORINGS = {
+    # name: (label, colormap)
+    "force": ("force carried, sum of contact forces [N]", "inferno"),
+    "overlap": ("summed contact overlap / R", "viridis"),
+    "coordination": ("non-zero contacts", "turbo"),
+    "order": ("local order q6", "viridis"),
+    "height": ("height z [mm]", "cividis"),
+}
+BACKGROUND = np.array([1.0, 1.0, 1.0])
+LIGHT = np.array([-0.45, 0.55, 0.70])          # camera frame: right, up, towards the viewer
+CHUNK_PIXELS = 2_000_000                       # depth-buffer entries handled at once (memory bound)
+
+
+def colour_values(state, color: str) -> np.ndarray:
+    """The per-particle quantity a colouring names (NaN where it is undefined)."""
+    p = state.particles
+    if color == "force":
+        return p.force_sum
+    if color == "overlap":
+        return p.overlap_sum / p.radius
+    if color == "coordination":
+        return p.contacts.astype(float)
+    if color == "order":
+        return state.q6
+    if color == "height":
+        return p.z * 1e3
+    raise ValueError(f"unknown colouring {color!r}: choose one of {', '.join(COLORINGS)}")
+
+
+def camera(elevation_deg: float):
+    """Rows: the right, up and towards-viewer unit vectors of the camera frame (looking from +y)."""
+    e = np.radians(elevation_deg)
+    return np.array([[1.0, 0.0, 0.0], [0.0, -np.sin(e), np.cos(e)], [0.0, np.cos(e), np.sin(e)]])
+
+
+def render_image(positions, radii, values, *, width: int = 1200, elevation: float = 20.0, cmap="viridis",
+                 vmin=None, vmax=None, margin: float = 0.03, lighten: float = 0.0):
+    """RGB image (h, w, 3) in [0, 1] of the spheres coloured by values, and a dict with the pixel scale,
+    the projection and the number of spheres that show ("visible")."""
+    import matplotlib
+    positions = np.asarray(positions, float).reshape(-1, 3)
+    radii = np.asarray(radii, float).reshape(-1)
+    values = np.asarray(values, float).reshape(-1)
+    if positions.shape[0] == 0:
+        raise ValueError("nothing to render: no particles")
+    if not (radii.shape[0] == values.shape[0] == positions.shape[0]):
+        raise ValueError("positions, radii and values must describe the same particles")
+    if not width >= 16:
+        raise ValueError(f"width must be at least 16 pixels, got {width}")
+    frame = camera(elevation)
+    uvw = positions @ frame.T
+    lo = (uvw[:, :2] - radii[:, None]).min(axis=0)
+    hi = (uvw[:, :2] + radii[:, None]).max(axis=0)
+    span = hi - lo
+    lo -= margin * span.max()
+    span += 2 * margin * span.max()
+    scale = (width - 1) / span[0]
+    height = max(int(np.ceil(span[1] * scale)) + 1, 8)
+    cu = (uvw[:, 0] - lo[0]) * scale                      # pixel column of the centre
+    cv = (lo[1] + span[1] - uvw[:, 1]) * scale            # pixel row (rows grow downward)
+    cw = uvw[:, 2] * scale
+    rp = radii * scale
+
+    finite = np.isfinite(values)
+    lo_v = np.nanmin(values) if vmin is None and finite.any() else (vmin if vmin is not None else 0.0)
+    hi_v = np.nanmax(values) if vmax is None and finite.any() else (vmax if vmax is not None else 1.0)
+    if hi_v <= lo_v:
+        hi_v = lo_v + 1.0
+    colours = matplotlib.colormaps[cmap]((values - lo_v) / (hi_v - lo_v))[:, :3] if isinstance(cmap, str) \
+        else cmap((values - lo_v) / (hi_v - lo_v))[:, :3]
+    colours[~finite] = 0.6
+
+    depth = np.full(height * width, -np.inf)
+    owner = np.full(height * width, -1, np.int64)
+    order = np.argsort(-cw)                          # nearest first: later chunks are mostly hidden
+    r_max = int(np.ceil(rp.max())) + 1
+    offsets = np.arange(-r_max, r_max + 1)
+    du, dv = np.meshgrid(offsets, offsets)
+    du, dv = du.ravel(), dv.ravel()
+    per_chunk = max(1, CHUNK_PIXELS // du.size)
+    for start in range(0, order.size, per_chunk):
+        ids = order[start:start + per_chunk]
+        col = np.round(cu[ids])[:, None] + du[None, :]
+        row = np.round(cv[ids])[:, None] + dv[None, :]
+        d2 = (col - cu[ids, None]) ** 2 + (row - cv[ids, None]) ** 2
+        inside = (d2 < rp[ids, None] ** 2) & (col >= 0) & (col < width) & (row >= 0) & (row < height)
+        sphere = np.broadcast_to(ids[:, None], d2.shape)[inside]
+        pixel = (row[inside] * width + col[inside]).astype(np.int64)
+        front = cw[sphere] + np.sqrt(rp[sphere] ** 2 - d2[inside])
+        keep = front > depth[pixel]                  # in front of what earlier chunks drew
+        pixel, front, sphere = pixel[keep], front[keep], sphere[keep]
+        if pixel.size == 0:
+            continue
+        by = np.lexsort((front, pixel))              # per pixel, the nearest entry last
+        pixel, front, sphere = pixel[by], front[by], sphere[by]
+        last = np.flatnonzero(np.r_[pixel[1:] != pixel[:-1], True])
+        depth[pixel[last]] = front[last]
+        owner[pixel[last]] = sphere[last]
+
+    drawn = owner >= 0
+    image = np.tile(BACKGROUND, (height * width, 1))
+    k = owner[drawn]
+    rows, cols = np.divmod(np.flatnonzero(drawn), width)
+    normal = np.column_stack([(cols - cu[k]) / rp[k], -(rows - cv[k]) / rp[k], (depth[drawn] - cw[k]) / rp[k]])
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    light = LIGHT / np.linalg.norm(LIGHT)
+    half = light + np.array([0.0, 0.0, 1.0])
+    half /= np.linalg.norm(half)
+    diffuse = np.clip(normal @ light, 0.0, 1.0)
+    specular = np.clip(normal @ half, 0.0, 1.0) ** 40
+    base = colours[k] * (1 - lighten) + lighten
+    image[drawn] = np.clip(base * (0.28 + 0.72 * diffuse[:, None]) + 0.35 * specular[:, None], 0.0, 1.0)
+    info = {"scale": scale, "lo": lo, "span": span, "frame": frame, "height": height, "width": width,
+            "visible": int(np.unique(k).size), "vmin": lo_v, "vmax": hi_v}
+    return image.reshape(height, width, 3), info
+
+
+def project(points, info) -> np.ndarray:
+    """Pixel (column, row) of world points in an image made by render_image."""
+    uvw = np.asarray(points, float).reshape(-1, 3) @ info["frame"].T
+    return np.column_stack([(uvw[:, 0] - info["lo"][0]) * info["scale"],
+                            (info["lo"][1] + info["span"][1] - uvw[:, 1]) * info["scale"]])
+
+
+def render(state, out: str, color: str = "force", cut: bool = False, force_network: bool = False,
+           width: int = 1200, elevation: float | None = None, title: str | None = None) -> dict:
+    """Render a State to a PNG file; returns the render_image info plus the network's line count."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection
+
+    if color not in COLORINGS:
+        raise ValueError(f"unknown colouring {color!r}: choose one of {', '.join(COLORINGS)}")
+    label, cmap = COLORINGS[color]
+    values = colour_values(state, color)
+    keep = np.ones(state.n, bool)
+    if cut:
+        keep = state.positions[:, 1] <= 0.0
+    if elevation is None:
+        elevation = 0.0 if (cut or force_network) else 20.0
+    finite = np.isfinite(values[keep])
+    vmin = vmax = None
+    if color == "force" and finite.any():
+        vmin, vmax = 0.0, float(np.percentile(values[keep][finite], 99))   # a few hot spots would wash out the rest
+    image, info = render_image(state.positions[keep], state.radii[keep], values[keep], width=width,
+                               elevation=elevation, cmap=cmap, vmin=vmin, vmax=vmax,
+                               lighten=0.55 if force_network else 0.0)
+    h, w = image.shape[:2]
+    dpi = 100
+    fig = plt.figure(figsize=(w / dpi + 1.6, h / dpi + 0.6), dpi=dpi)
+    ax = fig.add_axes([0.0, 0.0, w / (w + 160), h / (h + 60)])
+    ax.imshow(image, interpolation="nearest")
+    ax.set_axis_off()
+    lines = 0
+    if force_network:
+        pairs = state.pairs
+        y = state.positions[:, 1]
+        radius = float(state.radii.mean())
+        in_slice = (np.abs(y[pairs.i]) < radius) & (np.abs(y[pairs.j]) < radius) & pairs.nonzero
+        if in_slice.any():
+            ends = np.stack([project(state.positions[pairs.i[in_slice]], info),
+                             project(state.positions[pairs.j[in_slice]], info)], axis=1)
+            force = pairs.force[in_slice]
+            widths = 0.2 + 4.0 * force / force.max()
+            ax.add_collection(LineCollection(ends, linewidths=widths, colors="black", capstyle="round"))
+            lines = int(in_slice.sum())
+    cax = fig.add_axes([w / (w + 160) + 0.02, 0.15, 0.025, 0.7])
+    norm = matplotlib.colors.Normalize(info["vmin"], info["vmax"])
+    fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap), cax=cax, label=label)
+    fig.text(0.01, 1 - 0.5 * 60 / (h + 60), title if title is not None else
+             f"N = {state.n}, rho = {state.rho:.3f}, step {state.step}" + (", cut at y = 0" if cut else "")
+             + (f", force network of the slice |y| < R ({lines} contacts)" if force_network else ""),
+             va="center", fontsize=10)
+    fig.savefig(out, dpi=dpi)
+    plt.close(fig)
+    info["lines"] = lines
+    return info
