@@ -70,11 +70,40 @@ def main(args) -> int:
 
 
 def _fmt(entry):
+    """value [low, high]; an end at a model constraint is marked "(at bound)", an end the data do not bound
+    "?", and a parameter the data do not determine says so instead of an interval."""
     if entry is None:
         return "n/a"
-    low, high = entry["ci95"]
     show = lambda v: "?" if v is None else f"{v:.4g}"  # noqa: E731
-    return f"{show(entry['value'])} [{show(low)}, {show(high)}]"
+    if entry.get("identifiable") is False:
+        return f"{show(entry['value'])} (not identifiable)"
+    low, high = entry["ci95"]
+    at_low, at_high = entry.get("ci95_at_bound", [False, False])
+    ends = [show(low) + (" (at bound)" if at_low else ""), show(high) + (" (at bound)" if at_high else "")]
+    return f"{show(entry['value'])} [{ends[0]}, {ends[1]}]"
+
+
+def _percent(value):
+    return "n/a" if value is None else f"{100 * value:.0f} %"
+
+
+def _fit_notes(j) -> list:
+    """The per-state fits that do not describe their data (KS) or have parameters the data do not fix."""
+    notes = []
+    for what in ("forces", "radii"):
+        for state in j[what]["states"]:
+            for kind in ("pp", "pp_near_wall", "pw"):
+                fit = state.get(kind, {})
+                if "error" in fit:
+                    continue
+                gof = fit.get("goodness_of_fit", {})
+                if gof.get("describes_data") is False:
+                    notes.append(f"record {state['record']} {what} {kind}: does not describe its data "
+                                 f"(KS D = {gof['ks_statistic']:.3g}, p = {gof['ks_p_value']:.2g})")
+                lost = [name for name, e in fit.items() if isinstance(e, dict) and e.get("identifiable") is False]
+                if lost:
+                    notes.append(f"record {state['record']} {what} {kind}: not identifiable: {', '.join(lost)}")
+    return notes
 
 
 def _summary(j, seconds, n_figures) -> str:
@@ -88,6 +117,26 @@ def _summary(j, seconds, n_figures) -> str:
         lines.append(f"  pressure fit: {pr['error']}")
     else:
         lines.append(f"  pressure: K = {_fmt(pr['K'])} Pa, beta = {_fmt(pr['beta'])}")
+    structure = j.get("structure", {}).get("states", [])
+    if structure:
+        lines.append("  structure (crystalline: >= {} solid bonds of d6 > {}; layered bonds: isotropic {}):".format(
+            j["structure"]["min_solid_bonds"], j["structure"]["solid_threshold"],
+            _percent(structure[0].get("layered_bonds", {}).get("isotropic"))))
+        lines.append("    record    rho   crystalline bulk / near-wall   layered bonds   qbar6   "
+                     "layering contrast punch low / up / die wall (noise)")
+        for s in structure:
+            lay = s.get("layering", {})
+            contrast = " / ".join("n/a" if lay.get(w, {}).get("contrast") is None else f"{lay[w]['contrast']:.2f}"
+                                  for w in ("lower_punch", "upper_punch", "die_wall"))
+            noise = lay.get("die_wall", {}).get("noise")
+            lines.append(f"    {s['record']:6d}  {s['rho']:.4f}   {_percent(s['crystalline_fraction_bulk']):>9} / "
+                         f"{_percent(s['crystalline_fraction_wall']):<9}         {_percent(s['layered_bond_fraction']):>6}"
+                         f"      {'n/a' if s['q6bar_mean'] is None else format(s['q6bar_mean'], '.3f')}   "
+                         f"{contrast} ({'n/a' if noise is None else f'{noise:.2f}'})")
+    notes = _fit_notes(j)
+    if notes:
+        lines.append(f"  distribution fits flagged ({len(notes)}):")
+        lines.extend("    " + n for n in notes)
     lines.append(f"  {n_figures} figures, {seconds:.1f} s")
     return "\n".join(lines)
 

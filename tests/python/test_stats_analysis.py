@@ -79,15 +79,32 @@ def test_per_state_entries(result):
             entry = fab[subset][weighting]
             assert all(is_estimate(entry["projection"][n]) for n in ("a20", "a40", "a60"))
             assert is_estimate(entry["fit"]["order3"]["a60"])
-    # the driver uses exactly the non-zero pair contacts of that record
+    # the driver uses exactly the non-zero pair contacts of that record, split by the bulk region of Z
     from compacta import recording as rec_module
-    from compacta.stats import fabric, nonzero_pairs
+    from compacta.stats import bulk_mask, fabric, nonzero_pairs
     with rec_module.open(result.json["source"]["path"]) as rec:
         pairs = rec.pair_contacts(13)
         keep = nonzero_pairs(pairs, rec.radii, 5e-5)
-    direct = fabric.projection(fabric.axial_cosine(pairs["normal"][keep]))
-    assert fab["all"]["count"]["n"] == int(keep.sum()) < pairs["i"].size
+        bulk = bulk_mask(rec.positions(13), rec.parameters["die_radius"], rec.observables["lower_punch_z"][13],
+                         rec.observables["upper_punch_z"][13], 4.0 * rec.radii.mean())
+    in_bulk = keep & bulk[pairs["i"]] & bulk[pairs["j"]]
+    direct = fabric.projection(fabric.axial_cosine(pairs["normal"][in_bulk]))
+    assert fab["region"] == "bulk"
+    assert 0 < fab["all"]["count"]["n"] == int(in_bulk.sum())
+    assert fab["all"]["count"]["n"] + fab["near_wall"]["all"]["count"]["n"] == int(keep.sum()) < pairs["i"].size
     assert fab["all"]["count"]["projection"]["a20"]["value"] == pytest.approx(direct["a20"].value)
+    forces = j["forces"]["states"][1]
+    assert forces["pp"]["n"] == int(in_bulk.sum())
+    assert forces["pp"]["n"] + forces["pp_near_wall"]["n"] == int(keep.sum())
+    for kind in ("pp", "pp_near_wall", "pw"):
+        assert "region" in forces[kind] and "region" in j["radii"]["states"][1][kind]
+        gof = forces[kind]["goodness_of_fit"]
+        assert 0 <= gof["ks_statistic"] <= 1 and 0 <= gof["ks_p_value"] <= 1
+        assert isinstance(gof["describes_data"], bool)
+    structure = j["structure"]["states"][1]
+    for key in ("crystalline_fraction_bulk", "crystalline_fraction_wall", "layered_bond_fraction", "q6bar_mean"):
+        assert key in structure
+    assert set(structure["layering"]) >= {"lower_punch", "upper_punch", "die_wall"}
 
 
 def test_default_states_are_spread_over_loaded_records(recording):
@@ -117,9 +134,11 @@ def test_cli_writes_json_and_plots(recording, tmp_path, capsys):
     j = json.loads(out.read_text())
     assert j["settings"]["eps_tol"] == 1e-4 and j["settings"]["gap_in_radii"] == 3.0
     names = sorted(p.name for p in plots.iterdir())
-    assert names == ["coordination.png", "distributions_record13.png", "fabric_record13.png",
-                     "parameters_vs_density.png", "pressure.png"]
-    assert "jamming: rho_c" in capsys.readouterr().out
+    assert names == ["coordination.png", "distributions_record13.png", "fabric_record13.png", "layering.png",
+                     "parameters_vs_density.png", "pressure.png", "structure.png"]
+    printed = capsys.readouterr().out
+    assert "jamming: rho_c" in printed
+    assert "crystalline bulk / near-wall" in printed and "layered bonds" in printed
 
 
 def test_foreign_hdf5_file_is_a_clear_error(tmp_path, capsys):

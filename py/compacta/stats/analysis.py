@@ -15,7 +15,7 @@ import numpy as np
 
 from .. import recording as recording_module
 from ..recording import RecordingError
-from . import coordination, distributions, fabric, jamming
+from . import coordination, distributions, fabric, jamming, structure
 from .estimate import Estimate, finite_or_none
 from .lsq import FitError
 from .schema import SCHEMA_NAME, SCHEMA_VERSION
@@ -27,6 +27,12 @@ DEFAULT_BINS = 18
 REQUIRED_OBSERVABLES = ("density", "sigma_upper", "sigma_lower", "die_pressure", "upper_punch_z",
                         "lower_punch_z")
 PRESSURES = {"upper": "sigma_upper", "lower": "sigma_lower", "die": "die_pressure"}
+# contact regions of the per-state distributions, by the bulk split of Z (coordination.bulk_mask)
+PAIR_REGIONS = {"pp": "bulk", "pp_near_wall": "near_wall"}
+REGION_TEXT = {"pp": "pair contacts with both particles in the bulk",
+               "pp_near_wall": "pair contacts with at least one particle near a wall (not bulk)",
+               "pw": "particle-wall contacts (near-wall by construction)"}
+CONTACT_KINDS = ("pp", "pp_near_wall", "pw")
 
 
 @dataclass
@@ -35,13 +41,15 @@ class StateSamples:
 
     record: int
     rho: float
-    forces: dict = field(default_factory=dict)      # "pp"/"pw" -> DistributionFit or None
+    forces: dict = field(default_factory=dict)      # "pp"/"pp_near_wall"/"pw" -> DistributionFit or error text
     radii: dict = field(default_factory=dict)
     force_samples: dict = field(default_factory=dict)   # f / f_av
     radius_samples: dict = field(default_factory=dict)  # a / a_av
     axial_cosine: np.ndarray | None = None
     pair_forces: np.ndarray | None = None
     fabric: dict | None = None
+    fabric_near_wall: dict | None = None
+    structure: dict | None = None                   # structure.summary of the state
     bins: int = DEFAULT_BINS
 
 
@@ -219,15 +227,24 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
 
     # ---- per-state distributions and fabric
     chosen = select_states(states, loaded, n_records, auto_states)
-    forces_states, radii_states, fabric_states = [], [], []
+    forces_states, radii_states, fabric_states, structure_states = [], [], [], []
+    t_structure = 0.0
     for k in chosen:
-        sample = _state_statistics(rec, k, radii, eps_tol, m, bins)
+        walls = {"die_radius": die_radius, "lower_z": float(obs["lower_punch_z"][k]),
+                 "upper_z": float(obs["upper_punch_z"][k])}
+        sample = _state_statistics(rec, k, radii, eps_tol, m, bins, walls, gap)
+        t0 = time.perf_counter()
+        sample.structure = structure.summary(rec.positions(k), radii, walls=walls, contacts=rec.pair_contacts(k),
+                                             eps_tol=eps_tol, gap_in_radii=gap_in_radii)
+        t_structure += time.perf_counter() - t0
         sample.rho = float(curves["rho"][k])
         result.states.append(sample)
         head = {"record": k, "step": int(curves["step"][k]), "rho": sample.rho}
-        forces_states.append({**head, **{c: _fit_json(sample.forces[c]) for c in ("pp", "pw")}})
-        radii_states.append({**head, **{c: _fit_json(sample.radii[c]) for c in ("pp", "pw")}})
-        fabric_states.append({**head, **_fabric_json(sample.fabric)})
+        forces_states.append({**head, **{c: _fit_json(sample.forces[c], c) for c in CONTACT_KINDS}})
+        radii_states.append({**head, **{c: _fit_json(sample.radii[c], c) for c in CONTACT_KINDS}})
+        fabric_states.append({**head, "region": "bulk", **_fabric_json(sample.fabric),
+                              "near_wall": _fabric_json(sample.fabric_near_wall)})
+        structure_states.append({**head, **_structure_json(sample.structure)})
     t_states = time.perf_counter() - started - t_coordination - t_fits
 
     result.json = {
@@ -243,34 +260,58 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
         "jamming": jamming_json,
         "pressure": pressure_json,
         "forces": {"form": "P(f/f_av) ~ x^(q(gamma-1)) exp[-(lambda |x^q - f_0|)^alpha], SPEC 5",
+                   "regions": REGION_TEXT,
                    "states": forces_states},
         "radii": {"form": "P(a/a_av) ~ x^(3(gamma-1)) exp[-(lambda |x^3 - a_0|)^alpha], SPEC 5",
+                  "regions": REGION_TEXT,
                   "states": radii_states},
-        "fabric": {"bins": bins, "contacts": "non-zero particle-particle contacts of the whole bed",
+        "regions": dict(REGION_TEXT, bulk=f"particle centre at least gap = {gap_in_radii:g} R from the die wall "
+                                          "and both punches (the split of Z)"),
+        "fabric": {"bins": bins, "contacts": "non-zero pair contacts; all/strong: both particles in the bulk, "
+                                             "near_wall: the other pair contacts",
                    "states": fabric_states},
+        "structure": {"neighbours": "cutoff", "cutoff": structure.DEFAULT_CUTOFF,
+                      "neighbour_rule": f"pairs closer than {structure.DEFAULT_CUTOFF:g} (R_i + R_j)",
+                      "solid_threshold": structure.SOLID_THRESHOLD, "min_solid_bonds": structure.MIN_SOLID_BONDS,
+                      "layered_bonds": "bulk non-zero pair contacts (both ends bulk) with polar angle from the "
+                                       "die axis within 6 deg of 90 or 35.26 deg",
+                      "states": structure_states},
         "timing": {"seconds": time.perf_counter() - started, "coordination_seconds": t_coordination,
-                   "fits_seconds": t_fits, "states_seconds": t_states},
+                   "fits_seconds": t_fits, "states_seconds": t_states, "structure_seconds": t_structure},
     }
     return result
 
 
-def _state_statistics(rec, k, radii, eps_tol, m, bins) -> StateSamples:
+def _state_statistics(rec, k, radii, eps_tol, m, bins, walls, gap) -> StateSamples:
+    """Distributions and fabric of one state, in the regions of the bulk split (REGION_TEXT)."""
     pairs = rec.pair_contacts(k)
-    walls = rec.wall_contacts(k)
+    wall_contacts = rec.wall_contacts(k)
+    bulk = coordination.bulk_mask(rec.positions(k), walls["die_radius"], walls["lower_z"], walls["upper_z"], gap)
     pp = coordination.nonzero_pairs(pairs, radii, eps_tol)
-    pw = coordination.nonzero_walls(walls, radii, eps_tol)
+    pp_bulk = pp & bulk[pairs["i"]] & bulk[pairs["j"]]
+    pw = coordination.nonzero_walls(wall_contacts, radii, eps_tol)
     sample = StateSamples(record=k, rho=float("nan"), bins=bins)
-    for contact, group, mask in (("pp", pairs, pp), ("pw", walls, pw)):
+    for contact, group, mask in (("pp", pairs, pp_bulk), ("pp_near_wall", pairs, pp & ~pp_bulk),
+                                 ("pw", wall_contacts, pw)):
         f = group["force"][mask]
         a = group["contact_radius"][mask]
-        sample.forces[contact] = _try_fit(lambda: distributions.fit_forces(f, m, contact))
+        kind = "pw" if contact == "pw" else "pp"
+        sample.forces[contact] = _try_fit(lambda: distributions.fit_forces(f, m, kind))
         sample.radii[contact] = _try_fit(lambda: distributions.fit_radii(a))
         sample.force_samples[contact] = f / f.mean() if f.size else f
         sample.radius_samples[contact] = a / a.mean() if a.size else a
-    sample.pair_forces = pairs["force"][pp]
-    sample.axial_cosine = fabric.axial_cosine(pairs["normal"][pp])
-    sample.fabric = fabric.fabric_summary(pairs["normal"][pp], sample.pair_forces, bins)
+    sample.pair_forces = pairs["force"][pp_bulk]
+    sample.axial_cosine = fabric.axial_cosine(pairs["normal"][pp_bulk])
+    sample.fabric = fabric.fabric_summary(pairs["normal"][pp_bulk], sample.pair_forces, bins)
+    near = pp & ~pp_bulk
+    sample.fabric_near_wall = fabric.fabric_summary(pairs["normal"][near], pairs["force"][near], bins)
     return sample
+
+
+def _structure_json(summary: dict) -> dict:
+    """The structure summary without the per-particle arrays; profiles and g(r) as lists."""
+    keep = {k: v for k, v in summary.items() if k != "per_particle"}
+    return _json_clean(keep)
 
 
 def _try_fit(make):
@@ -280,8 +321,10 @@ def _try_fit(make):
         return str(err)
 
 
-def _fit_json(fit):
-    return {"error": fit} if isinstance(fit, str) else _json_clean(fit.to_json())
+def _fit_json(fit, contact):
+    out = {"error": fit} if isinstance(fit, str) else _json_clean(fit.to_json())
+    out["region"] = REGION_TEXT[contact]
+    return out
 
 
 def _fabric_json(summary: dict) -> dict:

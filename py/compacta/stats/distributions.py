@@ -19,19 +19,34 @@ Maximum likelihood runs in a transformed space where every constraint is automat
 (alpha = 1 + exp(s), lambda = exp(t), gamma = 1 - 1/q + exp(r)); the 95 % intervals are Wald intervals
 from the observed information (numerical Hessian of the negative log-likelihood) in that space, mapped
 back through the monotone transforms (so they are asymmetric and respect the constraints).
+
+Identifiability: a parameter is reported as not identifiable (interval (None, None), flag and reason)
+when the observed information is not positive definite, or when its interval is wider than
+NOT_IDENTIFIED_WIDTH = 10 times |value| (max(|a_0|, 1) for the location a_0) (a flat direction of the likelihood: for example a_0 -> -inf
+with lambda -> 0, where the radius form degenerates to u^e exp(-k u)). An estimate within 1e-4 of a
+constraint (alpha = 1, lambda = 0, gamma = 1 - 1/q) has that end flagged at_bound.
+
+Goodness of fit: the Kolmogorov-Smirnov statistic D = sup |F_n - F| of the sample against the fitted
+CDF (quadrature of the fitted density, `cdf`) and its p-value from the Kolmogorov distribution
+(scipy.stats.kstest). The parameters were fitted to the same sample, which makes this p-value too large
+(Lilliefors): a fit flagged by it misfits for certain. The fit is flagged (describes_data False) when
+p < KS_P_MIN = 0.01.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import optimize
+from scipy import optimize, stats
 
 from .estimate import Estimate, exact
 from .lsq import FitError
 
 Z95 = 1.959963984540054
 MIN_SAMPLES = 50
+NOT_IDENTIFIED_WIDTH = 10.0        # an interval wider than this times |value| is not an estimate
+AT_BOUND_TOLERANCE = 1e-4          # a value this close to a constraint has that interval end at the bound
+KS_P_MIN = 0.01                    # fits with a KS p-value below this are flagged as not describing the data
 
 
 def hardening_q(m: float) -> float:
@@ -48,6 +63,33 @@ _GL_WEIGHTS = 0.5 * _GL_WEIGHTS
 _PEAK_OFFSETS = np.array([-40.0, -12.0, -4.0, -1.0, 0.0, 1.0, 4.0, 12.0, 40.0])   # in widths 1/lambda
 
 
+def _panels(q, alpha, gamma, lam, c):
+    """Exponent e, head end b0 and panel edges in u = x^q (see log_normaliser)."""
+    e = gamma + 1.0 / q - 2.0
+    top = max(c, 0.0) + 40.0 / lam
+    # scale on which g changes near u = 0: |d/du (lambda|u - c|)^alpha| at 0 is alpha lambda (lambda|c|)^(alpha-1)
+    slope = alpha * lam * max(lam * abs(c), 1e-3) ** (alpha - 1.0)
+    b0 = 1e-3 * min(top, 1.0 / max(slope, 1e-300), c if c > 0 else np.inf)
+    ratio = top / b0
+    geometric = b0 * 4.0 ** np.arange(int(np.ceil(np.log(ratio) / np.log(4.0))) + 1) if ratio > 1 else np.array([b0])
+    peak = c + _PEAK_OFFSETS / lam
+    edges = np.unique(np.concatenate([geometric, peak[(peak > b0) & (peak < top)], [top]]))
+    return e, b0, edges[edges <= top]
+
+
+def _log_panel_terms(e, b0, edges, alpha, lam, c, nodes, weights):
+    """log of the Gauss-Legendre terms: the head [0, b0] after u = t^(1/(e+1)), then each panel."""
+    p = e + 1.0
+    t_end = b0 ** p
+    u0 = (nodes * t_end) ** (1.0 / p)
+    head = np.log(weights * t_end / p) - (lam * np.abs(u0 - c)) ** alpha
+    lengths = np.diff(edges)
+    u = edges[:-1, None] + lengths[:, None] * nodes[None, :]
+    wu = lengths[:, None] * weights[None, :]
+    body = np.log(wu) + e * np.log(u) - (lam * np.abs(u - c)) ** alpha
+    return head, body
+
+
 def log_normaliser(q, alpha, gamma, lam, c) -> float:
     """log of int_0^inf x^(q(gamma-1)) exp[-(lambda|x^q - c|)^alpha] dx.
 
@@ -60,29 +102,53 @@ def log_normaliser(q, alpha, gamma, lam, c) -> float:
     e = gamma + 1.0 / q - 2.0
     if not (e > -1.0 and lam > 0 and alpha > 0):
         return np.inf
-    p = e + 1.0
-    top = max(c, 0.0) + 40.0 / lam
-    # scale on which g changes near u = 0: |d/du (lambda|u - c|)^alpha| at 0 is alpha lambda (lambda|c|)^(alpha-1)
-    slope = alpha * lam * max(lam * abs(c), 1e-3) ** (alpha - 1.0)
-    b0 = 1e-3 * min(top, 1.0 / max(slope, 1e-300), c if c > 0 else np.inf)
-    ratio = top / b0
-    geometric = b0 * 4.0 ** np.arange(int(np.ceil(np.log(ratio) / np.log(4.0))) + 1) if ratio > 1 else np.array([b0])
-    peak = c + _PEAK_OFFSETS / lam
-    edges = np.unique(np.concatenate([geometric, peak[(peak > b0) & (peak < top)], [top]]))
-    edges = edges[edges <= top]
-    # [0, b0] after substitution: (1/p) int_0^(b0^p) g(t^(1/p)) dt
-    t_end = b0 ** p
-    u0 = (_GL_NODES * t_end) ** (1.0 / p)
-    log_terms = [np.log(_GL_WEIGHTS * t_end / p) - (lam * np.abs(u0 - c)) ** alpha]
-    lengths = np.diff(edges)
-    u = (edges[:-1, None] + lengths[:, None] * _GL_NODES[None, :]).ravel()
-    wu = (lengths[:, None] * _GL_WEIGHTS[None, :]).ravel()
-    log_terms.append(np.log(wu) + e * np.log(u) - (lam * np.abs(u - c)) ** alpha)
+    e, b0, edges = _panels(q, alpha, gamma, lam, c)
+    head, body = _log_panel_terms(e, b0, edges, alpha, lam, c, _GL_NODES, _GL_WEIGHTS)
     # in logs: far in the tails the terms underflow one by one, not all together
-    terms = np.concatenate(log_terms)
+    terms = np.concatenate([head, body.ravel()])
     peak = terms.max()
     log_total = peak + np.log(np.sum(np.exp(terms - peak))) - np.log(q)
     return float(log_total) if np.isfinite(log_total) else np.inf
+
+
+_SUB_PANELS = 16
+_CDF_NODES, _CDF_WEIGHTS = np.polynomial.legendre.leggauss(8)
+_CDF_NODES = 0.5 * (_CDF_NODES + 1.0)
+_CDF_WEIGHTS = 0.5 * _CDF_WEIGHTS
+
+
+def cdf(x, q, alpha, gamma, lam, c):
+    """P(X <= x) of the normalised density, by the quadrature of log_normaliser on a refined grid.
+
+    Each panel of log_normaliser is cut into 16 sub-panels integrated by 8-point Gauss-Legendre rules,
+    which gives the CDF at their ends; from the sub-panel end below each sample the rest is one more
+    8-point rule on [end, u]. On the head [0, b0], where g is constant to 1e-3, the CDF is
+    F(b0) (u/b0)^(e+1), the exact shape of the integrable singularity. The tests check it against
+    adaptive quadrature.
+    """
+    x = np.asarray(x, float)
+    e, b0, edges = _panels(q, alpha, gamma, lam, c)
+    fine = (edges[:-1, None] + np.diff(edges)[:, None] * np.arange(_SUB_PANELS)[None, :] / _SUB_PANELS).ravel()
+    fine = np.append(fine, edges[-1])
+    head, body = _log_panel_terms(e, b0, fine, alpha, lam, c, _CDF_NODES, _CDF_WEIGHTS)
+    scale = max(head.max(), body.max())
+    masses = np.concatenate([[np.sum(np.exp(head - scale))], np.sum(np.exp(body - scale), axis=1)])
+    cumulative = np.cumsum(masses)
+    total = cumulative[-1]
+    u = np.where(x > 0, x, 0.0) ** q
+    out = np.ones_like(u)
+    inside = (u >= b0) & (u < fine[-1])
+    k = np.searchsorted(fine, u[inside], side="right") - 1
+    start = fine[k]
+    length = u[inside] - start
+    nodes = start[:, None] + length[:, None] * _CDF_NODES[None, :]
+    partial = np.sum(length[:, None] * _CDF_WEIGHTS[None, :]
+                     * np.exp(e * np.log(nodes) - (lam * np.abs(nodes - c)) ** alpha - scale), axis=1)
+    out[inside] = (cumulative[k] + partial) / total
+    head_part = u < b0
+    out[head_part] = cumulative[0] / total * (u[head_part] / b0) ** (e + 1.0)
+    return np.clip(out, 0.0, 1.0)
+    return out
 
 
 def log_pdf(x, q, alpha, gamma, lam, c):
@@ -134,6 +200,10 @@ class Model:
             else:
                 t.append(v)
         return np.array(t, float)
+
+    def lower_bound(self, name):
+        """The constraint a free parameter approaches at -inf of its transform (None for a_0)."""
+        return {"alpha": 1.0, "lambda": 0.0, "gamma": self.gamma_floor()}.get(name)
 
     def natural_from_internal_value(self, name, v):
         return self.to_natural([v if n == name else 0.0 for n in self.free])[name]
@@ -190,15 +260,33 @@ class DistributionFit:
     nll: float
     converged: bool
     natural: dict = field(repr=False, default_factory=dict)
+    ks_statistic: float = float("nan")
+    ks_p_value: float = float("nan")
+
+    @property
+    def describes_data(self) -> bool:
+        """False when the KS test rejects the fitted density at the 1 % level (KS_P_MIN)."""
+        return bool(self.ks_p_value >= KS_P_MIN)
+
+    @property
+    def identifiable(self) -> bool:
+        return all(e.identifiable for e in self.parameters.values())
 
     def pdf(self, x):
         return np.exp(log_pdf(x, self.model.q, *self.model.shape(self.natural)))
+
+    def cdf(self, x):
+        return cdf(x, self.model.q, *self.model.shape(self.natural))
 
     def to_json(self) -> dict:
         out = {name: est.to_json() for name, est in self.parameters.items()}
         out["derived"] = {name: est.to_json() for name, est in self.derived.items()}
         out.update(n=self.n, mean=self.mean, q=self.model.q, nll=self.nll, converged=self.converged,
-                   ci_method="Wald from observed information in transformed parameters")
+                   ci_method="Wald from observed information in transformed parameters",
+                   identifiable=self.identifiable,
+                   goodness_of_fit={"ks_statistic": self.ks_statistic, "ks_p_value": self.ks_p_value,
+                                    "describes_data": self.describes_data,
+                                    "rule": f"KS p-value >= {KS_P_MIN} against the fitted CDF"})
         return out
 
 
@@ -248,15 +336,28 @@ def fit_distribution(model: Model, values, normalise: bool = True) -> Distributi
     natural = model.to_natural(t_hat)
     parameters = {}
     for k, name in enumerate(model.free):
+        value = natural[name]
+        floor = model.lower_bound(name)
+        at_low = floor is not None and value - floor <= AT_BOUND_TOLERANCE * max(1.0, abs(floor))
         if ok:
             half = Z95 * np.sqrt(covariance[k, k])
             low = model.natural_from_internal_value(name, t_hat[k] - half)
             high = model.natural_from_internal_value(name, t_hat[k] + half)
-            parameters[name] = Estimate(natural[name], (low, high))
+            est = Estimate(value, (floor if at_low else low, high), (bool(at_low), False))
+            # a_0 is a location in u = (a/a_av)^3, which is of order 1: its width is judged against max(|a_0|, 1)
+            scale = max(abs(value), 1.0) if name == "a_0" else abs(value)
+            if not (np.isfinite(low) and np.isfinite(high)) or high - low > NOT_IDENTIFIED_WIDTH * scale:
+                est = est.not_identified(f"95 % interval [{low:.3g}, {high:.3g}] wider than "
+                                         f"{NOT_IDENTIFIED_WIDTH:g} x {'max(|value|, 1)' if name == 'a_0' else '|value|'}")
         else:
-            parameters[name] = Estimate(natural[name], (None, None))
+            est = Estimate(value, (None, None), (bool(at_low), False)).not_identified(
+                "observed information not positive definite")
+        parameters[name] = est
     derived = _derived_estimates(model, natural, parameters)
-    return DistributionFit(model, parameters, derived, n, mean, float(best.fun), converged, natural)
+    fit = DistributionFit(model, parameters, derived, n, mean, float(best.fun), converged, natural)
+    ks = stats.kstest(x, fit.cdf)
+    fit.ks_statistic, fit.ks_p_value = float(ks.statistic), float(ks.pvalue)
+    return fit
 
 
 def _derived_estimates(model, natural, parameters) -> dict:

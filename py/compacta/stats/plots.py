@@ -6,6 +6,10 @@ write_all(result, directory) writes
   distributions_record<k>.png    force and contact-radius PDFs against histograms, one per chosen state
   fabric_record<k>.png           polar plots of the normal density with the fitted expansions
   parameters_vs_density.png      distribution and fabric parameters (with 95 % intervals) against rho
+  structure.png                  crystalline fraction (bulk, near-wall), layered-bond fraction and layering
+                                 contrast against rho; qbar6 histograms and g(r) of a few states
+  layering.png                   number-density profiles from the lower punch, the upper punch and the die
+                                 wall for a few states
 and returns the list of paths.
 """
 from __future__ import annotations
@@ -34,6 +38,9 @@ def write_all(result, directory, max_state_figures: int = 4) -> list:
         paths.append(plot_fabric(state, os.path.join(directory, f"fabric_record{state.record}.png")))
     if result.states:
         paths.append(plot_parameters(result, os.path.join(directory, "parameters_vs_density.png")))
+    if any(s.structure for s in result.states):
+        paths.append(plot_structure(result, os.path.join(directory, "structure.png"), max_state_figures))
+        paths.append(plot_layering(result, os.path.join(directory, "layering.png"), max_state_figures))
     return [p for p in paths if p]
 
 
@@ -51,9 +58,14 @@ def _save(fig, path):
 
 
 def _ci_text(est, digits=3):
-    low, high = est.ci95
+    """value [low, high]; "(b)" marks an end at a model constraint, "–" an end the data do not bound, and a
+    parameter the data do not determine is written "not identifiable"."""
     fmt = f"{{:.{digits}g}}"
-    ends = ", ".join("–" if v is None else fmt.format(v) for v in (low, high))
+    if not getattr(est, "identifiable", True):
+        return f"{fmt.format(est.value)} (not identifiable)"
+    low, high = est.ci95
+    marks = getattr(est, "at_bound", (False, False))
+    ends = ", ".join(("–" if v is None else fmt.format(v)) + (" (b)" if b else "") for v, b in zip((low, high), marks))
     return f"{fmt.format(est.value)} [{ends}]"
 
 
@@ -141,8 +153,12 @@ def _histogram_panel(ax, samples, fit, xlabel, title, log_y):
                 label=f"histogram (n = {len(samples)})")
         if not isinstance(fit, str) and fit is not None:
             grid = np.linspace(top / 2000, top, 400)
+            lost = [n for n, e in fit.parameters.items() if not e.identifiable]
+            verdict = "describes the data" if fit.describes_data else "DOES NOT describe the data"
             ax.plot(grid, fit.pdf(grid), "-", color="C3",
-                    label="ML fit: " + ", ".join(f"{n} = {e.value:.3g}" for n, e in fit.parameters.items()))
+                    label="ML fit: " + ", ".join(f"{n} = {e.value:.3g}" for n, e in fit.parameters.items())
+                    + f"\nKS D = {fit.ks_statistic:.3f}, p = {fit.ks_p_value:.2g}: {verdict}"
+                    + (f"\nnot identifiable: {', '.join(lost)}" if lost else ""))
         elif isinstance(fit, str):
             ax.text(0.5, 0.6, "no fit: " + fit, ha="center", transform=ax.transAxes, fontsize=7, wrap=True)
         if log_y:
@@ -159,9 +175,10 @@ def _histogram_panel(ax, samples, fit, xlabel, title, log_y):
 
 
 def plot_distributions(state, path):
-    fig, axes = plt.subplots(2, 2, figsize=(11, 8))
-    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.07, top=0.92, wspace=0.2, hspace=0.3)
-    for col, contact, name in ((0, "pp", "particle–particle"), (1, "pw", "particle–wall")):
+    fig, axes = plt.subplots(2, 3, figsize=(16, 8))
+    fig.subplots_adjust(left=0.05, right=0.99, bottom=0.07, top=0.92, wspace=0.2, hspace=0.3)
+    for col, contact, name in ((0, "pp", "particle–particle, bulk"), (1, "pp_near_wall", "particle–particle, near wall"),
+                               (2, "pw", "particle–wall")):
         _histogram_panel(axes[0, col], state.force_samples.get(contact), state.forces.get(contact),
                          "normalised contact force f / f_av (–)", f"forces, {name}", log_y=True)
         _histogram_panel(axes[1, col], state.radius_samples.get(contact), state.radii.get(contact),
@@ -213,35 +230,41 @@ def plot_fabric(state, path):
 def plot_parameters(result, path):
     states = result.states
     rho = np.array([s.rho for s in states])
-    panels = [("forces, particle–particle", [("forces", "pp", n) for n in ("alpha", "gamma")]),
+    panels = [("forces, particle–particle (bulk)", [("forces", "pp", n) for n in ("alpha", "gamma")]),
               ("forces, particle–wall", [("forces", "pw", n) for n in ("alpha", "lambda")]),
-              ("contact radii, particle–particle", [("radii", "pp", n) for n in ("alpha", "a_0", "gamma", "lambda")]),
+              ("contact radii, particle–particle (bulk)", [("radii", "pp", n) for n in ("alpha", "a_0", "gamma", "lambda")]),
               ("contact radii, particle–wall", [("radii", "pw", n) for n in ("alpha", "a_0", "gamma", "lambda")]),
-              ("fabric, all contacts (projection, count)", [("fabric", "all", n) for n in fabric.COEFFICIENTS]),
-              ("fabric, strong contacts (projection, count)", [("fabric", "strong", n) for n in fabric.COEFFICIENTS])]
+              ("fabric, all bulk contacts (projection, count)", [("fabric", "all", n) for n in fabric.COEFFICIENTS]),
+              ("fabric, strong bulk contacts (projection, count)", [("fabric", "strong", n) for n in fabric.COEFFICIENTS])]
     fig, axes = plt.subplots(2, 3, figsize=(14, 8))
     fig.subplots_adjust(left=0.06, right=0.98, bottom=0.08, top=0.91, wspace=0.25, hspace=0.35)
     for ax, (title, series) in zip(axes.ravel(), panels):
         for k, (what, key, name) in enumerate(series):
-            values, low, high = [], [], []
+            values, low, high, lost = [], [], [], []
             for s in states:
                 est = _state_estimate(s, what, key, name)
                 values.append(np.nan if est is None else est.value)
                 low.append(np.nan if est is None or est.ci95[0] is None else est.ci95[0])
                 high.append(np.nan if est is None or est.ci95[1] is None else est.ci95[1])
-            values, low, high = map(np.asarray, (values, low, high))
+                lost.append(est is not None and not est.identifiable)
+            values, low, high, lost = map(np.asarray, (values, low, high, lost))
             if np.all(np.isnan(values)):
                 continue
+            x = rho + 0.0006 * (k - len(series) / 2) * np.ptp(rho)
             err = np.abs(np.vstack([values - low, high - values]))
-            ax.errorbar(rho + 0.0006 * (k - len(series) / 2) * np.ptp(rho), values,
-                        yerr=np.nan_to_num(err), fmt="o-", ms=3, capsize=2, label=_symbol(name))
+            shown = np.where(lost, np.nan, values)     # a value the data do not determine is not a point
+            line = ax.errorbar(x, shown, yerr=np.nan_to_num(err), fmt="o-", ms=3, capsize=2, label=_symbol(name))
+            if lost.any():
+                ax.plot(x[lost], np.full(lost.sum(), 0.03), "x", color=line[0].get_color(), ms=7,
+                        transform=ax.get_xaxis_transform(), label=f"{_symbol(name)}: not identifiable")
         ax.set_title(title, fontsize=9)
         ax.set_xlabel("relative density ρ (–)")
         ax.set_ylabel("parameter value (–)")
         ax.grid(alpha=0.3)
         if ax.lines:
             ax.legend(fontsize=7)
-    fig.suptitle("Distribution and fabric parameters with 95 % intervals", fontsize=11)
+    fig.suptitle("Distribution (bulk contacts) and fabric (bulk) parameters with 95 % intervals; "
+                 "× marks states where the data do not determine the parameter", fontsize=11)
     return _save(fig, path)
 
 
@@ -258,3 +281,118 @@ def _state_estimate(state, what, key, name):
 def _symbol(name):
     return {"alpha": "α", "gamma": "γ", "lambda": "λ", "a_0": "a₀", "a20": "a₂₀", "a40": "a₄₀",
             "a60": "a₆₀"}.get(name, name)
+
+
+def plot_structure(result, path, max_states=4):
+    states = [s for s in result.states if s.structure]
+    rho = np.array([s.rho for s in states])
+    st = [s.structure for s in states]
+    fig, axes = plt.subplots(2, 3, figsize=(15, 8.5))
+    fig.subplots_adjust(left=0.06, right=0.98, bottom=0.08, top=0.9, wspace=0.27, hspace=0.38)
+    ax = axes[0, 0]
+    ax.plot(rho, [x["crystalline_fraction_bulk"] for x in st], "o-", label="bulk particles")
+    ax.plot(rho, [x["crystalline_fraction_wall"] for x in st], "s--", mfc="none", label="near-wall particles")
+    for name, marker in (("fcc", "^"), ("hcp", "v"), ("bcc", "d")):
+        ax.plot(rho, [x["lattice_fraction_bulk"][name] for x in st], marker + ":", ms=4, lw=0.8,
+                label=f"bulk, {name.upper()}-like")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_xlabel("relative density ρ (–)")
+    ax.set_ylabel("crystalline fraction (–)")
+    ax.set_title(f"Crystalline particles: ≥ {st[0]['min_solid_bonds']} solid bonds (d₆ > {st[0]['solid_threshold']})",
+                 fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+
+    ax = axes[0, 1]
+    ax.plot(rho, [x["layered_bond_fraction"] for x in st], "o-", label="bulk non-zero pair contacts")
+    iso = next((x["layered_bonds"]["isotropic"] for x in st if "layered_bonds" in x), None)
+    if iso is not None:
+        ax.axhline(iso, color="grey", ls=":", label=f"isotropic fabric ({100 * iso:.1f} %)")
+    ax.set_ylim(0, 1)
+    ax.set_xlabel("relative density ρ (–)")
+    ax.set_ylabel("layered-bond fraction (–)")
+    ax.set_title("Bonds within 6° of 90° or 35.3° from the die axis", fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+
+    ax = axes[0, 2]
+    for key, label, marker in (("lower_punch", "lower punch", "o"), ("upper_punch", "upper punch", "s"),
+                               ("die_wall", "die wall", "^")):
+        ax.plot(rho, [x["layering"][key]["contrast"] for x in st], marker + "-", ms=4, label=label)
+    ax.plot(rho, [x["layering"]["die_wall"]["noise"] for x in st], ":", color="grey",
+            label="counting noise of a structureless bed (die wall)")
+    ax.plot(rho, [x["layering"]["lower_punch"]["noise"] for x in st], "--", color="grey", lw=0.8,
+            label="counting noise (punch)")
+    ax.set_xlabel("relative density ρ (–)")
+    ax.set_ylabel("RMS of n(s)/n̄ − 1 beyond the gap (–)")
+    ax.set_title("Layering contrast of the density profiles", fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+
+    shown = figure_states(states, max_states)
+    ax = axes[1, 0]
+    for s in shown:
+        h = s.structure["q6bar_histogram"]
+        edges = np.asarray(h["edges"])
+        counts = np.asarray(h["bulk"], float)
+        if counts.sum() > 0:
+            ax.step(edges[:-1], counts / (counts.sum() * np.diff(edges)), where="post", label=f"ρ = {s.rho:.3f}")
+    refs = _lattice_references()
+    for name, (q4, q6) in refs.items():
+        ax.axvline(q6, color="grey", ls=":", lw=0.8)
+        ax.text(q6, ax.get_ylim()[1] * 0.95, name.upper(), fontsize=7, rotation=90, va="top", ha="right")
+    ax.set_xlabel("q̄₆ (Lechner–Dellago averaged), bulk particles (–)")
+    ax.set_ylabel("probability density (–)")
+    ax.set_title("q̄₆ distributions (perfect-lattice values dotted)", fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+
+    ax = axes[1, 1]
+    for k, s in enumerate(shown):
+        g = s.structure.get("g_r")
+        if g:
+            ax.plot(np.asarray(g["r"]), np.asarray(g["g"], float) + 2.0 * k, "-", lw=1, label=f"ρ = {s.rho:.3f} (+{2 * k})")
+    for x in (1.0, np.sqrt(2.0), np.sqrt(3.0), 2.0):
+        ax.axvline(x, color="grey", ls=":", lw=0.8)
+    ax.set_xlabel("r / mean diameter (–)  (dotted: 1, √2, √3, 2)")
+    ax.set_ylabel("g(r), bulk particles, offset by 2 per state (–)")
+    ax.set_title("Radial distribution function", fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+
+    ax = axes[1, 2]
+    ax.plot(rho, [x["q6_mean"] for x in st], "o-", label="⟨q₆⟩")
+    ax.plot(rho, [x["q6bar_mean"] for x in st], "s-", label="⟨q̄₆⟩")
+    ax.plot(rho, [x["q4bar_mean"] for x in st], "^-", label="⟨q̄₄⟩")
+    ax.set_xlabel("relative density ρ (–)")
+    ax.set_ylabel("mean over bulk particles (–)")
+    ax.set_title(f"Bond-orientational order, neighbours |r_ij| < {st[0]['cutoff']:g} (R_i + R_j)", fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    fig.suptitle("Structure: crystalline particles (ten Wolde–Frenkel solid bonds), layering and g(r)", fontsize=11)
+    return _save(fig, path)
+
+
+def _lattice_references():
+    from . import structure
+    return structure.lattice_references()
+
+
+def plot_layering(result, path, max_states=4):
+    states = figure_states([s for s in result.states if s.structure and "layering" in s.structure], max_states)
+    fig, axes = plt.subplots(3, 1, figsize=(12, 10))
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.06, top=0.93, hspace=0.4)
+    for ax, (key, label) in zip(axes, (("lower_punch", "lower punch"), ("upper_punch", "upper punch"),
+                                       ("die_wall", "die wall"))):
+        for k, s in enumerate(states):
+            prof = s.structure["layering"][key]
+            ax.plot(np.asarray(prof["distance"]), np.asarray(prof["density"], float) + 4.0 * k, "-", lw=0.8,
+                    label=f"ρ = {s.rho:.3f} (+{4 * k}), contrast {prof['contrast']:.2f}")
+        ax.set_xlabel(f"distance of the centre from the {label} (particle radii)")
+        ax.set_ylabel("n(s) / n̄, offset 4 per state (–)")
+        ax.set_title(f"Number-density profile from the {label} (bins of "
+                     f"{states[0].structure['layering']['bin_width'] if states else '?'} R)", fontsize=9)
+        ax.legend(fontsize=7, loc="upper right")
+        ax.grid(alpha=0.3)
+    fig.suptitle("Layering: density of centres against the distance from each boundary", fontsize=11)
+    return _save(fig, path)

@@ -3,8 +3,8 @@
 Bump SCHEMA_VERSION whenever a key is renamed or removed or its meaning changes; adding keys is allowed
 within a version (readers ignore keys they do not know).
 
-Version 1, top level:
-  schema, schema_version     "compacta-analysis", 1
+Version 2, top level:
+  schema, schema_version     "compacta-analysis", 2
   source                     {path, records, format_version}
   parameters                 the run's /parameters attributes
   settings                   {eps_tol, gap_in_radii, gap, rho_c_mode, pressure, jamming_z, states, bins}
@@ -13,14 +13,22 @@ Version 1, top level:
                              n_pw_nonzero, loaded
   jamming                    {rho_c, Z_c, Z_0, theta, fit} or {error}
   pressure                   {rho_c, K, beta, [K_over_kappa], fit, sigma, rho_c_mode} or {error}
-  forces                     {states: [{record, step, rho, pp, pw}]}
-  radii                      {states: [{record, step, rho, pp, pw}]}
-  fabric                     {bins, states: [{record, step, rho, all, strong}]}
+  regions                    what bulk, pp, pp_near_wall and pw mean
+  forces                     {regions, states: [{record, step, rho, pp, pp_near_wall, pw}]}; each fit has
+                             region, identifiable, goodness_of_fit {ks_statistic, ks_p_value, describes_data}
+  radii                      {regions, states: [{record, step, rho, pp, pp_near_wall, pw}]}
+  fabric                     {bins, states: [{record, step, rho, region, all, strong, near_wall: {all, strong}}]}
+  structure                  {neighbours, cutoff, solid_threshold, min_solid_bonds, states: [{record, step, rho,
+                             crystalline_fraction_bulk, crystalline_fraction_wall, layered_bond_fraction,
+                             q6bar_mean, ..., layering, g_r, q6bar_histogram}]} (structure.summary)
   timing                     {seconds, ...}
+Version 2 changed from 1: pp forces, radii and fabric are of bulk contacts (were the whole bed); the
+near-wall pair contacts are pp_near_wall; not-identifiable parameters and goodness of fit were added.
 Every fitted parameter is {"value": v, "ci95": [low, high]} (an end may be null: not bounded by the data;
-"ci95_at_bound": [bool, bool] when an end stopped at a model constraint). A fit that could not be made
-is {"error": "why"}. NaN and infinity are written as null.
+"ci95_at_bound": [bool, bool] when an end stopped at a model constraint; "identifiable": false with
+"not_identifiable": reason, and ci95 [null, null], when the data do not determine it). A fit that could
+not be made is {"error": "why"}. NaN and infinity are written as null.
 """
 
 SCHEMA_NAME = "compacta-analysis"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2

@@ -327,9 +327,11 @@ def layering_profiles(positions, die_radius: float, lower_z: float, upper_z: flo
     the die wall, divided by the bed's mean number density N / (pi R_D^2 H).
 
     The punch profiles reach mid-height and the die-wall profile the axis. Each profile also gets
-        contrast = RMS over bins with s >= gap_in_radii of (n(s)/n_mean - 1)
-    (the layering away from the first, always sharp, wall layers) and the value a structureless bed
-    would show from counting noise alone, sqrt(mean over those bins of 1/expected count).
+        contrast = sqrt( sum_b e_b (n_b/n_mean - 1)^2 / sum_b e_b )   over bins b with s >= gap_in_radii,
+    e_b the bin's expected count in a structureless bed (N times its share of the volume): the RMS
+    layering away from the first, always sharp, wall layers, each bin weighted by its volume (so the
+    small annuli next to the axis do not dominate the die-wall value). Poisson counting noise alone
+    gives contrast^2 = (number of bins) / sum_b e_b on average: that is reported as `noise`.
     """
     positions = _as_positions(positions)
     n = positions.shape[0]
@@ -356,10 +358,11 @@ def layering_profiles(positions, die_radius: float, lower_z: float, upper_z: flo
         expected = mean_density * volume
         profile = counts / expected
         centre = 0.5 * (edges[1:] + edges[:-1])
-        far = centre >= gap_in_radii
-        out[name] = {"distance": centre, "density": profile,
-                     "contrast": float(np.sqrt(np.mean((profile[far] - 1.0) ** 2))) if far.any() else float("nan"),
-                     "noise": float(np.sqrt(np.mean(1.0 / expected[far]))) if far.any() else float("nan")}
+        far = (centre >= gap_in_radii) & (expected > 0)
+        weight = expected[far]
+        contrast = np.sqrt(np.sum(weight * (profile[far] - 1.0) ** 2) / weight.sum()) if far.any() else np.nan
+        noise = np.sqrt(far.sum() / weight.sum()) if far.any() else np.nan
+        out[name] = {"distance": centre, "density": profile, "contrast": float(contrast), "noise": float(noise)}
     return out
 
 
