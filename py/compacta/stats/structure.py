@@ -25,9 +25,10 @@ Definitions (doc/statistics.md, "Structure", gives the same with the defaults):
   J. Chem. Phys. 104, 9932 (1996)): the normalised product
       d6(i, j) = Re sum_m q_6m(i) q_6m(j)* / (|q_6(i)| |q_6(j)|),   |q_6| = sqrt(sum_m |q_6m|^2),
   is 1 for two identical environments; a bond is solid when d6 > solid_threshold and a particle is
-  crystalline with at least min_solid_bonds solid bonds. Defaults 0.7 and 7: the values widely used
-  for hard spheres following Auer & Frenkel (Nature 409, 1020 (2001)); ten Wolde et al.'s original
-  Lennard-Jones study used a lower threshold. Both are parameters.
+  crystalline with at least min_solid_bonds solid bonds. Defaults 0.7 and 7, thresholds of the kind used
+  in the hard-sphere nucleation work that follows ten Wolde et al. (e.g. Auer & Frenkel, Nature 409,
+  1020 (2001)); the exact pair differs between papers (7 or 8 bonds; ten Wolde et al.'s Lennard-Jones
+  study used a lower d6 threshold) and was not re-checked against the papers here. Both are parameters.
 - Lattice type of a crystalline particle: the nearest, in the (qbar4, qbar6) plane, of the perfect FCC,
   HCP and BCC values computed with the same neighbour rule (the plane of Lechner & Dellago's figures;
   BCC has qbar4 near 0.03, HCP near 0.1, FCC near 0.19).
