@@ -12,6 +12,7 @@ missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
+command -v npm > /dev/null || missing+=(nodejs npm)  # npm fetches three.js and esbuild for the viewer bundle
 if [ ${#missing[@]} -gt 0 ]; then
   echo "installing: ${missing[*]}"
   SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
@@ -21,4 +22,5 @@ fi
 
 cmake -S . -B build -DCMAKE_BUILD_TYPE="${CMAKE_BUILD_TYPE:-Release}" > build.log 2>&1 || { cat build.log; exit 1; }
 cmake --build build -j"$(nproc)" >> build.log 2>&1 || { tail -n 60 build.log; exit 1; }
-echo "built: build/bin/compacta"
+scripts/build_viewer.sh >> build.log 2>&1 || { tail -n 30 build.log; exit 1; }
+echo "built: build/bin/compacta, build/viewer/viewer.js"

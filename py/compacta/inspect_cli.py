@@ -13,6 +13,7 @@ def add_parsers(sub):
     p.add_argument("--no-order", action="store_true", help="leave out the q6 order field (saves its cost)")
     p.set_defaults(func=_export)
     add_render_parser(sub)
+    add_view_parser(sub)
 
 
 def _export(args) -> int:
@@ -73,4 +74,28 @@ def _render(args) -> int:
                       width=args.width, elevation=args.elevation)
     print(f"wrote {args.out}: {info['width']} x {info['height']} px bed, {info['visible']} spheres visible"
           + (f", {info['lines']} force-network lines" if args.force_network else ""))
+    return 0
+
+
+def add_view_parser(sub):
+    p = sub.add_parser("view", help="serve a recording to the browser: the bed in 3D, a record slider, curves",
+                       description="Serves a page on localhost: the bed as instanced three.js spheres, a record "
+                                   "slider, a colouring choice, the compaction curve and Z(rho). States are sent "
+                                   "one at a time on request.")
+    p.add_argument("recording", help="RUN.h5")
+    p.add_argument("--port", type=int, default=8765, help="port on localhost (default 8765; 0 picks a free one)")
+    p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1: this machine only)")
+    p.set_defaults(func=_view)
+
+
+def _view(args) -> int:
+    from .viewer import ViewerServer
+    server = ViewerServer(args.recording, port=args.port, host=args.host)
+    print(f"compacta view: {args.recording} at {server.url} (Ctrl-C stops)", flush=True)
+    try:
+        server.serve_forever()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        server.stop()
     return 0

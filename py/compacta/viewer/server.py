@@ -1,0 +1,189 @@
+"""The browser viewer's HTTP server: the page, the bundled script, and one state at a time.
+
+    compacta view run.h5 [--port 8765]        # then open http://localhost:8765/
+
+Endpoints (all GET):
+  /                  the page (web/index.html)
+  /viewer.js         the three.js bundle built by scripts/build_viewer.sh (no network at run time)
+  /api/summary       JSON: N, records, steps, die radius, wall heights per record, the colourings, and the
+                     curves rho, sigma_upper, sigma_lower, die_pressure and the bulk mean coordination Z
+  /api/state?record=k
+                     one record as little-endian float32, one block of N values per field of
+                     summary["state_fields"] (x, y, z, radius, then one block per colouring)
+The recording stays on the server; the page fetches a state when the slider moves. States are cached
+(the last few), the curves computed once.
+"""
+from __future__ import annotations
+
+import json
+import os
+import threading
+from collections import OrderedDict
+from http import HTTPStatus
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from urllib.parse import parse_qs, urlparse
+
+import numpy as np
+
+WEB = os.path.join(os.path.dirname(__file__), "web")
+COLOURINGS = ("force", "overlap", "coordination", "order", "height")
+STATE_FIELDS = ("x", "y", "z", "radius") + COLOURINGS
+CACHED_STATES = 8
+
+
+def bundle_path() -> str | None:
+    """The viewer bundle: $COMPACTA_VIEWER_BUNDLE, else <build>/viewer/viewer.js next to the source tree
+    ($COMPACTA_BUILD or <repo>/build)."""
+    env = os.environ.get("COMPACTA_VIEWER_BUNDLE")
+    if env:
+        return env if os.path.isfile(env) else None
+    repo = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
+    for build in (os.environ.get("COMPACTA_BUILD"), os.path.join(repo, "build")):
+        if build and os.path.isfile(os.path.join(build, "viewer", "viewer.js")):
+            return os.path.join(build, "viewer", "viewer.js")
+    return None
+
+
+class RecordingSource:
+    """What the server serves from one recording; thread-safe (h5py reads are serialised)."""
+
+    def __init__(self, path):
+        from .. import recording
+        self.rec = recording.open(path)
+        for field in ("positions", "contacts", "walls", "punch"):
+            if not self.rec.has(field):
+                self.rec.close()
+                raise recording.RecordingError(f"{path}: the viewer needs the '{field}' field "
+                                               f"(recorded: {', '.join(self.rec.fields)})")
+        if len(self.rec) == 0:
+            self.rec.close()
+            raise recording.RecordingError(f"{path}: the recording has no complete records")
+        self._lock = threading.Lock()
+        self._states: OrderedDict[int, bytes] = OrderedDict()
+        self._summary = None
+
+    def close(self):
+        self.rec.close()
+
+    def summary(self) -> dict:
+        with self._lock:
+            if self._summary is None:
+                rec = self.rec
+                obs = rec.observables
+                z_bulk = []
+                for k in range(len(rec)):
+                    z = rec[k].z_bulk
+                    z_bulk.append(None if np.isnan(z) else z)
+                curves = {name: [float(v) for v in obs[name]] for name in
+                          ("density", "sigma_upper", "sigma_lower", "die_pressure") if name in obs}
+                curves["Z"] = z_bulk
+                self._summary = {
+                    "path": os.path.basename(rec.path), "n": rec.n_particles, "records": len(rec),
+                    "steps": [int(s) for s in rec.steps], "radius": float(rec.radii.mean()),
+                    "die_radius": float(rec.parameters.get("die_radius", 0.0)),
+                    "lower_z": [float(v) for v in obs["lower_punch_z"]],
+                    "upper_z": [float(v) for v in obs["upper_punch_z"]],
+                    "law": rec.parameters.get("law"), "m": rec.parameters.get("m"),
+                    "colourings": list(COLOURINGS), "state_fields": list(STATE_FIELDS), "curves": curves}
+            return self._summary
+
+    def state(self, k: int) -> bytes:
+        with self._lock:
+            k = self.rec._index(k)
+            if k in self._states:
+                self._states.move_to_end(k)
+                return self._states[k]
+            from ..render import colour_values
+            s = self.rec[k]
+            blocks = [s.positions[:, 0], s.positions[:, 1], s.positions[:, 2], s.radii]
+            blocks += [colour_values(s, name) for name in COLOURINGS]
+            data = np.concatenate([np.asarray(b, "<f4") for b in blocks]).tobytes()
+            self._states[k] = data
+            while len(self._states) > CACHED_STATES:
+                self._states.popitem(last=False)
+            return data
+
+
+def make_handler(source: RecordingSource, bundle: str):
+    class Handler(BaseHTTPRequestHandler):
+        def log_message(self, *args):      # quiet: the page polls nothing, but keep the terminal clean
+            pass
+
+        def _send(self, body: bytes, content_type: str, status=HTTPStatus.OK):
+            self.send_response(status)
+            self.send_header("Content-Type", content_type)
+            self.send_header("Content-Length", str(len(body)))
+            self.send_header("Cache-Control", "no-store")
+            self.end_headers()
+            self.wfile.write(body)
+
+        def _error(self, status, message):
+            self._send(json.dumps({"error": message}).encode(), "application/json", status)
+
+        def do_GET(self):  # noqa: N802 - the http.server API
+            url = urlparse(self.path)
+            try:
+                if url.path in ("/", "/index.html"):
+                    with open(os.path.join(WEB, "index.html"), "rb") as f:
+                        self._send(f.read(), "text/html; charset=utf-8")
+                elif url.path == "/viewer.js":
+                    with open(bundle, "rb") as f:
+                        self._send(f.read(), "text/javascript; charset=utf-8")
+                elif url.path == "/api/summary":
+                    self._send(json.dumps(source.summary()).encode(), "application/json")
+                elif url.path == "/api/state":
+                    query = parse_qs(url.query)
+                    if "record" not in query:
+                        return self._error(HTTPStatus.BAD_REQUEST, "give ?record=k")
+                    try:
+                        k = int(query["record"][0])
+                    except ValueError:
+                        return self._error(HTTPStatus.BAD_REQUEST, "record must be an integer")
+                    try:
+                        data = source.state(k)
+                    except IndexError as err:
+                        return self._error(HTTPStatus.NOT_FOUND, str(err))
+                    self._send(data, "application/octet-stream")
+                elif url.path == "/favicon.ico":
+                    self._send(b"", "image/x-icon", HTTPStatus.NO_CONTENT)
+                else:
+                    self._error(HTTPStatus.NOT_FOUND, f"no such page: {url.path}")
+            except (BrokenPipeError, ConnectionResetError):
+                pass
+    return Handler
+
+
+class ViewerServer:
+    """A running viewer: ViewerServer(path, port=0).start() serves in a thread; .url, .stop()."""
+
+    def __init__(self, path, port: int = 8765, host: str = "127.0.0.1"):
+        bundle = bundle_path()
+        if bundle is None:
+            raise FileNotFoundError("the viewer's script bundle is not built: run scripts/build_viewer.sh "
+                                    "(npm install + esbuild into build/viewer/viewer.js; scripts/setup.sh does it)")
+        self.source = RecordingSource(path)
+        try:
+            self.httpd = ThreadingHTTPServer((host, port), make_handler(self.source, bundle))
+        except OSError:
+            self.source.close()
+            raise
+        self.httpd.daemon_threads = True
+        self._thread = None
+
+    @property
+    def url(self) -> str:
+        host, port = self.httpd.server_address[:2]
+        return f"http://{'localhost' if host in ('127.0.0.1', '') else host}:{port}/"
+
+    def start(self) -> "ViewerServer":
+        self._thread = threading.Thread(target=self.httpd.serve_forever, daemon=True)
+        self._thread.start()
+        return self
+
+    def serve_forever(self):
+        self.httpd.serve_forever()
+
+    def stop(self):
+        self.httpd.shutdown()
+        self.httpd.server_close()
+        self.source.close()

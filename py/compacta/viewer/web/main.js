@@ -1,0 +1,261 @@
+// compacta's browser viewer: the bed as one instanced sphere mesh, a record slider, a colouring choice,
+// and the compaction curve and Z(rho) with the current record marked. The server (viewer/server.py)
+// sends one record at a time as float32 blocks; window.compactaViewer exposes the state for tests.
+import * as THREE from 'three';
+import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+import { Lut } from 'three/addons/math/Lut.js';
+
+const viewer = window.compactaViewer = {
+  ready: false, error: null, instanceCount: 0, record: -1, step: -1, colour: 'force', cut: false,
+  statesLoaded: 0, frames: 0, trianglesDrawn: 0, curveMarker: null, curveDraws: 0, range: null,
+};
+const COLOURMAPS = { force: 'blackbody', overlap: 'cooltowarm', coordination: 'rainbow', order: 'cooltowarm',
+                     height: 'cooltowarm' };
+const $ = (id) => document.getElementById(id);
+
+function status(text) { $('status').textContent = text; }
+
+function percentile(values, q) {
+  const v = values.filter(Number.isFinite).sort((a, b) => a - b);
+  if (!v.length) return NaN;
+  return v[Math.min(v.length - 1, Math.floor(q * (v.length - 1)))];
+}
+
+class BedView {
+  constructor(summary) {
+    this.summary = summary;
+    this.R = summary.radius;                       // the scene works in units of R
+    const n = summary.n;
+    const host = $('view');
+    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+    this.renderer.setPixelRatio(window.devicePixelRatio);
+    this.renderer.setSize(host.clientWidth, host.clientHeight);
+    host.appendChild(this.renderer.domElement);
+    this.scene = new THREE.Scene();
+    this.scene.background = new THREE.Color(0xffffff);
+    this.scene.add(new THREE.HemisphereLight(0xffffff, 0x444444, 1.6));
+    const sun = new THREE.DirectionalLight(0xffffff, 2.0);
+    sun.position.set(-1, 2, 3);
+    this.scene.add(sun);
+    // fewer facets for large beds: 40k spheres x 112 triangles stay interactive
+    const segments = n > 20000 ? [8, 6] : n > 5000 ? [12, 8] : [20, 14];
+    const geometry = new THREE.SphereGeometry(1, segments[0], segments[1]);
+    this.mesh = new THREE.InstancedMesh(geometry, new THREE.MeshStandardMaterial({ roughness: 0.45, metalness: 0.0 }), n);
+    this.mesh.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
+    this.mesh.setColorAt(0, new THREE.Color());       // creates instanceColor
+    this.mesh.frustumCulled = false;
+    this.scene.add(this.mesh);
+    this.walls = this.makeWalls();
+    const rd = summary.die_radius / this.R || 10;
+    const h = (summary.upper_z[0] - summary.lower_z[0]) / this.R;
+    this.camera = new THREE.PerspectiveCamera(35, host.clientWidth / host.clientHeight, 0.1, 1e4);
+    this.camera.up.set(0, 0, 1);
+    this.camera.position.set(0, -3.2 * Math.max(rd, h), 0.6 * h + 0.8 * rd);
+    this.controls = new OrbitControls(this.camera, this.renderer.domElement);
+    this.controls.target.set(0, 0, 0.35 * h);
+    this.controls.update();
+    this.lut = new Lut('blackbody', 256);
+    window.addEventListener('resize', () => {
+      this.renderer.setSize(host.clientWidth, host.clientHeight);
+      this.camera.aspect = host.clientWidth / host.clientHeight;
+      this.camera.updateProjectionMatrix();
+      this.requestRender();
+    });
+    // draw on demand (camera moved, data or colours changed), not every frame: an idle page costs nothing
+    this.controls.addEventListener('change', () => this.requestRender());
+    this.pending = false;
+  }
+
+  requestRender() {
+    if (this.pending) return;
+    this.pending = true;
+    requestAnimationFrame(() => {
+      this.pending = false;
+      this.renderer.render(this.scene, this.camera);
+      viewer.frames += 1;
+      viewer.trianglesDrawn = this.renderer.info.render.triangles;
+    });
+  }
+
+  makeWalls() {
+    const rd = this.summary.die_radius / this.R;
+    const group = new THREE.Group();
+    if (rd > 0) {
+      const material = new THREE.MeshBasicMaterial({ color: 0x7788aa, wireframe: true, transparent: true, opacity: 0.25 });
+      const die = new THREE.Mesh(new THREE.CylinderGeometry(rd, rd, 1, 48, 1, true), material);
+      die.rotation.x = Math.PI / 2;               // three's cylinder axis is y; the die axis is z
+      const disc = new THREE.CircleGeometry(rd, 48);
+      const punchMaterial = new THREE.MeshBasicMaterial({ color: 0x7788aa, transparent: true, opacity: 0.15,
+                                                          side: THREE.DoubleSide, depthWrite: false });
+      this.lower = new THREE.Mesh(disc, punchMaterial);
+      this.upper = new THREE.Mesh(disc, punchMaterial);
+      this.die = die;
+      group.add(die, this.lower, this.upper);
+    }
+    this.scene.add(group);
+    return group;
+  }
+
+  show(record, data) {
+    const n = this.summary.n;
+    const fields = this.summary.state_fields;
+    const block = (name) => data.subarray(fields.indexOf(name) * n, (fields.indexOf(name) + 1) * n);
+    this.data = { x: block('x'), y: block('y'), z: block('z'), radius: block('radius') };
+    for (const c of this.summary.colourings) this.data[c] = block(c);
+    if (this.die) {
+      const lo = this.summary.lower_z[record] / this.R, hi = this.summary.upper_z[record] / this.R;
+      this.die.scale.set(1, hi - lo, 1);
+      this.die.position.set(0, 0, 0.5 * (lo + hi));
+      this.lower.position.set(0, 0, lo);
+      this.upper.position.set(0, 0, hi);
+    }
+    this.layout();
+  }
+
+  layout() {
+    // instance k draws the k-th shown particle: with the cut only y <= 0, so count = shown particles
+    const { x, y, z, radius } = this.data;
+    const values = this.data[viewer.colour];
+    const n = this.summary.n;
+    const lo = viewer.colour === 'force' ? 0 : percentile(Array.from(values), 0);
+    let hi = viewer.colour === 'force' ? percentile(Array.from(values), 0.99) : percentile(Array.from(values), 1);
+    if (!(hi > lo)) hi = lo + 1;
+    this.lut.setColorMap(COLOURMAPS[viewer.colour], 256);
+    this.lut.setMin(lo);
+    this.lut.setMax(hi);
+    const m = new THREE.Matrix4();
+    const colour = new THREE.Color();
+    const grey = new THREE.Color(0x999999);
+    let shown = 0;
+    for (let i = 0; i < n; i++) {
+      if (viewer.cut && y[i] > 0) continue;
+      const r = radius[i] / this.R;
+      m.makeScale(r, r, r);
+      m.setPosition(x[i] / this.R, y[i] / this.R, z[i] / this.R);
+      this.mesh.setMatrixAt(shown, m);
+      const v = values[i];
+      this.mesh.setColorAt(shown, Number.isFinite(v) ? colour.copy(this.lut.getColor(Math.min(Math.max(v, lo), hi))) : grey);
+      shown += 1;
+    }
+    this.mesh.count = shown;
+    this.mesh.instanceMatrix.needsUpdate = true;
+    this.mesh.instanceColor.needsUpdate = true;
+    viewer.instanceCount = this.mesh.count;
+    viewer.range = [lo, hi];
+    this.drawLegend(lo, hi);
+    this.requestRender();
+  }
+
+  drawLegend(lo, hi) {
+    const canvas = $('legend');
+    canvas.width = canvas.clientWidth;
+    canvas.height = canvas.clientHeight;
+    const ctx = canvas.getContext('2d');
+    for (let px = 0; px < canvas.width; px++) {
+      ctx.fillStyle = '#' + this.lut.getColor(lo + (hi - lo) * px / (canvas.width - 1)).getHexString();
+      ctx.fillRect(px, 0, 1, canvas.height);
+    }
+    $('legend-min').textContent = lo.toPrecision(3);
+    $('legend-max').textContent = hi.toPrecision(3);
+  }
+}
+
+class Curve {
+  // y(rho) on a plain canvas, the current record marked
+  constructor(canvas, summary, key, label) {
+    this.canvas = canvas;
+    this.rho = summary.curves.density;
+    this.y = summary.curves[key];
+    this.label = label;
+  }
+
+  draw(record) {
+    const c = this.canvas;
+    c.width = c.clientWidth;
+    c.height = c.clientHeight;
+    const ctx = c.getContext('2d');
+    const pad = { l: 52, r: 10, t: 18, b: 30 };
+    const pts = this.rho.map((r, k) => [r, this.y[k]]).filter(([, v]) => v !== null && Number.isFinite(v));
+    ctx.fillStyle = '#fff';
+    ctx.fillRect(0, 0, c.width, c.height);
+    ctx.fillStyle = '#000';
+    ctx.font = '12px sans-serif';
+    ctx.fillText(this.label, pad.l, 12);
+    if (!pts.length) return null;
+    const xs = pts.map((p) => p[0]), ys = pts.map((p) => p[1]);
+    const x0 = Math.min(...xs), x1 = Math.max(...xs) > x0 ? Math.max(...xs) : x0 + 1;
+    const y0 = Math.min(0, ...ys), y1 = Math.max(...ys) > y0 ? Math.max(...ys) : y0 + 1;
+    const X = (v) => pad.l + (v - x0) / (x1 - x0) * (c.width - pad.l - pad.r);
+    const Y = (v) => c.height - pad.b - (v - y0) / (y1 - y0) * (c.height - pad.t - pad.b);
+    ctx.strokeStyle = '#888';
+    ctx.strokeRect(pad.l, pad.t, c.width - pad.l - pad.r, c.height - pad.t - pad.b);
+    ctx.fillText(x0.toFixed(3), pad.l - 10, c.height - 12);
+    ctx.fillText(x1.toFixed(3), c.width - pad.r - 34, c.height - 12);
+    ctx.fillText('rho', (c.width + pad.l) / 2 - 8, c.height - 4);
+    ctx.fillText(y1.toPrecision(3), 2, pad.t + 10);
+    ctx.fillText(y0.toPrecision(3), 2, c.height - pad.b);
+    ctx.strokeStyle = '#1f5fa8';
+    ctx.lineWidth = 1.5;
+    ctx.beginPath();
+    pts.forEach(([r, v], k) => (k ? ctx.lineTo(X(r), Y(v)) : ctx.moveTo(X(r), Y(v))));
+    ctx.stroke();
+    const v = this.y[record];
+    if (v === null || !Number.isFinite(v)) return { record, rho: this.rho[record], value: null };
+    ctx.fillStyle = '#d62728';
+    ctx.beginPath();
+    ctx.arc(X(this.rho[record]), Y(v), 5, 0, 2 * Math.PI);
+    ctx.fill();
+    return { record, rho: this.rho[record], value: v, x: X(this.rho[record]), y: Y(v) };
+  }
+}
+
+async function main() {
+  const response = await fetch('/api/summary');
+  if (!response.ok) throw new Error(`summary: HTTP ${response.status}`);
+  const summary = await response.json();
+  viewer.summary = summary;
+  $('title').innerHTML = `<b>${summary.path}</b>: N = ${summary.n}, ${summary.records} records`;
+  const bed = new BedView(summary);
+  const curves = [new Curve($('curve-sigma'), summary, 'sigma_upper', 'sigma_up [Pa] against rho'),
+                  new Curve($('curve-z'), summary, 'Z', 'bulk mean coordination Z against rho')];
+  const slider = $('record');
+  slider.max = String(summary.records - 1);
+  slider.value = String(summary.records - 1);
+  let wanted = null, loading = false;
+
+  async function load() {
+    if (loading || wanted === null) return;
+    loading = true;
+    const record = wanted;
+    wanted = null;
+    try {
+      const r = await fetch(`/api/state?record=${record}`);
+      if (!r.ok) throw new Error(`state ${record}: HTTP ${r.status}`);
+      const data = new Float32Array(await r.arrayBuffer());
+      bed.show(record, data);
+      viewer.record = record;
+      viewer.step = summary.steps[record];
+      viewer.statesLoaded += 1;
+      const markers = curves.map((c) => c.draw(record));
+      viewer.curveMarker = markers[0];
+      viewer.zMarker = markers[1];
+      viewer.curveDraws += 1;
+      $('record-label').textContent = `${record} (step ${viewer.step}, rho = ${summary.curves.density[record].toFixed(4)})`;
+      status(`${viewer.instanceCount} spheres shown; sigma_up = ${summary.curves.sigma_upper[record].toPrecision(4)} Pa`);
+    } catch (err) {
+      viewer.error = String(err);
+      status(viewer.error);
+    } finally {
+      loading = false;
+      if (wanted !== null) load(); else viewer.ready = true;
+    }
+  }
+  function request(record) { wanted = record; viewer.ready = false; load(); }
+
+  slider.addEventListener('input', () => request(Number(slider.value)));
+  $('colour').addEventListener('change', () => { viewer.colour = $('colour').value; bed.layout(); });
+  $('cut').addEventListener('change', () => { viewer.cut = $('cut').checked; bed.layout(); });
+  request(summary.records - 1);
+}
+
+main().catch((err) => { viewer.error = String(err); status(viewer.error); });

@@ -1,0 +1,122 @@
+"""compacta view: the server's endpoints, and the page driven in headless Chromium (selenium)."""
+import json
+import shutil
+import time
+import urllib.error
+import urllib.request
+
+import numpy as np
+import pytest
+
+from small_compaction import small_compaction
+
+import compacta
+from compacta.viewer import ViewerServer, bundle_path
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+CHROMEDRIVER = shutil.which("chromedriver")
+
+
+@pytest.fixture(scope="module")
+def served(tmp_path_factory):
+    if bundle_path() is None:
+        pytest.fail("the viewer bundle build/viewer/viewer.js is missing: run scripts/build_viewer.sh "
+                    "(scripts/setup.sh does)")
+    recording = small_compaction(tmp_path_factory)
+    server = ViewerServer(recording, port=0).start()
+    yield recording, server
+    server.stop()
+
+
+def get(url):
+    with urllib.request.urlopen(url, timeout=30) as r:
+        return r.status, r.headers.get("Content-Type"), r.read()
+
+
+def test_endpoints_stream_one_state(served):
+    recording, server = served
+    status, kind, body = get(server.url)
+    assert status == 200 and "text/html" in kind and b"/viewer.js" in body
+    summary = json.loads(get(server.url + "api/summary")[2])
+    with compacta.open(recording) as rec:
+        assert summary["n"] == rec.n_particles and summary["records"] == len(rec)
+        np.testing.assert_allclose(summary["curves"]["density"], rec.observables["density"])
+        k = len(rec) // 2
+        state = rec[k]
+        data = np.frombuffer(get(server.url + f"api/state?record={k}")[2], "<f4")
+        fields = summary["state_fields"]
+        assert data.size == len(fields) * rec.n_particles
+        blocks = data.reshape(len(fields), rec.n_particles)
+        np.testing.assert_allclose(blocks[fields.index("z")], rec.positions(k)[:, 2], rtol=1e-6)
+        np.testing.assert_array_equal(blocks[fields.index("coordination")], state.particles.contacts)
+        assert summary["curves"]["Z"][k] == pytest.approx(state.z_bulk)
+    for query, code in (("api/state?record=999", 404), ("api/state", 400), ("api/state?record=x", 400),
+                        ("nothing", 404)):
+        with pytest.raises(urllib.error.HTTPError) as err:
+            get(server.url + query)
+        assert err.value.code == code
+
+
+@pytest.fixture(scope="module")
+def browser():
+    if not (CHROMIUM and CHROMEDRIVER):
+        pytest.skip("chromium and chromium-driver are not installed (apt-get install chromium chromium-driver)")
+    webdriver = pytest.importorskip("selenium.webdriver", reason="python3-selenium is not installed")
+    from selenium.webdriver.chrome.service import Service
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    for arg in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1200,800",
+                "--use-angle=swiftshader", "--enable-unsafe-swiftshader"):   # WebGL without a GPU
+        options.add_argument(arg)
+    driver = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
+    yield driver
+    driver.quit()
+
+
+def wait_for(driver, condition, what, timeout=60):
+    """Poll window.compactaViewer until condition(viewer) holds."""
+    deadline = time.time() + timeout
+    viewer = None
+    while time.time() < deadline:
+        viewer = driver.execute_script("return window.compactaViewer")
+        if viewer and viewer.get("error"):
+            pytest.fail(f"the page reports: {viewer['error']}")
+        if viewer and condition(viewer):
+            return viewer
+        time.sleep(0.1)
+    pytest.fail(f"timed out waiting for {what}; viewer state: {viewer}")
+
+
+def test_page_draws_the_bed_and_follows_the_slider(served, browser):
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+    from selenium.webdriver.support.ui import Select
+    recording, server = served
+    with compacta.open(recording) as rec:
+        n, last = rec.n_particles, len(rec) - 1
+        rho = rec.observables["density"]
+        browser.get(server.url)
+        v = wait_for(browser, lambda v: v["ready"] and v["record"] == last and v["frames"] > 0, "the first state")
+        assert v["instanceCount"] == n
+        assert v["trianglesDrawn"] > 0                 # WebGL drew the instanced mesh
+        assert v["curveMarker"]["record"] == last
+
+        slider = browser.find_element(By.ID, "record")
+        slider.send_keys(Keys.HOME)                    # the keyboard moves the range input like a user
+        for _ in range(3):
+            slider.send_keys(Keys.ARROW_RIGHT)
+        v = wait_for(browser, lambda v: v["ready"] and v["record"] == 3, "record 3 after moving the slider")
+        assert v["step"] == int(rec.steps[3]) and v["instanceCount"] == n
+        assert v["curveMarker"]["record"] == 3 and v["curveMarker"]["rho"] == pytest.approx(rho[3])
+
+        slider.send_keys(Keys.END)
+        v = wait_for(browser, lambda v: v["ready"] and v["record"] == last, "the last record again")
+        Select(browser.find_element(By.ID, "colour")).select_by_value("order")
+        v = wait_for(browser, lambda v: v["colour"] == "order", "the order colouring")
+        q6 = rec[last].q6
+        assert v["range"] == pytest.approx([np.nanmin(q6), np.nanmax(q6)], rel=1e-5)
+
+        browser.find_element(By.ID, "cut").click()
+        hidden_half = int((rec.positions(last)[:, 1] <= 0).sum())
+        v = wait_for(browser, lambda v: v["cut"], "the cut")
+        assert v["instanceCount"] == hidden_half < n
