@@ -38,6 +38,11 @@ def configure(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     parser.add_argument("--states", type=_states, default="auto",
                         help="records for distributions and fabric: auto (8 loaded states), all, or e.g. 5,10,-1")
     parser.add_argument("--bins", type=int, default=18, help="bins in |cos theta| for the fabric fits (default 18)")
+    parser.add_argument("--structure-neighbours", choices=("cutoff", "contacts"), default="cutoff",
+                        help="bonds of the bond-order statistics: pairs closer than --cutoff (R_i + R_j) "
+                             "(default) or the non-zero contacts")
+    parser.add_argument("--cutoff", type=float, default=1.2,
+                        help="neighbour cutoff in units of R_i + R_j (default 1.2)")
     parser.add_argument("--state-figures", type=int, default=4,
                         help="draw per-state figures for at most this many of the states (default 4)")
     parser.set_defaults(func=main)
@@ -56,14 +61,15 @@ def main(args) -> int:
     try:
         result = stats.analyze(args.recording, eps_tol=args.eps_tol, gap_in_radii=args.gap,
                                rho_c_mode=args.rho_c, states=args.states, pressure=args.pressure,
-                               jamming_z=args.jamming_z, bins=args.bins)
+                               jamming_z=args.jamming_z, bins=args.bins,
+                               structure_neighbours=args.structure_neighbours, cutoff=args.cutoff)
     except (RecordingError, ValueError) as err:
         print(f"compacta analyze: error: {err}", file=sys.stderr)
         return 2
     if args.json:
         with open(args.json, "w") as out:
             json.dump(result.json, out, indent=1, allow_nan=False)
-    paths = stats.write_plots(result, args.plots) if args.plots else []
+    paths = stats.write_plots(result, args.plots, args.state_figures) if args.plots else []
     j = result.json
     print(_summary(j, time.perf_counter() - started, len(paths)))
     return 0
@@ -119,9 +125,10 @@ def _summary(j, seconds, n_figures) -> str:
         lines.append(f"  pressure: K = {_fmt(pr['K'])} Pa, beta = {_fmt(pr['beta'])}")
     structure = j.get("structure", {}).get("states", [])
     if structure:
-        lines.append("  structure (crystalline: >= {} solid bonds of d6 > {}; layered bonds: isotropic {}):".format(
-            j["structure"]["min_solid_bonds"], j["structure"]["solid_threshold"],
-            _percent(structure[0].get("layered_bonds", {}).get("isotropic"))))
+        lines.append("  structure (neighbours: {}; crystalline: >= {} solid bonds of d6 > {}; layered bonds: "
+                     "isotropic {}):".format(j["structure"]["neighbour_rule"], j["structure"]["min_solid_bonds"],
+                                             j["structure"]["solid_threshold"],
+                                             _percent(structure[0].get("layered_bonds", {}).get("isotropic"))))
         lines.append("    record    rho   crystalline bulk / near-wall   layered bonds   qbar6   "
                      "layering contrast punch low / up / die wall (noise)")
         for s in structure:

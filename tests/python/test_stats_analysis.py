@@ -205,3 +205,14 @@ def test_unloaded_recording_reports_fit_errors_not_crashes(tmp_path):
     j = analyze(path).json
     assert "error" in j["jamming"] and "error" in j["pressure"]
     assert j["settings"]["states"] == [] and j["forces"]["states"] == []
+
+
+def test_structure_with_contact_neighbours(recording):
+    j = analyze(recording, states=[-1], structure_neighbours="contacts").json
+    assert j["structure"]["neighbours"] == "contacts" and j["structure"]["cutoff"] is None
+    state = j["structure"]["states"][0]
+    # with contacts as bonds, a bulk particle's neighbours are its non-zero pair contacts, and a bulk
+    # particle has no wall contacts: the mean equals Z
+    assert state["mean_neighbours_bulk"] == pytest.approx(j["steps"]["Z"][-1], rel=1e-9)
+    with pytest.raises(ValueError, match="structure_neighbours"):
+        analyze(recording, states=[], structure_neighbours="voronoi")

@@ -22,10 +22,11 @@ from .structure import bond_order, layered_bond_fraction, layering_profiles, rad
 from .structure import summary as structure_summary
 
 
-def write_plots(result, directory):
-    """Write every figure of plots.py into directory; returns the paths."""
+def write_plots(result, directory, max_state_figures: int = 4):
+    """Write every figure of plots.py into directory (per-state ones for at most max_state_figures
+    states); returns the paths."""
     from . import plots        # matplotlib is imported only when figures are wanted
-    return plots.write_all(result, directory)
+    return plots.write_all(result, directory, max_state_figures)
 
 
 __all__ = ["AnalysisResult", "analyze", "select_states", "bulk_mask", "non_rattlers",

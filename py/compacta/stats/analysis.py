@@ -112,13 +112,19 @@ def select_states(states, loaded: np.ndarray, n_records: int, auto: int = DEFAUL
 
 def analyze(source, eps_tol: float = DEFAULT_EPS_TOL, gap_in_radii: float = DEFAULT_GAP_IN_RADII,
             rho_c_mode: str = "jamming", states="auto", pressure: str = "upper", jamming_z: str = "all",
-            bins: int = DEFAULT_BINS, auto_states: int = DEFAULT_AUTO_STATES) -> AnalysisResult:
+            bins: int = DEFAULT_BINS, auto_states: int = DEFAULT_AUTO_STATES,
+            structure_neighbours: str = "cutoff", cutoff: float = structure.DEFAULT_CUTOFF) -> AnalysisResult:
     """Analyse a recording (path or open Recording).
 
     rho_c_mode: "jamming" (pressure fit at the jamming fit's rho_c) or "free"; pressure: which stress is
     fitted ("upper", "lower" or "die"); jamming_z: the coordination fitted ("all" bulk particles or
-    "non_rattlers").
+    "non_rattlers"); structure_neighbours: the bonds of the bond-order statistics, "cutoff" (pairs
+    closer than cutoff (R_i + R_j)) or "contacts" (the non-zero contacts).
     """
+    if structure_neighbours not in ("cutoff", "contacts"):
+        raise ValueError(f"structure_neighbours must be 'cutoff' or 'contacts', got {structure_neighbours!r}")
+    if not cutoff > 0:
+        raise ValueError(f"cutoff must be positive, got {cutoff}")
     if rho_c_mode not in ("jamming", "free"):
         raise ValueError(f"rho_c_mode must be 'jamming' or 'free', got {rho_c_mode!r}")
     if pressure not in PRESSURES:
@@ -130,13 +136,14 @@ def analyze(source, eps_tol: float = DEFAULT_EPS_TOL, gap_in_radii: float = DEFA
     rec = recording_module.open(source) if owned else source
     try:
         return _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z, bins,
-                        auto_states, started)
+                        auto_states, started, structure_neighbours, cutoff)
     finally:
         if owned:
             rec.close()
 
 
-def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z, bins, auto_states, started):
+def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z, bins, auto_states, started,
+             structure_neighbours, cutoff):
     _check_recording(rec)
     m = hardening_exponent(rec.parameters)
     n_records = len(rec)
@@ -235,7 +242,8 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
         sample = _state_statistics(rec, k, radii, eps_tol, m, bins, walls, gap)
         t0 = time.perf_counter()
         sample.structure = structure.summary(rec.positions(k), radii, walls=walls, contacts=rec.pair_contacts(k),
-                                             eps_tol=eps_tol, gap_in_radii=gap_in_radii)
+                                             eps_tol=eps_tol, gap_in_radii=gap_in_radii,
+                                             neighbours=structure_neighbours, cutoff=cutoff)
         t_structure += time.perf_counter() - t0
         sample.rho = float(curves["rho"][k])
         result.states.append(sample)
@@ -270,8 +278,10 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
         "fabric": {"bins": bins, "contacts": "non-zero pair contacts; all/strong: both particles in the bulk, "
                                              "near_wall: the other pair contacts",
                    "states": fabric_states},
-        "structure": {"neighbours": "cutoff", "cutoff": structure.DEFAULT_CUTOFF,
-                      "neighbour_rule": f"pairs closer than {structure.DEFAULT_CUTOFF:g} (R_i + R_j)",
+        "structure": {"neighbours": structure_neighbours,
+                      "cutoff": cutoff if structure_neighbours == "cutoff" else None,
+                      "neighbour_rule": (f"pairs closer than {cutoff:g} (R_i + R_j)" if structure_neighbours == "cutoff"
+                                         else f"non-zero pair contacts (gamma/(R_i + R_j) > {eps_tol:g})"),
                       "solid_threshold": structure.SOLID_THRESHOLD, "min_solid_bonds": structure.MIN_SOLID_BONDS,
                       "layered_bonds": "bulk non-zero pair contacts (both ends bulk) with polar angle from the "
                                        "die axis within 6 deg of 90 or 35.26 deg",

@@ -200,9 +200,11 @@ def _harmonics(vectors, l):
         raise ValueError("two particles at the same position (a zero bond vector)")
     polar = np.arccos(np.clip(vectors[:, 2] / r, -1.0, 1.0))
     azimuth = np.arctan2(vectors[:, 1], vectors[:, 0])
-    m = np.arange(-l, l + 1)
-    # scipy's convention: sph_harm(m, l, azimuthal angle, polar angle)
-    return sph_harm(m[None, :], l, azimuth[:, None], polar[:, None])
+    m = np.arange(0, l + 1)
+    # scipy's convention: sph_harm(m, l, azimuthal angle, polar angle); Y_l,-m = (-1)^m conj(Y_lm) halves the work
+    positive = sph_harm(m[None, :], l, azimuth[:, None], polar[:, None])
+    negative = ((-1.0) ** m[:0:-1])[None, :] * np.conj(positive[:, :0:-1])
+    return np.concatenate([negative, positive], axis=1)
 
 
 def _per_particle_sum(values, index, n):
