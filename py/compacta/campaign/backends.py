@@ -10,6 +10,7 @@ import concurrent.futures
 import multiprocessing
 import os
 import signal
+import time
 
 from . import worker
 
@@ -112,17 +113,14 @@ class DaskCluster:
                                    key=f"compacta-run-{name}", pure=False)
 
     def wait(self, futures, timeout: float):
-        from distributed import wait
-        from distributed.client import FIRST_COMPLETED
-        try:
-            done, _ = wait(list(futures), timeout=timeout, return_when=FIRST_COMPLETED)
-        except TimeoutError:
-            return set()
-        except Exception as err:  # distributed raises its own TimeoutError subclass across versions
-            if "timeout" in type(err).__name__.lower():
-                return set()
-            raise
-        return set(done)
+        # Polling future.done() rather than distributed.wait(timeout=...): a timed-out wait leaves an
+        # unretrieved asyncio TimeoutError behind on every poll.
+        deadline = time.monotonic() + timeout
+        while True:
+            done = {f for f in futures if f.done()}
+            if done or time.monotonic() >= deadline:
+                return done
+            time.sleep(0.05)
 
     def started(self) -> list:
         names = []

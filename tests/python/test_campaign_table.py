@@ -1,0 +1,131 @@
+"""The campaign table, run identities, the cost estimate and the fits across m: no compactions here."""
+import math
+
+import numpy as np
+import pytest
+
+from compacta.campaign import CampaignError, cost, fits, identity, parse, runner, table
+
+BASE = """
+[campaign]
+beds = ["6k"]
+m = [1, 2]
+"""
+
+
+def test_grid_defaults_and_overrides():
+    c = parse(BASE + """
+seeds = [1, 2]
+[compaction]
+rho_max = 0.9
+[[override]]
+m = 2
+compaction = { tol = 1e-6 }
+[[run]]
+bed = "6k"
+m = 5
+analysis = { auto_states = 3 }
+""")
+    assert [(r.bed["name"], r.m, r.bed["seed"]) for r in c.runs] == [
+        ("6k", 1.0, 1), ("6k", 1.0, 2), ("6k", 2.0, 1), ("6k", 2.0, 2), ("6k", 5.0, 1)]
+    assert c.runs[0].bed["n"] == 6512 and c.runs[0].compaction["rho_max"] == 0.9
+    assert c.runs[0].compaction["tol"] == 1e-9 and c.runs[2].compaction["tol"] == 1e-6
+    assert c.runs[4].analysis["auto_states"] == 3 and c.runs[0].analysis["auto_states"] == 8
+    assert c.runs[4].compaction["rho_max"] == 0.9          # the table's [compaction] applies to [[run]] too
+
+
+def test_identity_ignores_spelling_and_follows_settings():
+    implicit = parse(BASE).runs[0]
+    explicit = parse(BASE + "[compaction]\nstrain = 1.6e-2\n").runs[0]
+    changed = parse(BASE + "[compaction]\nstrain = 8e-3\n").runs[0]
+    assert identity.run_hash(implicit) == identity.run_hash(explicit)
+    assert identity.run_hash(implicit) != identity.run_hash(changed)
+    assert identity.run_name(implicit).startswith("6k-m1-seed1-")
+    other_version = dict(identity.versions(), compacta="0.0.0")
+    assert identity.run_hash(implicit, other_version) != identity.run_hash(implicit)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("[campaign]\nbeds = ['6k']\n", "needs 'm'"),
+    (BASE + "[compaction]\nrho_mx = 0.9\n", "unknown key(s) rho_mx"),
+    ("[campaign]\nbeds = ['7k']\nm = [1]\n", "unknown bed '7k'"),
+    ("[campaign]\nbeds = ['6k']\nm = [0.5]\n", "numbers >= 1"),
+    ("[campaign]\nbeds = ['6k']\nm = [1, 1]\n", "lists a value twice"),
+    ("[campaign]\nbeds = ['x']\nm = [1]\n[bed.x]\nn = 10\nradius = 1e-4\n", "lacks die_diameter"),
+    ("[campaign\n", "not valid TOML"),
+])
+def test_bad_tables_are_named(text, message):
+    with pytest.raises(CampaignError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        parse(text)
+
+
+def test_the_same_run_twice_is_refused():
+    c = parse(BASE + "[[run]]\nbed = '6k'\nm = 1\n")
+    with pytest.raises(CampaignError, match="same run twice"):
+        runner.plan(c)
+
+
+def test_restrict_keeps_identities():
+    c = parse(BASE.replace('["6k"]', '["6k", "20k"]'))
+    only = table.restrict(c, ["20k"])
+    assert [r.bed["name"] for r in only.runs] == ["20k", "20k"]
+    assert identity.run_hash(only.runs[0]) == identity.run_hash(c.runs[2])
+    with pytest.raises(CampaignError, match="40k"):
+        table.restrict(c, ["40k"])
+
+
+def test_study_table_is_the_study():
+    from pathlib import Path
+    study = table.load(Path(__file__).parents[2] / "scenes" / "study_campaign.toml")
+    assert len(study.runs) == 45
+    assert sorted({r.m for r in study.runs}) == [1, 1.5, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 13, 15, 17]
+    assert {r.compaction["rho_max"] for r in study.runs} == {0.95}
+
+
+def test_cost_estimate_reproduces_the_measured_rows_and_scales():
+    six = parse(BASE.replace("m = [1, 2]", "m = [1, 10]") + "[compaction]\nrho_max = 0.95\n").runs
+    assert cost.run_seconds(six[0]) == pytest.approx(79.8)
+    assert cost.run_seconds(six[1]) == pytest.approx(86.0)
+    finer = parse(BASE + "[compaction]\nrho_max = 0.95\nstrain = 8e-3\n").runs[0]
+    assert cost.run_seconds(finer) == pytest.approx(2 * 79.8, rel=0.01)
+    assert 1.5 < cost.size_exponent() < 2.5
+    assert cost.estimate(six, workers=1)["wall_seconds"] == pytest.approx(79.8 + 86.0)
+    assert cost.estimate(six, workers=2)["wall_seconds"] == pytest.approx(86.0)   # runs are not split
+
+
+def _rows(m_values, values, rel_sigma, key):
+    rows = []
+    for k, (m, v) in enumerate(zip(m_values, values)):
+        half = 1.96 * rel_sigma * abs(v)
+        rows.append({"name": f"r{k}", "m": m, key: {"value": v, "ci95": [v - half, v + half]}})
+    return rows
+
+
+def test_beta_fit_recovers_its_parameters():
+    rng = np.random.default_rng(3)
+    m = np.array([1, 1.5, 2, 3, 5, 8, 13, 17.0])
+    truth = 1.2 + (2.0 - 1.2) / m
+    noisy = truth * (1 + 0.01 * rng.standard_normal(m.size))
+    fit = fits.fit_beta(_rows(m, noisy, 0.01, "beta") + [{"name": "open", "m": 4.0, "beta": None}])
+    for name, value in (("beta_inf", 1.2), ("beta_1", 2.0)):
+        low, high = fit[name]["ci95"]
+        assert low < value < high and high - low < 0.2
+    assert fit["excluded"] == ["open"] and fit["n_points"] == 8
+
+
+def test_k_fit_recovers_its_parameters_in_log_space():
+    m = np.array([1, 2, 4, 8, 16.0])
+    truth = 0.05 ** (1 / m) * 3.0 ** (1 - 1 / m)
+    wiggle = np.array([1.01, 0.99, 1.005, 0.995, 1.0])
+    fit = fits.fit_k(_rows(m, truth * wiggle, 0.02, "K_over_kappa"), "K_over_kappa")
+    assert fit["K_over_kappa_1"]["value"] == pytest.approx(0.05, rel=0.05)
+    assert fit["K_over_kappa_inf"]["value"] == pytest.approx(3.0, rel=0.05)
+    low, high = fit["K_over_kappa_inf"]["ci95"]
+    assert low < 3.0 < high
+    assert math.isclose(fits.k_curve(fit, [1.0], "K_over_kappa")[0], fit["K_over_kappa_1"]["value"])
+
+
+def test_fit_needs_three_usable_runs():
+    rows = _rows([1.0, 3.0], [1.5, 1.4], 0.01, "beta") + [{"name": "failed", "m": 5.0, "beta": None}]
+    fit = fits.fit_beta(rows)
+    assert "at least 3" in fit["error"] and fit["excluded"] == ["failed"]
