@@ -64,6 +64,21 @@ class BedView {
     // draw on demand (camera moved, data or colours changed), not every frame: an idle page costs nothing
     this.controls.addEventListener('change', () => this.requestRender());
     this.pending = false;
+    // milliseconds per frame over n frames drawn while the bed turns; reading one pixel back after each
+    // frame waits until it is drawn (gl.finish does not in Chromium, whose GPU process runs asynchronously)
+    viewer.benchmarkFrames = (frames) => {
+      const gl = this.renderer.getContext();
+      const pixel = new Uint8Array(4);
+      const t0 = performance.now();
+      for (let k = 0; k < frames; k++) {
+        this.scene.rotation.z += 2 * Math.PI / frames;
+        this.renderer.render(this.scene, this.camera);
+        gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel);
+      }
+      this.scene.rotation.z = 0;
+      this.requestRender();
+      return (performance.now() - t0) / frames;
+    };
   }
 
   requestRender() {
@@ -114,6 +129,7 @@ class BedView {
 
   layout() {
     // instance k draws the k-th shown particle: with the cut only y <= 0, so count = shown particles
+    const started = performance.now();
     const { x, y, z, radius } = this.data;
     const values = this.data[viewer.colour];
     const n = this.summary.n;
@@ -142,6 +158,7 @@ class BedView {
     this.mesh.instanceColor.needsUpdate = true;
     viewer.instanceCount = this.mesh.count;
     viewer.range = [lo, hi];
+    viewer.layoutMs = performance.now() - started;
     this.drawLegend(lo, hi);
     this.requestRender();
   }
