@@ -129,3 +129,12 @@ def test_fit_needs_three_usable_runs():
     rows = _rows([1.0, 3.0], [1.5, 1.4], 0.01, "beta") + [{"name": "failed", "m": 5.0, "beta": None}]
     fit = fits.fit_beta(rows)
     assert "at least 3" in fit["error"] and fit["excluded"] == ["failed"]
+
+
+def test_a_worker_with_other_versions_fails_the_run_without_computing(tmp_path):
+    from compacta.campaign import worker
+    spec = parse(BASE).runs[0]
+    result = worker.execute(spec.to_json(), "x", str(tmp_path), dict(identity.versions(), compacta="0.0.0"))
+    assert result["status"] == "failed" and result["error"]["type"] == "RuntimeError"
+    assert "planned with" in result["error"]["message"] and result["error"]["stage"] == "versions"
+    assert list(tmp_path.iterdir()) == []

@@ -37,15 +37,15 @@ def _local_init(start_queue) -> None:
     worker.single_thread_environment()
 
 
-def _local_task(spec_json, name, tmp_dir):
+def _local_task(spec_json, name, tmp_dir, versions):
     _START_QUEUE.put(name)
-    return worker.execute(spec_json, name, tmp_dir)
+    return worker.execute(spec_json, name, tmp_dir, versions)
 
 
-def _dask_task(spec_json, name, tmp_dir):
+def _dask_task(spec_json, name, tmp_dir, versions):
     from distributed import Pub
     Pub(START_TOPIC).put(name)
-    return worker.execute(spec_json, name, tmp_dir)
+    return worker.execute(spec_json, name, tmp_dir, versions)
 
 
 class LocalPool:
@@ -64,8 +64,8 @@ class LocalPool:
         self._executor = concurrent.futures.ProcessPoolExecutor(
             max_workers=self.workers, mp_context=context, initializer=_local_init, initargs=(self._starts,))
 
-    def submit(self, spec_json, name, tmp_dir):
-        return self._executor.submit(_local_task, spec_json, name, tmp_dir)
+    def submit(self, spec_json, name, tmp_dir, versions=None):
+        return self._executor.submit(_local_task, spec_json, name, tmp_dir, versions)
 
     def wait(self, futures, timeout: float):
         done, _ = concurrent.futures.wait(futures, timeout=timeout, return_when=concurrent.futures.FIRST_COMPLETED)
@@ -108,8 +108,8 @@ class DaskCluster:
         self.workers = max(1, sum(w.get("nthreads", 1) for w in self._client.scheduler_info()["workers"].values()))
         self._sub = Sub(START_TOPIC, client=self._client)
 
-    def submit(self, spec_json, name, tmp_dir):
-        return self._client.submit(_dask_task, spec_json, name, tmp_dir if self.workers_write else None,
+    def submit(self, spec_json, name, tmp_dir, versions=None):
+        return self._client.submit(_dask_task, spec_json, name, tmp_dir if self.workers_write else None, versions,
                                    key=f"compacta-run-{name}", pure=False)
 
     def wait(self, futures, timeout: float):

@@ -76,7 +76,7 @@ def _execute(directory, backend, todo, echo) -> dict:
     try:
         tmp_dir = str(directory.runs_dir)
         for p in todo:
-            futures[backend.submit(p["spec"], p["name"], tmp_dir)] = p
+            futures[backend.submit(p["spec"], p["name"], tmp_dir, p["versions"])] = p
             directory.log("submitted", p["name"])
         bar = tqdm(total=len(todo), unit="run", desc="campaign", file=sys.stderr, dynamic_ncols=True)
         directory.set_running(running, started_at)

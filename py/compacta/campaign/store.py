@@ -11,8 +11,9 @@
     DIR/client.json            the running client: pid, host, the runs on workers now
     DIR/summary.json, DIR/figures/   written by `campaign report` (and at the end of `campaign run`)
 
-Only the client writes here (workers hand their results back), and a lock file lets one client at a time
-run a campaign directory.
+Only the client writes these files; workers hand their results back (a local pool's workers, and a cluster's
+with --workers-write, leave the recording in a DIR/runs/.tmp-* file that the client renames). A lock file
+lets one client at a time run a campaign directory.
 """
 from __future__ import annotations
 

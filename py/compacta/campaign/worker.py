@@ -30,9 +30,12 @@ def single_thread_environment(env=os.environ) -> None:
         env[name] = "1"
 
 
-def execute(spec_json: dict, name: str, tmp_dir: str | None = None) -> dict:
-    """Compact and analyse one run; returns a picklable dict (see the module docstring)."""
+def execute(spec_json: dict, name: str, tmp_dir: str | None = None, versions: dict | None = None) -> dict:
+    """Compact and analyse one run; returns a picklable dict (see the module docstring). `versions`: the
+    client's identity.versions(); a worker whose code differs fails the run instead of computing other
+    numbers under the same name."""
     single_thread_environment()
+    from .identity import versions as worker_versions
     from .table import RunSpec
     spec = RunSpec.from_json(spec_json)
     result = {"name": name, "host": socket.gethostname(), "pid": os.getpid(), "started": time.time()}
@@ -41,8 +44,12 @@ def execute(spec_json: dict, name: str, tmp_dir: str | None = None) -> dict:
         own_dir = tempfile.mkdtemp(prefix="compacta-campaign-")
     folder = tmp_dir or own_dir
     recording = os.path.join(folder, f".tmp-{name}-{os.getpid()}.h5")
-    stage = "bed"
+    stage = "versions"
     try:
+        if versions is not None and worker_versions() != versions:
+            raise RuntimeError(f"this worker runs {worker_versions()}, the campaign was planned with {versions}: "
+                               "install the client's compacta on the worker")
+        stage = "bed"
         bed = _bed(spec)
         stage = "compaction"
         compaction, curve = _compact(spec, bed, name, recording)
