@@ -176,7 +176,7 @@ class Model:
         out = {}
         for name, v in zip(self.free, t):
             if name != "a_0":
-                v = np.clip(v, -60.0, 60.0)  # the optimizer may probe far out; exp must stay finite
+                v = min(max(float(v), -60.0), 60.0)  # the optimizer may probe far out; exp must stay finite
             if name == "alpha":
                 out[name] = 1.0 + np.exp(v)
             elif name in ("lambda",):
