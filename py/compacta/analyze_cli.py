@@ -137,7 +137,8 @@ def _summary(j, seconds, n_figures) -> str:
                                   for w in ("lower_punch", "upper_punch", "die_wall"))
             noise = lay.get("die_wall", {}).get("noise")
             lines.append(f"    {s['record']:6d}  {s['rho']:.4f}   {_percent(s['crystalline_fraction_bulk']):>9} / "
-                         f"{_percent(s['crystalline_fraction_wall']):<9}         {_percent(s['layered_bond_fraction']):>6}"
+                         f"{_percent(s['crystalline_fraction_wall']):<9}         "
+                         f"{_percent(s['layered_bond_fraction']):>6}"
                          f"      {'n/a' if s['q6bar_mean'] is None else format(s['q6bar_mean'], '.3f')}   "
                          f"{contrast} ({'n/a' if noise is None else f'{noise:.2f}'})")
     notes = _fit_notes(j)

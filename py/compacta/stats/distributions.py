@@ -22,9 +22,10 @@ back through the monotone transforms (so they are asymmetric and respect the con
 
 Identifiability: a parameter is reported as not identifiable (interval (None, None), flag and reason)
 when the observed information is not positive definite, or when its interval is wider than
-NOT_IDENTIFIED_WIDTH = 10 times |value| (max(|a_0|, 1) for the location a_0) (a flat direction of the likelihood: for example a_0 -> -inf
-with lambda -> 0, where the radius form degenerates to u^e exp(-k u)). An estimate within 1e-4 of a
-constraint (alpha = 1, lambda = 0, gamma = 1 - 1/q) has that end flagged at_bound.
+NOT_IDENTIFIED_WIDTH = 10 times |value| (max(|a_0|, 1) for the location a_0): a flat direction of
+the likelihood, for example a_0 -> -inf with lambda -> 0, where the radius form degenerates to
+u^e exp(-k u). An estimate within 1e-4 of a constraint (alpha = 1, lambda = 0, gamma = 1 - 1/q) has
+that end flagged at_bound.
 
 Goodness of fit: the Kolmogorov-Smirnov statistic D = sup |F_n - F| of the sample against the fitted
 CDF (quadrature of the fitted density, `cdf`) and its p-value from the Kolmogorov distribution
@@ -346,9 +347,10 @@ def fit_distribution(model: Model, values, normalise: bool = True) -> Distributi
             est = Estimate(value, (floor if at_low else low, high), (bool(at_low), False))
             # a_0 is a location in u = (a/a_av)^3, which is of order 1: its width is judged against max(|a_0|, 1)
             scale = max(abs(value), 1.0) if name == "a_0" else abs(value)
+            scale_text = "max(|value|, 1)" if name == "a_0" else "|value|"
             if not (np.isfinite(low) and np.isfinite(high)) or high - low > NOT_IDENTIFIED_WIDTH * scale:
                 est = est.not_identified(f"95 % interval [{low:.3g}, {high:.3g}] wider than "
-                                         f"{NOT_IDENTIFIED_WIDTH:g} x {'max(|value|, 1)' if name == 'a_0' else '|value|'}")
+                                         f"{NOT_IDENTIFIED_WIDTH:g} x {scale_text}")
         else:
             est = Estimate(value, (None, None), (bool(at_low), False)).not_identified(
                 "observed information not positive definite")

@@ -65,7 +65,8 @@ def _ci_text(est, digits=3):
         return f"{fmt.format(est.value)} (not identifiable)"
     low, high = est.ci95
     marks = getattr(est, "at_bound", (False, False))
-    ends = ", ".join(("–" if v is None else fmt.format(v)) + (" (b)" if b else "") for v, b in zip((low, high), marks))
+    ends = ", ".join(("–" if v is None else fmt.format(v)) + (" (b)" if b else "")
+                     for v, b in zip((low, high), marks))
     return f"{fmt.format(est.value)} [{ends}]"
 
 
@@ -177,8 +178,8 @@ def _histogram_panel(ax, samples, fit, xlabel, title, log_y):
 def plot_distributions(state, path):
     fig, axes = plt.subplots(2, 3, figsize=(16, 8))
     fig.subplots_adjust(left=0.05, right=0.99, bottom=0.07, top=0.92, wspace=0.2, hspace=0.3)
-    for col, contact, name in ((0, "pp", "particle–particle, bulk"), (1, "pp_near_wall", "particle–particle, near wall"),
-                               (2, "pw", "particle–wall")):
+    for col, contact, name in ((0, "pp", "particle–particle, bulk"),
+                               (1, "pp_near_wall", "particle–particle, near wall"), (2, "pw", "particle–wall")):
         _histogram_panel(axes[0, col], state.force_samples.get(contact), state.forces.get(contact),
                          "normalised contact force f / f_av (–)", f"forces, {name}", log_y=True)
         _histogram_panel(axes[1, col], state.radius_samples.get(contact), state.radii.get(contact),
@@ -230,12 +231,14 @@ def plot_fabric(state, path):
 def plot_parameters(result, path):
     states = result.states
     rho = np.array([s.rho for s in states])
+    radius = ("alpha", "a_0", "gamma", "lambda")
     panels = [("forces, particle–particle (bulk)", [("forces", "pp", n) for n in ("alpha", "gamma")]),
               ("forces, particle–wall", [("forces", "pw", n) for n in ("alpha", "lambda")]),
-              ("contact radii, particle–particle (bulk)", [("radii", "pp", n) for n in ("alpha", "a_0", "gamma", "lambda")]),
-              ("contact radii, particle–wall", [("radii", "pw", n) for n in ("alpha", "a_0", "gamma", "lambda")]),
+              ("contact radii, particle–particle (bulk)", [("radii", "pp", n) for n in radius]),
+              ("contact radii, particle–wall", [("radii", "pw", n) for n in radius]),
               ("fabric, all bulk contacts (projection, count)", [("fabric", "all", n) for n in fabric.COEFFICIENTS]),
-              ("fabric, strong bulk contacts (projection, count)", [("fabric", "strong", n) for n in fabric.COEFFICIENTS])]
+              ("fabric, strong bulk contacts (projection, count)",
+               [("fabric", "strong", n) for n in fabric.COEFFICIENTS])]
     fig, axes = plt.subplots(2, 3, figsize=(14, 8))
     fig.subplots_adjust(left=0.06, right=0.98, bottom=0.08, top=0.91, wspace=0.25, hspace=0.35)
     for ax, (title, series) in zip(axes.ravel(), panels):
@@ -298,8 +301,8 @@ def plot_structure(result, path, max_states=4):
     ax.set_ylim(-0.02, 1.02)
     ax.set_xlabel("relative density ρ (–)")
     ax.set_ylabel("crystalline fraction (–)")
-    ax.set_title(f"Crystalline particles: ≥ {st[0]['min_solid_bonds']} solid bonds (d₆ > {st[0]['solid_threshold']})",
-                 fontsize=9)
+    ax.set_title(f"Crystalline particles: ≥ {st[0]['min_solid_bonds']} solid bonds "
+                 f"(d₆ > {st[0]['solid_threshold']})", fontsize=9)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
 
@@ -351,7 +354,8 @@ def plot_structure(result, path, max_states=4):
     for k, s in enumerate(shown):
         g = s.structure.get("g_r")
         if g:
-            ax.plot(np.asarray(g["r"]), np.asarray(g["g"], float) + 2.0 * k, "-", lw=1, label=f"ρ = {s.rho:.3f} (+{2 * k})")
+            ax.plot(np.asarray(g["r"]), np.asarray(g["g"], float) + 2.0 * k, "-", lw=1,
+                    label=f"ρ = {s.rho:.3f} (+{2 * k})")
     for x in (1.0, np.sqrt(2.0), np.sqrt(3.0), 2.0):
         ax.axvline(x, color="grey", ls=":", lw=0.8)
     ax.set_xlabel("r / mean diameter (–)  (dotted: 1, √2, √3, 2)")
