@@ -87,6 +87,18 @@ def wait_for(driver, condition, what, timeout=60):
     pytest.fail(f"timed out waiting for {what}; viewer state: {viewer}")
 
 
+def canvas_coverage(driver):
+    """Fraction of the 3D canvas that is not the white background (from a screenshot of the element)."""
+    import io
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.image
+    from selenium.webdriver.common.by import By
+    png = driver.find_element(By.CSS_SELECTOR, "#view canvas").screenshot_as_png
+    image = matplotlib.image.imread(io.BytesIO(png), format="png")[..., :3]
+    return float(np.any(image < 0.9, axis=2).mean())
+
+
 def test_page_draws_the_bed_and_follows_the_slider(served, browser):
     from selenium.webdriver.common.by import By
     from selenium.webdriver.common.keys import Keys
@@ -98,8 +110,12 @@ def test_page_draws_the_bed_and_follows_the_slider(served, browser):
         browser.get(server.url)
         v = wait_for(browser, lambda v: v["ready"] and v["record"] == last and v["frames"] > 0, "the first state")
         assert v["instanceCount"] == n
-        assert v["trianglesDrawn"] > 0                 # WebGL drew the instanced mesh
+        assert v["trianglesDrawn"] >= 2 * n            # one draw of the instanced squares
         assert v["curveMarker"]["record"] == last
+        errors = [entry["message"] for entry in browser.get_log("browser") if entry["level"] == "SEVERE"]
+        assert not errors, errors                      # e.g. a shader that does not compile
+        whole = canvas_coverage(browser)
+        assert whole > 0.05                            # the spheres are on the canvas, not just counted
 
         slider = browser.find_element(By.ID, "record")
         slider.send_keys(Keys.HOME)                    # the keyboard moves the range input like a user
@@ -116,7 +132,9 @@ def test_page_draws_the_bed_and_follows_the_slider(served, browser):
         q6 = rec[last].q6
         assert v["range"] == pytest.approx([np.nanmin(q6), np.nanmax(q6)], rel=1e-5)
 
+        frames = v["frames"]
         browser.find_element(By.ID, "cut").click()
         hidden_half = int((rec.positions(last)[:, 1] <= 0).sum())
-        v = wait_for(browser, lambda v: v["cut"], "the cut")
+        v = wait_for(browser, lambda v: v["cut"] and v["frames"] > frames, "the cut")
         assert v["instanceCount"] == hidden_half < n
+        assert 0.05 < canvas_coverage(browser) < whole   # half the bed covers less of the canvas

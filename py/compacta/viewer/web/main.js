@@ -21,6 +21,50 @@ function percentile(values, q) {
   return v[Math.min(v.length - 1, Math.floor(q * (v.length - 1)))];
 }
 
+function sphereImpostorMaterial() {
+  return new THREE.ShaderMaterial({
+    vertexShader: `
+      varying vec3 vColour;
+      varying vec3 vCentre;
+      varying vec3 vPoint;
+      varying float vRadius;
+      void main() {
+        vec4 centre = modelViewMatrix * instanceMatrix * vec4(0.0, 0.0, 0.0, 1.0);
+        float radius = length((modelViewMatrix * instanceMatrix * vec4(1.0, 0.0, 0.0, 0.0)).xyz);
+        // the square must cover the silhouette, which perspective widens: scale by distance / tangent length
+        float d = length(centre.xyz);
+        float grow = d / sqrt(max(d * d - radius * radius, 1e-6 * d * d));
+        vec3 point = centre.xyz + vec3(position.xy * radius * grow, 0.0);
+        vColour = instanceColor;
+        vCentre = centre.xyz;
+        vRadius = radius;
+        vPoint = point;
+        gl_Position = projectionMatrix * vec4(point, 1.0);
+      }`,
+    fragmentShader: `
+      uniform mat4 projectionMatrix;
+      varying vec3 vColour;
+      varying vec3 vCentre;
+      varying vec3 vPoint;
+      varying float vRadius;
+      void main() {
+        // ray from the camera (the view-space origin) through this fragment, against the sphere
+        vec3 ray = normalize(vPoint);
+        float b = dot(ray, vCentre);
+        float h = b * b - dot(vCentre, vCentre) + vRadius * vRadius;
+        if (h < 0.0) discard;
+        vec3 hit = ray * (b - sqrt(h));
+        vec3 normal = (hit - vCentre) / vRadius;
+        vec4 clip = projectionMatrix * vec4(hit, 1.0);
+        gl_FragDepth = 0.5 * (clip.z / clip.w) + 0.5;
+        vec3 light = normalize(vec3(-0.45, 0.55, 0.7));
+        float diffuse = max(dot(normal, light), 0.0);
+        float specular = pow(max(dot(normal, normalize(light + vec3(0.0, 0.0, 1.0))), 0.0), 40.0);
+        gl_FragColor = vec4(vColour * (0.28 + 0.72 * diffuse) + 0.35 * specular, 1.0);
+      }`,
+  });
+}
+
 class BedView {
   constructor(summary) {
     this.summary = summary;
@@ -33,14 +77,9 @@ class BedView {
     host.appendChild(this.renderer.domElement);
     this.scene = new THREE.Scene();
     this.scene.background = new THREE.Color(0xffffff);
-    this.scene.add(new THREE.HemisphereLight(0xffffff, 0x444444, 1.6));
-    const sun = new THREE.DirectionalLight(0xffffff, 2.0);
-    sun.position.set(-1, 2, 3);
-    this.scene.add(sun);
-    // fewer facets for large beds: 40k spheres x 112 triangles stay interactive
-    const segments = n > 20000 ? [8, 6] : n > 5000 ? [12, 8] : [20, 14];
-    const geometry = new THREE.SphereGeometry(1, segments[0], segments[1]);
-    this.mesh = new THREE.InstancedMesh(geometry, new THREE.MeshStandardMaterial({ roughness: 0.45, metalness: 0.0 }), n);
+    // Each sphere is one camera-facing square (2 triangles) whose fragments are ray-cast against the
+    // sphere: exact silhouettes and depths at any zoom, so 40k spheres cost 80k triangles.
+    this.mesh = new THREE.InstancedMesh(new THREE.PlaneGeometry(2, 2), sphereImpostorMaterial(), n);
     this.mesh.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
     this.mesh.setColorAt(0, new THREE.Color());       // creates instanceColor
     this.mesh.frustumCulled = false;
