@@ -82,3 +82,17 @@ def test_summary_names_what_matters(rec):
     text = repr(rec)
     assert f"N = {rec.n_particles}" in text and "lower_punch (plane)" in text and "jammed from record" in text
     assert "bulk Z =" in repr(rec[-1])
+
+
+def test_recording_without_contacts_gives_positions(tmp_path):
+    from synthetic_recording import empty_pairs, empty_walls, write_recording
+    positions = np.array([[0.0, 0.0, 1e-3], [0.0, 0.0, 2e-3]])
+    records = [{"step": 0, "positions": positions, "pairs": empty_pairs(), "walls": empty_walls(),
+                "observables": {"density": 0.5, "lower_punch_z": 0.0, "upper_punch_z": 3e-3}}]
+    path = str(tmp_path / "bare.h5")
+    write_recording(path, [5e-4, 5e-4], records, {"law": "hertz", "die_radius": 2e-3},
+                    omit=("contacts/pair", "contacts/wall"))
+    with compacta.open(path) as rec:
+        s = rec[0]
+        assert len(s.pairs) == 0 and len(s.walls) == 0 and s.particles.contacts.tolist() == [0, 0]
+        assert "force" in dir(s.pairs)

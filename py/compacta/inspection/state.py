@@ -192,6 +192,15 @@ class State:
         return state_summary(self)
 
 
+PAIR_COLUMNS = ("i", "j", "overlap", "force", "contact_radius", "normal")
+WALL_COLUMNS = ("particle", "wall", "delta", "overlap", "force", "contact_radius", "normal")
+
+
+def _empty(columns) -> dict:
+    return {c: np.zeros((0, 3)) if c == "normal" else np.zeros(0, np.int32 if c in ("i", "j", "particle", "wall")
+                                                                  else float) for c in columns}
+
+
 def state_of_record(rec, k: int, **options) -> State:
     """Record k of an open Recording as a State (negative k counts from the end)."""
     k = rec._index(k)
@@ -200,7 +209,10 @@ def state_of_record(rec, k: int, **options) -> State:
         raise ValueError(f"{rec.path}: the punch observables are missing (record the 'punch' field): the "
                          "bulk selection needs the punch heights")
     step = int(rec.steps[k]) if len(rec.steps) > k else k
-    return State(rec.positions(k), rec.radii, rec.pair_contacts(k), rec.wall_contacts(k), observables=obs,
+    # a recording without the contacts or walls field still gives positions (and empty contact views)
+    pairs = rec.pair_contacts(k) if "contacts/pair" in rec._file else _empty(PAIR_COLUMNS)
+    walls = rec.wall_contacts(k) if "contacts/wall" in rec._file else _empty(WALL_COLUMNS)
+    return State(rec.positions(k), rec.radii, pairs, walls, observables=obs,
                  wall_names=rec.wall_names, die_radius=float(rec.parameters.get("die_radius", 0.0)),
                  lower_z=obs["lower_punch_z"], upper_z=obs["upper_punch_z"], step=step, record=k,
                  label=f"record {k} of {len(rec)} (step {step})", **options)

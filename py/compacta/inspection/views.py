@@ -126,6 +126,9 @@ class Pairs(_View):
             return self._column(self._state.pair_table, name)
         raise AttributeError(name)
 
+    def __dir__(self):                      # tab completion in IPython lists the columns
+        return sorted(set(super().__dir__()) | set(self._columns))
+
     @property
     def nonzero(self):
         return self._state.nonzero_pairs[self.index]
@@ -152,6 +155,9 @@ class WallContacts(_View):
         if name in self._columns:
             return self._column(self._state.wall_table, name)
         raise AttributeError(name)
+
+    def __dir__(self):
+        return sorted(set(super().__dir__()) | set(self._columns))
 
     @property
     def wall_name(self):
