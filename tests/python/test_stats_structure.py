@@ -207,3 +207,18 @@ def test_bad_input_is_a_clear_error():
         structure.cutoff_neighbours(positions, 0.5, 1.2, box=[2.0, 2.0, 2.0])
     with pytest.raises(ValueError, match="NaN"):
         structure.summary(np.full((4, 3), np.nan), 0.5)
+
+
+def test_axial_stacking_tells_hcp_from_fcc_layers():
+    fcc = rotated_fcc_block(6)
+    bonds = structure.cutoff_neighbours(fcc, 0.5, 1.2)
+    interior = bonds.counts == 12
+    result = structure.axial_stacking(bonds, interior)
+    assert result["n"] == interior.sum() > 0 and result["fcc_like"] == 1.0
+    hcp, box = lattices.hcp_lattice(4, 1.0)
+    result = structure.axial_stacking(structure.cutoff_neighbours(hcp, 0.5, 1.2, box), np.ones(len(hcp), bool))
+    assert result["n"] == len(hcp) and result["hcp_like"] == 1.0
+    # cube-oriented FCC has no bonds within 6 degrees of 35.26 (its are at 45 and 90): nothing to classify
+    cube, box = lattices.fcc_lattice(4, 1.0)
+    result = structure.axial_stacking(structure.cutoff_neighbours(cube, 0.5, 1.2, box), np.ones(len(cube), bool))
+    assert result["n"] == 0

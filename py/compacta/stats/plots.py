@@ -297,13 +297,16 @@ def plot_structure(result, path, max_states=4):
     ax.plot(rho, [x["crystalline_fraction_wall"] for x in st], "s--", mfc="none", label="near-wall particles")
     for name, marker in (("fcc", "^"), ("hcp", "v"), ("bcc", "d")):
         ax.plot(rho, [x["lattice_fraction_bulk"][name] for x in st], marker + ":", ms=4, lw=0.8,
-                label=f"bulk, {name.upper()}-like")
-    ax.set_ylim(-0.02, 1.02)
+                label=f"bulk, {name.upper()}-like (nearest in q̄₄–q̄₆)")
+    stacked = [x.get("stacking_crystalline_bulk", {}) for x in st]
+    ax.plot(rho, [x.get("hcp_like", np.nan) for x in stacked], "x-.", color="k", lw=0.8,
+            label="of crystalline bulk with layers along the axis:\nshare stacked HCP-like (eclipsed)")
     ax.set_xlabel("relative density ρ (–)")
     ax.set_ylabel("crystalline fraction (–)")
     ax.set_title(f"Crystalline particles: ≥ {st[0]['min_solid_bonds']} solid bonds "
                  f"(d₆ > {st[0]['solid_threshold']})", fontsize=9)
-    ax.legend(fontsize=7)
+    ax.set_ylim(-0.02, 1.45)                      # room for the legend above the data
+    ax.legend(fontsize=6.5, loc="upper left", ncol=2)
     ax.grid(alpha=0.3)
 
     ax = axes[0, 1]

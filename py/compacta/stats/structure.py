@@ -303,6 +303,43 @@ def lattice_type(q4bar, q6bar, is_crystalline) -> np.ndarray:
     return np.where(is_crystalline, nearest, "")
 
 
+def axial_stacking(neighbours: Neighbours, mask, band_deg: float = LAYERED_TOLERANCE_DEG) -> dict:
+    """Stacking of close-packed layers along the z axis, seen from each particle of mask.
+
+    A particle's bonds to the layers above and below make polar angles near arccos(sqrt(2/3)) = 35.26
+    degrees with the axis (within band_deg). In HCP (ABA) the three bonds up and the three down have the
+    same azimuths (eclipsed); in FCC (ABC) they are turned by 60 degrees. For each particle of mask with
+    at least 3 bonds up and 3 down, d = median over its up-bonds of the smallest azimuth difference to a
+    down-bond: HCP-like when d < 30 degrees, FCC-like otherwise. Returns {n (particles classified),
+    hcp_like, fcc_like (shares of them)}. Perfect FCC with (111) along z gives fcc_like 1, HCP hcp_like 1.
+    """
+    mask = np.asarray(mask, bool)
+    v = neighbours.vectors
+    cos = np.abs(v[:, 2]) / np.linalg.norm(v, axis=1)
+    between = np.abs(np.degrees(np.arccos(np.clip(cos, 0.0, 1.0))) - LAYERED_ANGLES_DEG[1]) < band_deg
+    owner = np.concatenate([neighbours.i[between], neighbours.j[between]])
+    vectors = np.concatenate([v[between], -v[between]])       # each bond seen from both ends
+    keep = mask[owner]
+    owner, vectors = owner[keep], vectors[keep]
+    order = np.argsort(owner, kind="stable")
+    owner, vectors = owner[order], vectors[order]
+    azimuth = np.degrees(np.arctan2(vectors[:, 1], vectors[:, 0]))
+    up = vectors[:, 2] > 0
+    starts = np.searchsorted(owner, np.arange(neighbours.n + 1))
+    hcp = fcc = 0
+    for p in np.flatnonzero(mask):
+        a, b = starts[p], starts[p + 1]
+        above, below = azimuth[a:b][up[a:b]], azimuth[a:b][~up[a:b]]
+        if above.size >= 3 and below.size >= 3:
+            turn = np.abs((above[:, None] - below[None, :] + 180.0) % 360.0 - 180.0).min(axis=1)
+            if np.median(turn) < 30.0:
+                hcp += 1
+            else:
+                fcc += 1
+    n = hcp + fcc
+    return {"n": n, "hcp_like": hcp / n if n else float("nan"), "fcc_like": fcc / n if n else float("nan")}
+
+
 # ---------------------------------------------------------------- layering
 
 def layered_bond_fraction(vectors, tolerance_deg: float = LAYERED_TOLERANCE_DEG,
@@ -436,6 +473,7 @@ def summary(positions, radii, walls=None, box=None, bulk=None, contacts=None, ep
       crystalline_fraction_bulk, crystalline_fraction_wall, crystalline_fraction (all particles)
       solid_threshold, min_solid_bonds
       lattice_fraction_bulk {"fcc", "hcp", "bcc"}   shares of the bulk particles (sum = crystalline_fraction_bulk)
+      stacking_crystalline_bulk {n, hcp_like, fcc_like}   axial_stacking of the crystalline bulk particles
       q6bar_histogram {"edges", "bulk", "wall"}     counts of qbar6
       layered_bond_fraction, layered_bonds {fraction, n_bonds, n_layered, isotropic, tolerance_deg, angles_deg}
                                                     bulk non-zero contacts (both ends bulk); NaN without contacts
@@ -497,6 +535,7 @@ def summary(positions, radii, walls=None, box=None, bulk=None, contacts=None, ep
                crystalline_fraction=float(is_crystal.mean()) if n else float("nan"),
                solid_threshold=solid_threshold, min_solid_bonds=min_solid_bonds,
                lattice_fraction_bulk={k: _fraction(kind == k, region) for k in ("fcc", "hcp", "bcc")})
+    out["stacking_crystalline_bulk"] = axial_stacking(bonds, is_crystal & region)
     edges = np.linspace(0.0, 0.7, 36)
     out["q6bar_histogram"] = {"edges": edges,
                               "bulk": np.histogram(order["q6bar"][region & np.isfinite(order["q6bar"])], edges)[0],
