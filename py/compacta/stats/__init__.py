@@ -18,7 +18,7 @@ from .jamming import fit_beta_of_m, fit_jamming, fit_k_of_m, fit_pressure, press
 from .lsq import FitError
 from .schema import SCHEMA_NAME, SCHEMA_VERSION
 from . import lattices, structure
-from .structure import bond_order, layered_bond_fraction, layering_profiles, radial_distribution
+from .structure import axial_stacking, bond_order, layered_bond_fraction, layering_profiles, radial_distribution
 from .structure import summary as structure_summary
 
 
@@ -33,5 +33,5 @@ __all__ = ["AnalysisResult", "analyze", "select_states", "bulk_mask", "non_rattl
            "nonzero_pairs", "nonzero_walls", "fit_distribution", "fit_forces", "fit_radii", "force_model",
            "hardening_q", "radius_model", "Estimate", "fabric_summary", "fit_expansion", "projection",
            "fit_beta_of_m", "fit_jamming", "fit_k_of_m", "fit_pressure", "pressure_envelope", "FitError",
-           "SCHEMA_NAME", "SCHEMA_VERSION", "write_plots", "lattices", "structure", "bond_order",
+           "SCHEMA_NAME", "SCHEMA_VERSION", "write_plots", "lattices", "structure", "axial_stacking", "bond_order",
            "layered_bond_fraction", "layering_profiles", "radial_distribution", "structure_summary"]

@@ -33,6 +33,10 @@ Definitions (doc/statistics.md, "Structure", gives the same with the defaults):
   HCP and BCC values computed with the same neighbour rule (the plane of Lechner & Dellago's figures;
   BCC has qbar4 near 0.03, HCP near 0.1, FCC near 0.19).
 
+- Axial stacking (axial_stacking): HCP- (eclipsed) or FCC-like (turned by 60 degrees) stacking of the
+  layers above and below a particle, for layers stacked along the die axis; on compressed crystals it
+  is a better FCC/HCP split than the (qbar4, qbar6) one, whose FCC point the compressed crystals leave.
+
 With contact neighbours a particle needs at least min_solid_bonds contacts to be crystalline: near
 jamming (Z near 6) contact neighbours cannot show crystals, which is why the geometric rule is the
 default of `summary`.
