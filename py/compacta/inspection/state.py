@@ -232,6 +232,10 @@ def state_of_scene(scene, **options) -> State:
     z = positions[:, 2] if positions.size else np.zeros(1)
     lower = obs.get("lower_punch_z", float(z.min()) - 1.0)
     upper = obs.get("upper_punch_z", float(z.max()) + 1.0)
-    return State(positions, scene.radii, scene.pair_contacts(), scene.wall_contacts(), observables=obs,
+    try:
+        pairs, walls = scene.pair_contacts(), scene.wall_contacts()
+    except ValueError:          # InputError: no contact law yet, so no contacts to evaluate
+        pairs, walls = _empty(PAIR_COLUMNS), _empty(WALL_COLUMNS)
+    return State(positions, scene.radii, pairs, walls, observables=obs,
                  wall_names=[w["name"] for w in scene.walls], die_radius=die_radius, lower_z=lower,
                  upper_z=upper, step=int(scene.step), label=f"scene step {scene.step}", **options)

@@ -12,9 +12,18 @@ False
 >>> print(scene)                           # doctest: +ELLIPSIS
 Scene at step ...: N = 40, R = 0.00022 m, law StorakersPlastic(...)
   walls: lower_punch plane z = 0 m; upper_punch plane z = 0.000504794 m; die cylinder R = 0.0015 m
-  engines: punch PunchController (strain 0.02, target rho 0.5, done); collider RegularTriangulationCollider; relax LbfgsRelaxation (tol 1e-09)
+  engines:
+    punch PunchController (strain 0.02, target rho 0.5, done)
+    collider RegularTriangulationCollider
+    relax LbfgsRelaxation (tol 1e-09)
   rho = 0.5000, sigma_up = ... Pa, sigma_low = ... Pa, die pressure = ... Pa
   contacts: ... pair (... non-zero), ... wall (... non-zero); bulk Z = ..., rattlers ...
+>>> print(compacta.Scene())                 # an empty scene (no law yet) prints too
+Scene at step 0: N = 0, R = -, law none set
+  walls: none
+  engines: none
+  (no die measures)
+  contacts: 0 pair (0 non-zero), 0 wall (0 non-zero); bulk Z = n/a (no bulk particles), rattlers 0
 >>> s = scene.state()                      # the same views as a recorded state
 >>> len(s.pairs) == len(scene.pair_contacts()["i"])
 True
@@ -81,10 +90,10 @@ def scene_summary(scene) -> str:
     state = state_of_scene(scene)
     radius = f"{_g(float(state.radii.mean()))} m" if state.n else "-"
     law = repr(scene.law) if getattr(scene, "law", None) is not None else "none set"
-    engines = "; ".join(_engine_line(e) for e in scene.engines) or "none"
+    engines = "".join(f"\n    {_engine_line(e)}" for e in scene.engines) or " none"
     walls = "; ".join(_wall_line(w) for w in scene.walls) or "none"
     return "\n".join([f"Scene at step {scene.step}: N = {state.n}, R = {radius}, law {law}",
-                      f"  walls: {walls}", f"  engines: {engines}", _measures_line(state),
+                      f"  walls: {walls}", f"  engines:{engines}", _measures_line(state),
                       _contacts_line(state)])
 
 
