@@ -121,7 +121,8 @@ def _tube(radius, z0, z1):
     points = np.vstack([np.column_stack([ring, np.full(t.size, z0)]), np.column_stack([ring, np.full(t.size, z1)])])
     a = np.arange(CIRCLE_SIDES)
     b = np.roll(a, -1)
-    tri = np.vstack([np.column_stack([a, a + CIRCLE_SIDES, b]), np.column_stack([b, a + CIRCLE_SIDES, b + CIRCLE_SIDES])])
+    top = a + CIRCLE_SIDES
+    tri = np.vstack([np.column_stack([a, top, b]), np.column_stack([b, top, b + CIRCLE_SIDES])])
     return points, tri
 
 

@@ -1,7 +1,6 @@
 """compacta.inspection: the doctests of its modules, and checks of the views against the raw recording."""
 import doctest
 import importlib
-import os
 
 import numpy as np
 import pytest
