@@ -97,6 +97,7 @@ def test_failed_run_is_recorded_and_the_others_complete(local_campaign):
     beta_fit = summary["fits"]["tiny"]["beta"]
     assert "beta_inf" in beta_fit or "error" in beta_fit        # three m values: a fit, unless an interval is open
     assert (out / "figures" / "vs_m.png").stat().st_size > 10_000
+    assert f"| tiny | {FAILING_M:g} | 1 | failed: ConvergenceError |" in (out / "summary.md").read_text()
 
 
 def test_status_cli_shows_the_failed_run(local_campaign, capsys):

@@ -15,6 +15,7 @@ from .backends import DaskCluster, LocalPool, result_of
 from .store import CampaignDirectory
 
 POLL_SECONDS = 1.0
+REFRESH_SECONDS = 5.0
 
 
 def plan(campaign) -> list:
@@ -81,6 +82,7 @@ def _execute(directory, backend, todo, echo) -> dict:
         bar = tqdm(total=len(todo), unit="run", desc="campaign", file=sys.stderr, dynamic_ncols=True)
         directory.set_running(running, started_at)
         pending = set(futures)
+        last_refresh = time.monotonic()
         while pending:
             done = backend.wait(pending, POLL_SECONDS)
             changed = _note_starts(backend, running, completed)
@@ -97,8 +99,12 @@ def _execute(directory, backend, todo, echo) -> dict:
                     bar.write(f"failed: {p['name']}: {directory.load_error(p['name']).get('message', '')[:200]}")
                 changed = True
             if changed:
+                last_refresh = time.monotonic()
                 directory.set_running(running, started_at)
                 bar.set_postfix(done=counts["done"], running=len(running), failed=counts["failed"])
+            elif time.monotonic() - last_refresh > REFRESH_SECONDS:
+                bar.refresh()             # tqdm redraws only when told: keep elapsed and remaining moving
+                last_refresh = time.monotonic()
     except BaseException:
         backend.terminate()
         raise

@@ -9,7 +9,7 @@
     DIR/runs/NAME.curve.txt    the compaction curve as `compacta compact` prints it
     DIR/log.jsonl              one line per event (submitted, done, failed) with time, host and pid
     DIR/client.json            the running client: pid, host, the runs on workers now
-    DIR/summary.json, DIR/figures/   written by `campaign report` (and at the end of `campaign run`)
+    DIR/summary.json, DIR/summary.md, DIR/figures/   written by `campaign report` (and at the end of `run`)
 
 Only the client writes these files; workers hand their results back (a local pool's workers, and a cluster's
 with --workers-write, leave the recording in a DIR/runs/.tmp-* file that the client renames). A lock file

@@ -14,7 +14,7 @@ summary.json (format "compacta-campaign-summary", version 1):
 from __future__ import annotations
 
 from . import fits
-from .store import CampaignDirectory, write_json
+from .store import CampaignDirectory, write_atomic, write_json
 
 SUMMARY_FORMAT = "compacta-campaign-summary"
 SUMMARY_VERSION = 1
@@ -104,13 +104,48 @@ def _states(row: dict, analysis: dict) -> dict:
     return out
 
 
+def _cell(entry, digits=4) -> str:
+    if not entry or entry.get("value") is None:
+        return "–"
+    low, high = entry.get("ci95") or (None, None)
+    show = lambda v: "?" if v is None else f"{v:.{digits}g}"  # noqa: E731
+    return f"{show(entry['value'])} [{show(low)}, {show(high)}]"
+
+
+def markdown_table(summary: dict) -> str:
+    """The runs as a Markdown table (value [95 % interval]), then the fits across m."""
+    lines = ["| bed | m | seed | state | ρ_c | Z̄_c | θ | β | K/κ | final ρ | steps | compaction [s] | analysis [s] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for row in summary["runs"]:
+        timing = row.get("timing", {})
+        seconds = [timing.get("compaction_seconds"), timing.get("analysis_seconds")]
+        state = row["state"] if row["state"] != "failed" else f"failed: {row['error'].get('type')}"
+        final = row.get("final_rho")
+        lines.append(f"| {row['bed']} | {row['m']:g} | {row['seed']} | {state} | "
+                     + " | ".join(_cell(row.get(k)) for k in ("rho_c", "Z_c", "theta", "beta", "K_over_kappa"))
+                     + f" | {'–' if final is None else f'{final:.4f}'} | {row.get('steps', '–') or '–'} | "
+                     + " | ".join("–" if v is None else f"{v:.1f}" for v in seconds) + " |")
+    lines.append("")
+    for bed, fitted in summary["fits"].items():
+        for name, parts in (("beta", ("beta_inf", "beta_1")), ("K_over_kappa", ("K_over_kappa_1", "K_over_kappa_inf"))):
+            fit = fitted[name]
+            if "error" in fit:
+                lines.append(f"- {bed}, {name}(m): {fit['error']}")
+            else:
+                values = ", ".join(f"{p} = {_cell(fit[p])}" for p in parts)
+                lines.append(f"- {bed}, {fit['model']}: {values} ({fit['n_points']} runs, residual std "
+                             f"{fit['residual_std']:.3g} in units of the runs' standard errors)")
+    return "\n".join(lines) + "\n"
+
+
 def write(directory, bed: str | None = None) -> dict:
-    """Write DIR/summary.json and DIR/figures/*.png; returns their paths."""
+    """Write DIR/summary.json, DIR/summary.md (the table) and DIR/figures/*.png; returns their paths."""
     from . import figures
     directory = directory if isinstance(directory, CampaignDirectory) else CampaignDirectory(directory)
     summary = summarize(directory)
     path = directory.root / "summary.json"
     write_json(path, summary)
+    write_atomic(directory.root / "summary.md", markdown_table(summary))
     directory.figures_dir.mkdir(exist_ok=True)
     written = figures.write_all(summary, directory.figures_dir, bed=bed)
-    return {"summary": path, "figures": written}
+    return {"summary": path, "table": directory.root / "summary.md", "figures": written}
