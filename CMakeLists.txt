@@ -48,6 +48,7 @@ add_library(compacta_pkg STATIC
   pkg/relax/FireRelaxation.cpp
   pkg/relax/LbfgsKernels.cpp
   pkg/relax/LbfgsRelaxation.cpp
+  pkg/relax/GradientFlowRelaxation.cpp
   pkg/loading/DieMeasures.cpp
   pkg/loading/PunchController.cpp
   pkg/packing/BallisticDeposition.cpp

@@ -1,6 +1,7 @@
 #include "bindings.hpp"
 
 #include "pkg/relax/FireRelaxation.hpp"
+#include "pkg/relax/GradientFlowRelaxation.hpp"
 #include "pkg/relax/LbfgsRelaxation.hpp"
 #include "pkg/relax/QuasiStaticRelaxation.hpp"
 
@@ -12,6 +13,7 @@ using namespace compacta;
 namespace {
 void bind_fire(py::module_& m);
 void bind_lbfgs(py::module_& m);
+void bind_gradient_flow(py::module_& m);
 }
 
 void bind_relax(py::module_& m) {
@@ -40,6 +42,7 @@ void bind_relax(py::module_& m) {
 
     bind_fire(m);
     bind_lbfgs(m);
+    bind_gradient_flow(m);
 }
 
 namespace {
@@ -90,5 +93,30 @@ void bind_lbfgs(py::module_& m) {
         .def_property_readonly("max_iterations", [](const L& l) { return l.params().maxIterations; })
         .def_property_readonly("memory", [](const L& l) { return l.params().memory; })
         .def_static("automatic_budget", &L::automaticBudget, py::arg("particles"));
+}
+// GradientFlowRelaxation: the overdamped reference path; Params bound by name, so no field can miswire.
+void bind_gradient_flow(py::module_& m) {
+    using G = GradientFlowRelaxation;
+    py::class_<G, Engine, std::shared_ptr<G>>(m, "GradientFlowRelaxation")
+        .def(py::init([](double tol, std::optional<long> maxIterations, double forceThreshold, double maxStep,
+                         double dtScale, int stiffnessEvery, std::optional<long> stallWindow, std::string label) {
+                 G::Params p;
+                 p.tol = tol;
+                 p.maxIterations = maxIterations;
+                 p.forceThreshold = forceThreshold;
+                 p.maxStep = maxStep;
+                 p.dtScale = dtScale;
+                 p.stiffnessEvery = stiffnessEvery;
+                 p.stallWindow = stallWindow;
+                 return std::make_shared<G>(p, std::move(label));
+             }),
+             py::arg("tol") = G::Params{}.tol, py::arg("max_iterations") = py::none(),
+             py::arg("force_threshold") = G::Params{}.forceThreshold, py::arg("max_step") = G::Params{}.maxStep,
+             py::arg("dt_scale") = G::Params{}.dtScale, py::arg("stiffness_every") = G::Params{}.stiffnessEvery,
+             py::arg("stall_window") = py::none(), py::arg("label") = "")
+        .def_property_readonly("tol", [](const G& g) { return g.params().tol; })
+        .def_property_readonly("max_step", [](const G& g) { return g.params().maxStep; })
+        .def_static("automatic_budget", &G::automaticBudget, py::arg("particles"))
+        .def_static("automatic_stall_window", &G::automaticStallWindow, py::arg("particles"));
 }
 }  // namespace

@@ -23,7 +23,8 @@ else:
     from _compacta import (CompactaError, ConvergenceError, InputError, Engine, HertzElastic,
                            StorakersPlastic, PowerLaw)
     from .engines import (PunchController, RegularTriangulationCollider, QuasiStaticRelaxation,
-                          FireRelaxation, LbfgsRelaxation, Hdf5Recorder, density, pressure)
+                          FireRelaxation, LbfgsRelaxation, GradientFlowRelaxation,
+                          Hdf5Recorder, density, pressure)
     from .scene import Scene
     from . import packing, presets  # noqa: F401
 

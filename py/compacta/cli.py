@@ -37,7 +37,7 @@ def add_compact_parser(sub):
                    help="punch strain per step, a fraction of the gap (default 1.6e-2: doc/accuracy.md)")
     p.add_argument("--tol", type=float, default=1e-9, help="equilibrium tolerance |r|_inf / f_mean")
     p.add_argument("--linear-solver", choices=["cholmod", "cg"], default="cholmod")
-    p.add_argument("--relaxation", choices=["fire", "lbfgs", "newton"], default="lbfgs",
+    p.add_argument("--relaxation", choices=["fire", "lbfgs", "newton", "gradient_flow"], default="lbfgs",
                    help="static solver: FIRE (default), L-BFGS, or Newton (FIRE finishes the solves it crawls "
                         "through); all stop at the same criterion. On the 6k bed L-BFGS takes half FIRE's time at "
                         "m = 10 and ~15 %% more at m = 1 (doc/performance.md)")

@@ -8,7 +8,7 @@ import time
 import _compacta
 
 from .bed import Bed
-from .engines import (FireRelaxation, Hdf5Recorder, LbfgsRelaxation, PunchController, QuasiStaticRelaxation,
+from .engines import (FireRelaxation, GradientFlowRelaxation, Hdf5Recorder, LbfgsRelaxation, PunchController, QuasiStaticRelaxation,
                       RegularTriangulationCollider, density)
 from .scene import Scene
 
@@ -54,7 +54,9 @@ def relaxation_engine(settings: CompactionSettings):
         return FireRelaxation(tol=settings.tol, label="relax", **budget)
     if settings.relaxation == "lbfgs":
         return LbfgsRelaxation(tol=settings.tol, label="relax", **budget)
-    raise ValueError(f"relaxation must be 'fire', 'lbfgs' or 'newton', got {settings.relaxation!r}")
+    if settings.relaxation == "gradient_flow":
+        return GradientFlowRelaxation(tol=settings.tol, label="relax", **budget)
+    raise ValueError(f"relaxation must be 'fire', 'lbfgs', 'newton' or 'gradient_flow', got {settings.relaxation!r}")
 
 
 def collider_engine(settings: CompactionSettings):

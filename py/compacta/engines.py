@@ -143,6 +143,26 @@ class LbfgsRelaxation(_compacta.LbfgsRelaxation):
                          armijo=float(armijo), stall_window=_optional_int(stall_window), label=_label(label))
 
 
+class GradientFlowRelaxation(_compacta.GradientFlowRelaxation):
+    """The quasi-static reference: overdamped gradient flow dx/dt = -grad(energy), explicit Euler at
+    dt = dt_scale / k_max (k_max the stiffest particle), every step scaled so no particle moves more than
+    max_step R (a uniform scaling keeps the path). Same criterion |r|_inf / f_mean <= tol and stats as the
+    other solvers ("linear_iterations": energy evaluations). Slow: for checking the others on small beds
+    (bench/path_study.py).
+
+    max_iterations: Euler steps per scene step before ConvergenceError; None: max(2 000 000, 250 N).
+    stall_window: steps without progress before ConvergenceError; None: max(200 000, 20 N)."""
+
+    def __init__(self, tol: float = 1e-9, *, max_iterations: int | None = None, force_threshold: float = 1e-9,
+                 max_step: float = 0.01, dt_scale: float = 0.5, stiffness_every: int = 10,
+                 stall_window: int | None = None, label: str = ""):
+        _integers(max_iterations=max_iterations, stiffness_every=stiffness_every, stall_window=stall_window)
+        super().__init__(tol=float(tol), max_iterations=_optional_int(max_iterations),
+                         force_threshold=float(force_threshold), max_step=float(max_step), dt_scale=float(dt_scale),
+                         stiffness_every=int(stiffness_every), stall_window=_optional_int(stall_window),
+                         label=_label(label))
+
+
 class Hdf5Recorder(_compacta.Hdf5Recorder):
     """Records the requested fields every `every` steps; extra keyword `parameters` become file attributes."""
 

@@ -1,4 +1,4 @@
-// The matrix-free solvers (issue 5), FireRelaxation and LbfgsRelaxation, against closed forms and against
+// The matrix-free solvers, FireRelaxation, LbfgsRelaxation and GradientFlowRelaxation, against closed forms and against
 // the Newton solver on the same scene: two unequal spheres between punches and a chain of n spheres (with a
 // rattler) for Hertz and Storakers laws, at tol 1e-9; the reported statistics; ConvergenceError on a tiny
 // step budget and on a stalled solve; InputError without collider or with bad parameters.
@@ -11,6 +11,7 @@
 #include "pkg/contact/ContactEvaluation.hpp"
 #include "pkg/contact/ContactModel.hpp"
 #include "pkg/relax/FireRelaxation.hpp"
+#include "pkg/relax/GradientFlowRelaxation.hpp"
 #include "pkg/relax/LbfgsRelaxation.hpp"
 #include "pkg/relax/QuasiStaticRelaxation.hpp"
 #include "pkg/relax/SolverSupport.hpp"
@@ -70,6 +71,13 @@ std::shared_ptr<LbfgsRelaxation> lbfgs(double tol = 1e-9, int maxIterations = 50
     return std::make_shared<LbfgsRelaxation>(p, "lbfgs");
 }
 
+std::shared_ptr<GradientFlowRelaxation> flow(double tol = 1e-9, long maxIterations = 2000000) {
+    GradientFlowRelaxation::Params p;
+    p.tol = tol;
+    p.maxIterations = maxIterations;
+    return std::make_shared<GradientFlowRelaxation>(p, "flow");
+}
+
 std::shared_ptr<QuasiStaticRelaxation> newton() {
     return std::make_shared<QuasiStaticRelaxation>(QuasiStaticRelaxation::Params{}, "newton");
 }
@@ -86,7 +94,7 @@ void expectMatrixFreeStats(const Scene& s, double tol) {
     EXPECT_TRUE(st.jammed);
     EXPECT_LE(st.residual, tol);
     EXPECT_GT(st.iterations, 0);
-    if (s.findEngine<LbfgsRelaxation>())
+    if (s.findEngine<LbfgsRelaxation>() || s.findEngine<GradientFlowRelaxation>())
         EXPECT_GE(st.linearIterations, st.iterations);
     else
         EXPECT_EQ(st.linearIterations, 0);
@@ -150,7 +158,8 @@ TEST_P(FireLaw, TwoSpheresBetweenTwoPunchesMatchNewton) {
     const std::vector<Sphere> spheres{{Eigen::Vector3d(0, 0, r1), r1}, {Eigen::Vector3d(0, 0, 2 * r1 + r2), r2}};
     Scene q = makeScene(GetParam().law, spheres, {lowerPunch(), upperPunch(H)}, newton());
     q.run(1);
-    for (const std::shared_ptr<Engine>& solver : {std::shared_ptr<Engine>(fire()), std::shared_ptr<Engine>(lbfgs())}) {
+    for (const std::shared_ptr<Engine>& solver :
+         {std::shared_ptr<Engine>(fire()), std::shared_ptr<Engine>(lbfgs()), std::shared_ptr<Engine>(flow())}) {
     SCOPED_TRACE(solver->typeName());
     Scene f = makeScene(GetParam().law, spheres, {lowerPunch(), upperPunch(H)}, solver);
     f.run(1);
@@ -186,7 +195,7 @@ TEST_P(FireLaw, ChainOfNSpheresMatchesNewton) {
         Scene q = makeScene(GetParam().law, s, {lowerPunch(), upperPunch(H)}, newton());
         q.run(1);
         for (const std::shared_ptr<Engine>& solver :
-             {std::shared_ptr<Engine>(fire()), std::shared_ptr<Engine>(lbfgs())}) {
+             {std::shared_ptr<Engine>(fire()), std::shared_ptr<Engine>(lbfgs()), std::shared_ptr<Engine>(flow())}) {
         SCOPED_TRACE(solver->typeName());
         Scene f = makeScene(GetParam().law, s, {lowerPunch(), upperPunch(H)}, solver);
         f.run(1);
@@ -324,4 +333,23 @@ TEST(Lbfgs, InputErrorWithoutColliderOrWithBadParameters) {
     p = {};
     p.stallWindow = 0;
     EXPECT_THROW(LbfgsRelaxation(p, ""), InputError);
+}
+
+TEST(GradientFlow, ConvergenceErrorOnATinyBudget) {
+    expectBudgetError(flow(1e-9, 2), "after 2 gradient-flow steps");
+}
+
+TEST(GradientFlow, InputErrorWithoutColliderOrWithBadParameters) {
+    expectInputErrorWithoutCollider(flow());
+    EXPECT_EQ(GradientFlowRelaxation::automaticBudget(6512), 2000000);
+    EXPECT_EQ(GradientFlowRelaxation::automaticBudget(40000), 10000000);
+    GradientFlowRelaxation::Params p;
+    p.dtScale = 1.5;  // past explicit Euler's stability edge
+    EXPECT_THROW(GradientFlowRelaxation(p, ""), InputError);
+    p = {};
+    p.maxStep = 0.0;
+    EXPECT_THROW(GradientFlowRelaxation(p, ""), InputError);
+    p = {};
+    p.stiffnessEvery = 0;
+    EXPECT_THROW(GradientFlowRelaxation(p, ""), InputError);
 }

@@ -1,4 +1,4 @@
-"""FireRelaxation and LbfgsRelaxation (issue 5) through the Python package: on a 150-sphere ballistic bed,
+"""FireRelaxation, LbfgsRelaxation and GradientFlowRelaxation through the Python package: on a 150-sphere ballistic bed,
 deep in the jammed regime, one punch increment relaxed by FIRE, by L-BFGS and by the Newton solver from the
 same Newton-converged state gives the same punch pressure and the same minimum; their statistics; their
 errors."""
@@ -82,6 +82,27 @@ def test_lbfgs_and_newton_reach_the_same_minimum(start, both):
     assert st["converged"] and st["jammed"] and st["residual"] <= TOL
     assert st["linear_iterations"] >= st["iterations"] > 0  # energy evaluations, line searches included
     assert len(lbfgs.pair_contacts()["force"]) == len(newton.pair_contacts()["force"])
+
+
+def test_gradient_flow_reaches_newtons_minimum(start, both):
+    """Deep in the jammed regime a small increment leaves one minimum within reach: the overdamped reference
+    path (compacta.GradientFlowRelaxation) ends in it too."""
+    flow, newton = _one_increment(start, compacta.GradientFlowRelaxation(tol=TOL, label="relax")), both[1]
+    assert flow.measure()["sigma_upper"] == pytest.approx(newton.measure()["sigma_upper"], rel=PRESSURE_RTOL)
+    assert _distance_up_to_axial_rotation(flow.positions, newton.positions) < 1e-5 * R
+    st = flow.relaxation
+    assert st["converged"] and st["jammed"] and st["residual"] <= TOL
+    assert st["linear_iterations"] >= st["iterations"] > 0  # energy evaluations, rejected steps included
+
+
+@pytest.mark.parametrize("kwargs, error, text", [
+    ({"dt_scale": 1.5}, ValueError, "dt_scale"),
+    ({"max_step": 0.0}, ValueError, "max_step"),
+    ({"max_iterations": 1.5}, TypeError, "max_iterations"),
+])
+def test_gradient_flow_bad_parameters(kwargs, error, text):
+    with pytest.raises(error, match=text):
+        compacta.GradientFlowRelaxation(**kwargs)
 
 
 def _distance_up_to_axial_rotation(a, b):

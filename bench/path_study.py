@@ -1,0 +1,437 @@
+"""Is the compaction path physical? The quasi-static limit of compacta's die compaction.
+
+Two studies, each resumable (finished runs are kept in a JSON-lines file and skipped when the script is run
+again), whose results doc/physics_validation.md reports.
+
+ensemble: compactions of one bed preset deposited with several seeds, over punch increments and static
+    solvers. Every step's density, punch stress and bulk coordination is kept, and the sphere centres at the
+    first state at or past each --checkpoints density (plus the state before it), for the structure statistics
+    (compacta.stats.structure) at those densities.
+
+    PYTHONPATH=build/python:py /usr/bin/python3 bench/path_study.py ensemble --bed 6k --seeds 1 2 3 4 \\
+        --m 1 --strains 1.6e-2 4e-3 --solvers lbfgs --rho-max 0.85 --results bench/out/path_6k.jsonl
+
+same-state: from states along a compaction of a small bed, one punch increment solved by every solver and by
+    the gradient-flow reference (compacta.GradientFlowRelaxation: overdamped steepest descent, the definition
+    of the quasi-static path), compared particle by particle.
+
+    PYTHONPATH=build/python:py /usr/bin/python3 bench/path_study.py same-state --n 1000 --diameter 5.4e-3 \\
+        --m 1 --strain 1.6e-2 --results bench/out/same_state_1k.jsonl
+
+report: the tables of both studies (markdown on stdout, figures into --figures).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import sys
+import time
+
+import numpy as np
+
+import compacta as cp
+from compacta import compaction
+from compacta.stats import coordination as coord
+from compacta.stats import jamming, structure
+from compacta.stats.lsq import FitError
+
+EPS_TOL = 5e-5       # SPEC 5: non-zero contact
+GAP_IN_RADII = 4.0   # SPEC 5: bulk
+
+
+def cpu_seconds():
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
+
+
+def solver_engine(name: str, tol: float):
+    """The static solvers compared: the three of compacta compact, L-BFGS with a short step cap, and the
+    gradient-flow reference followed by an L-BFGS finish (GradientFlowRelaxation ends at `flow_tol`)."""
+    if name == "lbfgs":
+        return [cp.LbfgsRelaxation(tol=tol, label="relax")]
+    if name == "lbfgs_cap005":
+        return [cp.LbfgsRelaxation(tol=tol, max_step=0.005, label="relax")]
+    if name == "fire":
+        return [cp.FireRelaxation(tol=tol, label="relax")]
+    if name == "newton":
+        return [cp.QuasiStaticRelaxation(tol=tol, max_iterations=3000, label="relax")]
+    if name.startswith("flow"):
+        # flow: gradient flow to 1e-4, then L-BFGS from there; flow5: to 1e-5 (the reference's own check).
+        flow_tol = {"flow": 1e-4, "flow5": 1e-5, "flow3": 1e-3}[name]
+        return [cp.GradientFlowRelaxation(tol=flow_tol, force_threshold=1e-7, label="flow"),
+                cp.LbfgsRelaxation(tol=tol, max_step=0.005, label="relax")]
+    raise ValueError(f"unknown solver {name!r}")
+
+
+def state_measures(scene, radius):
+    """rho, sigma_up and the bulk coordination (SPEC 5) of the scene's current equilibrium."""
+    m = scene.measure()
+    pos = scene.positions
+    walls = {w["name"]: w for w in scene.walls}
+    lower = walls["lower_punch"]["point"][2]
+    upper = walls["upper_punch"]["point"][2]
+    radii = np.full(len(pos), radius)
+    c = coord.coordination(pos, radii, scene.pair_contacts(), scene.wall_contacts(), walls["die"]["radius"],
+                           lower, upper, EPS_TOL, GAP_IN_RADII * radius)
+    return {"rho": m["density"], "sigma": m["sigma_upper"], "Z": c.z, "Z_nr": c.z_non_rattlers,
+            "lower": lower, "upper": upper}
+
+
+def run_ensemble_one(bed, m, strain, solver, tol, rho_max, checkpoints, npz_path):
+    """One compaction; returns its per-step curve and cost, and writes the checkpoint states to npz_path."""
+    settings = compaction.CompactionSettings(strain=strain, rho_max=rho_max, tol=tol)
+    scene = compaction.build_scene(bed, cp.StorakersPlastic(kappa=245e9, m=m), settings)
+    scene.engines = scene.engines[:2] + solver_engine(solver, tol)
+    curve = {k: [] for k in ("rho", "sigma", "Z", "Z_nr", "iterations", "jammed")}
+    saved, previous, pending = {}, None, sorted(checkpoints)
+    start_cpu, start = cpu_seconds(), time.perf_counter()
+    status, message = "ok", ""
+    try:
+        while not scene["punch"].done:
+            if not scene.advance():
+                break
+            s = state_measures(scene, bed.radius)
+            for k in ("rho", "sigma", "Z", "Z_nr"):
+                curve[k].append(s[k])
+            curve["iterations"].append(scene.relaxation["iterations"])
+            curve["jammed"].append(bool(scene.relaxation["jammed"]))
+            state = (scene.positions.copy(), s["rho"], s["lower"], s["upper"])
+            while pending and s["rho"] >= pending[0] - 1e-9:
+                target = pending.pop(0)
+                saved[f"at_{target:g}"] = state
+                if previous is not None:
+                    saved[f"before_{target:g}"] = previous
+            previous = state
+    except cp.ConvergenceError as err:
+        status, message = "failed", str(err)
+    arrays = {}
+    for key, (pos, rho, lower, upper) in saved.items():
+        arrays[key + "_positions"] = pos
+        arrays[key + "_state"] = np.array([rho, lower, upper])
+    np.savez_compressed(npz_path, **arrays)
+    cost = {"cpu": cpu_seconds() - start_cpu, "wall": time.perf_counter() - start,
+            "steps": len(curve["rho"]), "iterations": int(np.sum(curve["iterations"])), "status": status,
+            "message": message}
+    return cost, curve
+
+
+class Results:
+    """Finished runs in a JSON-lines file, keyed by their parameters."""
+
+    def __init__(self, path):
+        self.path, self.entries = path, {}
+        if os.path.exists(path):
+            with open(path) as fh:
+                for number, line in enumerate(fh, 1):
+                    try:
+                        entry = json.loads(line)
+                        self.entries[tuple(entry["key"])] = entry
+                    except (ValueError, KeyError, TypeError) as err:
+                        raise SystemExit(f"{path}:{number}: not a result line of path_study.py ({err})")
+
+    def add(self, key, entry):
+        entry["key"] = list(key)
+        self.entries[tuple(key)] = entry
+        with open(self.path, "a") as fh:
+            fh.write(json.dumps(entry) + "\n")
+
+
+def ensemble(args):
+    os.makedirs(os.path.dirname(os.path.abspath(args.results)), exist_ok=True)
+    store = Results(args.results)
+    states_dir = os.path.splitext(args.results)[0] + "_states"
+    os.makedirs(states_dir, exist_ok=True)
+    # The order of the loops is the order of priority: every seed of a setting before the next setting.
+    for m in args.m:
+        for solver in args.solvers:
+            for strain in args.strains:
+                rho_max = args.rho_max
+                if args.small_below and strain < args.small_below:
+                    rho_max = args.small_rho_max
+                for seed in args.seeds:
+                    key = (args.bed, seed, float(m), solver, float(strain), float(args.tol), float(rho_max))
+                    if key in store.entries:
+                        continue
+                    bed = cp.presets.bed_from_spec(args.bed, seed=seed)
+                    npz = os.path.join(states_dir, f"{args.bed}_s{seed}_m{m:g}_{solver}_e{strain:g}_r{rho_max:g}.npz")
+                    print(f"run {key}", flush=True)
+                    cost, curve = run_ensemble_one(bed, m, strain, solver, args.tol, rho_max, args.checkpoints, npz)
+                    print(f"  {cost['status']} {cost['cpu']:.1f} s CPU, {cost['steps']} steps, "
+                          f"{cost['iterations']} iterations {cost['message']}", flush=True)
+                    store.add(key, {"cost": cost, "curve": curve, "states": os.path.relpath(npz, states_dir),
+                                    "radius": bed.radius, "die_radius": bed.die_diameter / 2, "n": bed.n})
+
+
+def restored_scene(bed, law, positions, upper, strain, engines):
+    """A die scene at a recorded equilibrium, whose next step is one punch increment solved by `engines`."""
+    state = cp.Bed(positions, bed.radius, bed.die_diameter, seed=bed.seed, method=bed.method)
+    scene = cp.Scene.die(state, law, upper_punch_z=upper)
+    scene.engines = ([cp.PunchController(strain=strain, until=cp.density(1.9), label="punch"),
+                      cp.RegularTriangulationCollider(force_grid=True, label="collider")] + engines)
+    return scene
+
+
+def compare(positions, reference, active, radius):
+    """Largest and rms displacement between two solutions [R], over the particles `active` in the reference
+    (rattlers carry no force: any position in their cage is an equilibrium, so they are left out), after the
+    rotation about the die axis that brings them closest (a free rigid motion of a frictionless bed)."""
+    a, b = positions[active], reference[active]
+    angle = np.arctan2(np.sum(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]), np.sum(a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1]))
+    c, s = np.cos(angle), np.sin(angle)
+    a = np.column_stack([c * a[:, 0] - s * a[:, 1], s * a[:, 0] + c * a[:, 1], a[:, 2]])
+    d = np.linalg.norm(a - b, axis=1) / radius
+    return float(d.max()) if d.size else 0.0, float(np.sqrt(np.mean(d**2))) if d.size else 0.0
+
+
+def same_state(args):
+    store = Results(args.results)
+    bed = cp.presets.bed_from_spec(f"{args.n}:{args.diameter:g}", seed=args.seed)
+    law = cp.StorakersPlastic(kappa=245e9, m=args.m)
+    base_npz = os.path.splitext(args.results)[0] + f"_base_m{args.m:g}_e{args.strain:g}_s{args.seed}.npz"
+    if not os.path.exists(base_npz):
+        run_ensemble_one(bed, args.m, args.strain, "lbfgs", args.tol, max(args.checkpoints) + 0.01,
+                         args.checkpoints, base_npz)
+    states = np.load(base_npz)
+    for target in args.checkpoints:
+        if f"at_{target:g}_positions" not in states:
+            continue
+        positions = states[f"at_{target:g}_positions"]
+        rho, lower, upper = states[f"at_{target:g}_state"]
+        solutions = {}
+        for solver in ["flow"] + [s for s in args.solvers if s != "flow"]:
+            key = ("same-state", args.n, args.diameter, args.seed, float(args.m), float(args.strain), float(target),
+                   solver, float(args.tol))
+            npz = solution_path(args.results, key)
+            if key not in store.entries:
+                scene = restored_scene(bed, law, positions, upper, args.strain, solver_engine(solver, args.tol))
+                c0 = cpu_seconds()
+                status, message = "ok", ""
+                try:
+                    scene.advance()
+                except cp.ConvergenceError as err:
+                    status, message = "failed", str(err)
+                cpu = cpu_seconds() - c0
+                s = state_measures(scene, bed.radius) if status == "ok" else {}
+                pairs = scene.pair_contacts()
+                nz = coord.nonzero_pairs(pairs, np.full(bed.n, bed.radius), EPS_TOL)
+                walls = scene.wall_contacts()
+                wz = coord.nonzero_walls(walls, np.full(bed.n, bed.radius), EPS_TOL)
+                active, _ = coord.non_rattlers(bed.n, pairs["i"][nz], pairs["j"][nz], walls["particle"][wz])
+                np.savez_compressed(npz, positions=scene.positions, active=active)
+                store.add(key, {"status": status, "message": message, "cpu": cpu, "rho_start": float(rho),
+                                "radius": bed.radius,
+                                "measures": s, "iterations": scene.relaxation["iterations"],
+                                "n_active": int(active.sum())})
+                print(key, status, f"{cpu:.1f} s", message, flush=True)
+            if store.entries[key]["status"] == "ok":
+                solutions[solver] = np.load(npz)
+    print(same_state_table(compare_same_state(args.results)))
+
+
+def solution_path(results, key):
+    return os.path.splitext(results)[0] + "_sol_" + "_".join(map(str, key[1:])) + ".npz"
+
+
+SAME_MINIMUM = 1e-3  # [R] largest displacement between two solutions that still counts as the same minimum
+
+
+def compare_same_state(results):
+    """Every stored solve against the gradient-flow solve from the same state, as table rows."""
+    store = Results(results)
+    rows = []
+    for key, entry in sorted(store.entries.items(), key=lambda kv: (kv[0][4], kv[0][5], kv[0][6], kv[0][7])):
+        if key[0] != "same-state" or entry["status"] != "ok":
+            continue
+        ref_key = key[:7] + ("flow",) + key[8:]
+        ref = store.entries.get(ref_key)
+        if ref is None or ref["status"] != "ok":
+            continue
+        sol, refsol = np.load(solution_path(results, key)), np.load(solution_path(results, ref_key))
+        radius = entry.get("radius", 220e-6)
+        max_dev, rms_dev = compare(sol["positions"], refsol["positions"], refsol["active"], radius)
+        rows.append({"m": key[4], "strain": key[5], "rho": key[6], "solver": key[7], "max_dev": max_dev,
+                     "rms_dev": rms_dev, "same": max_dev < SAME_MINIMUM, "cpu": entry["cpu"],
+                     "dsigma": entry["measures"]["sigma"] / ref["measures"]["sigma"] - 1,
+                     "dZ": entry["measures"]["Z"] - ref["measures"]["Z"]})
+    return rows
+
+
+def same_state_table(rows):
+    lines = ["| m | increment | ρ | solver | max Δx [R] | rms Δx [R] | same minimum | Δσ_up/σ_up | ΔZ | CPU [s] |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['m']:g} | {r['strain']:g} | {r['rho']:.2f} | {r['solver']} | {r['max_dev']:.1e} | "
+                     f"{r['rms_dev']:.1e} | {'yes' if r['same'] else 'no'} | {r['dsigma']:+.2%} | {r['dZ']:+.3f} | "
+                     f"{r['cpu']:.1f} |")
+    return "\n".join(lines)
+
+
+STRUCTURE_KEYS = ("crystalline_fraction_bulk", "crystalline_fraction_wall", "layered_bond_fraction", "q6bar_mean")
+
+
+def structure_at(positions, radius, die_radius, lower, upper):
+    """The structure statistics of one die state, with the non-zero contacts (SPEC 5) found from the centres."""
+    tree = structure.cKDTree(positions) if hasattr(structure, "cKDTree") else None
+    if tree is None:
+        from scipy.spatial import cKDTree
+        tree = cKDTree(positions)
+    pairs = tree.query_pairs(2 * radius * (1 - EPS_TOL), output_type="ndarray")
+    out = structure.summary(positions, radius, walls={"die_radius": die_radius, "lower_z": lower, "upper_z": upper},
+                            contacts=(pairs[:, 0], pairs[:, 1]))
+    return {k: float(out[k]) for k in STRUCTURE_KEYS}
+
+
+def run_structure(entry, states_dir, cache):
+    """Structure statistics at each checkpoint density, interpolated linearly in rho between the state before
+    and the state at (or past) it; cached by the states file."""
+    name = entry["states"]
+    if name in cache:
+        return cache[name]
+    states = np.load(os.path.join(states_dir, name))
+    out = {}
+    for key in states.files:
+        if not key.startswith("at_") or not key.endswith("_positions"):
+            continue
+        target = float(key[3:-len("_positions")])
+        values = []
+        for prefix in ("before", "at"):
+            k = f"{prefix}_{target:g}"
+            if k + "_positions" not in states.files:
+                continue
+            rho, lower, upper = states[k + "_state"]
+            values.append((rho, structure_at(states[k + "_positions"], entry["radius"], entry["die_radius"],
+                                             lower, upper)))
+        if len(values) == 2 and values[1][0] > values[0][0]:
+            (r0, a), (r1, b) = values
+            w = (target - r0) / (r1 - r0)
+            out[f"{target:g}"] = {k: (1 - w) * a[k] + w * b[k] for k in STRUCTURE_KEYS}
+        else:
+            out[f"{target:g}"] = values[-1][1]
+    cache[name] = out
+    return out
+
+
+def curve_fits(curve):
+    """rho_c and theta of the jamming fit, beta of the pressure fit at that rho_c (compacta.stats.jamming), over
+    the loaded states (jammed, when recorded; else a positive punch stress)."""
+    rho, sigma, z = (np.asarray(curve[k], float) for k in ("rho", "sigma", "Z"))
+    loaded = np.asarray(curve["jammed"], bool) if curve.get("jammed") else sigma > 0
+    loaded &= np.isfinite(z) & (z > 0)
+    if not loaded.any():
+        return {}
+    below = ~loaded & (rho < rho[loaded].min())
+    floor = float(rho[below].max()) if below.any() else None
+    try:
+        jam = jamming.fit_jamming(rho[loaded], z[loaded], rho_floor=floor)
+        rho_c = jam.value("rho_c")
+        press = jamming.fit_pressure(rho[loaded], sigma[loaded], rho_c)
+        return {"rho_c": rho_c, "theta": jam.value("theta"), "beta": press.value("beta")}
+    except FitError:
+        return {}
+
+
+def interpolate(curve, key, rho):
+    r, v = np.asarray(curve["rho"], float), np.asarray(curve[key], float)
+    return float(np.interp(rho, r, v, left=np.nan, right=np.nan)) if r.size and rho <= r.max() + 1e-9 else np.nan
+
+
+def mean_sem(values):
+    v = np.asarray([x for x in values if np.isfinite(x)], float)
+    if v.size == 0:
+        return np.nan, np.nan, 0
+    return float(v.mean()), float(v.std(ddof=1) / np.sqrt(v.size)) if v.size > 1 else np.nan, int(v.size)
+
+
+def ensemble_report(paths, densities):
+    """Per setting (bed, m, solver, increment): mean ± standard error over the seeds of the structure, Z and
+    sigma at each density, and of the fitted rho_c, theta, beta; the CPU per run."""
+    groups = {}
+    for path in paths:
+        states_dir = os.path.splitext(path)[0] + "_states"
+        cache_path = os.path.splitext(path)[0] + "_structure.json"
+        cache = json.load(open(cache_path)) if os.path.exists(cache_path) else {}
+        for key, entry in Results(path).entries.items():
+            bed, seed, m, solver, strain, tol, rho_max = key
+            if entry["cost"]["status"] != "ok":
+                groups.setdefault((bed, m, solver, strain, rho_max), []).append(("failed", seed, entry))
+                continue
+            entry["structure"] = run_structure(entry, states_dir, cache)
+            entry["fits"] = curve_fits(entry["curve"])
+            groups.setdefault((bed, m, solver, strain, rho_max), []).append(("ok", seed, entry))
+        with open(cache_path, "w") as fh:
+            json.dump(cache, fh)
+    lines = []
+    for (bed, m, solver, strain, rho_max), runs in sorted(groups.items()):
+        ok = [e for status, _, e in runs if status == "ok"]
+        failed = [seed for status, seed, _ in runs if status != "ok"]
+        seeds = sorted(seed for status, seed, _ in runs if status == "ok")
+        lines += [f"### {bed}, m = {m:g}, {solver}, increment {strain:g} (to ρ = {rho_max:g})", "",
+                  f"Seeds {', '.join(map(str, seeds))}" + (f"; failed: {', '.join(map(str, failed))}" if failed else "")
+                  + f". CPU per run {np.mean([e['cost']['cpu'] for e in ok]):.0f} s, "
+                  f"{np.mean([e['cost']['steps'] for e in ok]):.0f} steps.", ""]
+        fits = {k: mean_sem([e["fits"].get(k, np.nan) for e in ok]) for k in ("rho_c", "theta", "beta")}
+        lines.append("Fits: " + ", ".join(f"{k} = {v[0]:.4g} ± {v[1]:.2g}" for k, v in fits.items()) + ".")
+        lines += ["", "| ρ | crystalline bulk | crystalline near wall | layered bonds | q̄6 | Z | σ_up [Pa] |",
+                  "|---|---|---|---|---|---|---|"]
+        for rho in densities:
+            cells = []
+            for k in STRUCTURE_KEYS:
+                mu, se, _ = mean_sem([e["structure"].get(f"{rho:g}", {}).get(k, np.nan) for e in ok])
+                cells.append(f"{mu:.3f} ± {se:.3f}")
+            for k in ("Z", "sigma"):
+                mu, se, _ = mean_sem([interpolate(e["curve"], k, rho) for e in ok])
+                cells.append(f"{mu:.3f} ± {se:.3f}" if k == "Z" else f"{mu:.3e} ± {se:.1e}")
+            if all(c.startswith("nan") for c in cells):
+                continue
+            lines.append(f"| {rho:.2f} | " + " | ".join(cells) + " |")
+        lines.append("")
+    return "\n".join(lines), groups
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="command", required=True)
+    e = sub.add_parser("ensemble", help="seeds x increments x solvers on one bed preset")
+    e.add_argument("--bed", default="6k", help="a preset (6k, 20k, 40k) or N:D (R = 220 um)")
+    e.add_argument("--seeds", nargs="+", type=int, default=[1, 2, 3, 4])
+    e.add_argument("--m", nargs="+", type=float, default=[1.0, 10.0])
+    e.add_argument("--strains", nargs="+", type=float, default=[3.2e-2, 1.6e-2, 8e-3, 4e-3, 2e-3])
+    e.add_argument("--solvers", nargs="+", default=["lbfgs"])
+    e.add_argument("--tol", type=float, default=1e-9)
+    e.add_argument("--rho-max", type=float, default=0.85)
+    e.add_argument("--small-below", type=float, default=0.0,
+                   help="increments below this stop at --small-rho-max instead (their cost)")
+    e.add_argument("--small-rho-max", type=float, default=0.75)
+    e.add_argument("--checkpoints", nargs="+", type=float, default=[0.62, 0.65, 0.70, 0.75, 0.80, 0.85, 0.90, 0.95])
+    e.add_argument("--results", required=True, help="JSON-lines file of finished runs, read and appended")
+    s = sub.add_parser("same-state", help="one increment from the same states, every solver against gradient flow")
+    s.add_argument("--n", type=int, default=1000)
+    s.add_argument("--diameter", type=float, default=5.4e-3)
+    s.add_argument("--seed", type=int, default=1)
+    s.add_argument("--m", type=float, default=1.0)
+    s.add_argument("--strain", type=float, default=1.6e-2)
+    s.add_argument("--tol", type=float, default=1e-9)
+    s.add_argument("--solvers", nargs="+", default=["flow5", "lbfgs", "lbfgs_cap005", "fire", "newton"])
+    s.add_argument("--checkpoints", nargs="+", type=float, default=[0.60, 0.62, 0.65, 0.70, 0.75, 0.80, 0.85])
+    s.add_argument("--results", required=True, help="JSON-lines file of finished solves, read and appended")
+    r = sub.add_parser("same-state-report", help="the same-state tables of finished solves")
+    r.add_argument("results", nargs="+")
+    q = sub.add_parser("ensemble-report", help="the ensemble tables of finished runs")
+    q.add_argument("results", nargs="+")
+    q.add_argument("--densities", nargs="+", type=float, default=[0.62, 0.65, 0.70, 0.75, 0.80, 0.85])
+    args = ap.parse_args(argv)
+    if args.command == "ensemble-report":
+        print(ensemble_report(args.results, args.densities)[0])
+    if args.command == "ensemble":
+        ensemble(args)
+    elif args.command == "same-state":
+        same_state(args)
+    elif args.command == "same-state-report":
+        for path in args.results:
+            print(same_state_table(compare_same_state(path)))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

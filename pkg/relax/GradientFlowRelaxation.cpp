@@ -1,0 +1,125 @@
+#include "pkg/relax/GradientFlowRelaxation.hpp"
+
+#include "core/Collider.hpp"
+#include "core/Errors.hpp"
+#include "core/Scene.hpp"
+#include "pkg/contact/ContactEvaluation.hpp"
+#include "pkg/contact/ContactModel.hpp"
+#include "pkg/relax/Convergence.hpp"
+#include "pkg/relax/SolverSupport.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+
+namespace compacta {
+
+namespace {
+void checkParams(const GradientFlowRelaxation::Params& p) {
+    auto fail = [](const char* what) { throw InputError(std::string("GradientFlowRelaxation: ") + what); };
+    if (!(p.tol > 0.0 && p.tol < 1.0)) fail("tol must lie in (0, 1)");
+    if (p.maxIterations && *p.maxIterations < 1) fail("max_iterations must be >= 1 (or unset: automatic)");
+    if (!(p.forceThreshold > 0.0 && p.forceThreshold < 0.1)) fail("force_threshold must lie in (0, 0.1)");
+    if (!(p.maxStep > 0.0 && p.maxStep <= 1.0)) fail("max_step must lie in (0, 1] (fraction of the radius)");
+    // dt k_max <= 1 keeps dt lambda_max <= 2: the edge of explicit Euler's stability (lambda_max <= 2 k_max).
+    if (!(p.dtScale > 0.0 && p.dtScale <= 1.0)) fail("dt_scale must lie in (0, 1] (units of 1/k_max)");
+    if (p.stiffnessEvery < 1) fail("stiffness_every must be >= 1");
+    if (p.stallWindow && *p.stallWindow < 1) fail("stall_window must be >= 1 (or unset: automatic)");
+}
+}  // namespace
+
+GradientFlowRelaxation::GradientFlowRelaxation(Params p, std::string label)
+    : Engine(std::move(label)), params_(p), energy_(p.forceThreshold) {
+    checkParams(p);
+}
+
+long GradientFlowRelaxation::automaticBudget(std::size_t particles) {
+    return std::max(2000000L, 250L * static_cast<long>(particles));
+}
+
+long GradientFlowRelaxation::automaticStallWindow(std::size_t particles) {
+    return std::max(200000L, 20L * static_cast<long>(particles));
+}
+
+void GradientFlowRelaxation::run(Scene& scene) {
+    const Stopwatch total;
+    RelaxationStats stats;
+    Collider* collider = &colliderOf(scene, "GradientFlowRelaxation");
+    bool rebuilt = false;
+    auto refresh = [&] {
+        if (refreshCandidates(scene, *collider, energy_, stats)) rebuilt = true;
+    };
+    refresh();
+
+    const long step = scene.step();
+    const std::size_t n = scene.spheres.size();
+    const double meanRadius = meanRadiusOf(scene);
+    const double maxStep = params_.maxStep * meanRadius;
+    const long budget = params_.maxIterations ? *params_.maxIterations : automaticBudget(n);
+    const bool debug = std::getenv("COMPACTA_DEBUG") != nullptr;
+    ProgressWatch progress(params_.stallWindow ? *params_.stallWindow : automaticStallWindow(n));
+
+    Eigen::VectorXd g, x0(3 * static_cast<Eigen::Index>(n));
+    auto evaluate = [&] { return evaluateTimed(energy_, scene, g, stats); };
+    EnergyModel::Evaluation ev = evaluate();
+
+    double dt = 0.0;  // [m/N] x unit mobility: the Euler step, from the stiffest particle
+    auto updateTimeStep = [&] {
+        const Stopwatch t;
+        const double k = energy_.particleStiffness(scene, stiffness_);
+        stats.assemblySeconds += t.seconds();
+        dt = k > 0.0 ? params_.dtScale / k : std::numeric_limits<double>::infinity();  // inf: the cap governs
+        rebuilt = false;
+    };
+    updateTimeStep();
+    long sinceUpdate = 0;
+
+    while (true) {
+        if (matrixFreeSolveDone(step, ev, params_.tol, params_.forceThreshold, stats.iterations, budget, progress,
+                                "gradient-flow steps", "raise max_iterations"))
+            break;
+        if (rebuilt || sinceUpdate >= params_.stiffnessEvery) {
+            updateTimeStep();
+            sinceUpdate = 0;
+        }
+        const double longest = dt * largestParticleStep(g);
+        const double h = longest > maxStep ? maxStep / largestParticleStep(g) : dt;  // uniform scaling: same path
+
+        for (std::size_t i = 0; i < n; ++i) x0.segment<3>(3 * i) = scene.spheres[i].position;
+        const double e0 = ev.energy;
+        // Round-off of the energy, as LbfgsRelaxation estimates it (sum of terms, cancellation in each overlap).
+        const double noise = 1e-13 * std::abs(e0) + 1e-14 * 2.0 * meanRadius * ev.meanForce * ev.forceContacts;
+        for (std::size_t i = 0; i < n; ++i) scene.spheres[i].position = x0.segment<3>(3 * i) - h * g.segment<3>(3 * i);
+        refresh();
+        ev = evaluate();
+        ++stats.linearIterations;  // energy evaluations, rejected steps included
+        if (!ev.finite || ev.energy > e0 + noise) {
+            // The stiffness grew within the step (contacts closed): undo it and halve dt until the next update.
+            for (std::size_t i = 0; i < n; ++i) scene.spheres[i].position = x0.segment<3>(3 * i);
+            refresh();
+            ev = evaluate();
+            dt = 0.5 * std::min(dt, h);
+            if (!(dt * largestParticleStep(g) > 1e-300 * meanRadius))
+                throw ConvergenceError(step, relativeResidual(ev), "gradient flow: no downhill Euler step (bug?)");
+            continue;
+        }
+        ++stats.iterations;
+        ++sinceUpdate;
+        if (debug && stats.iterations % 10000 == 0)
+            std::fprintf(stderr, "flow %d res %.3e nF %d E %.9e h %.3e rebuilds %d\n", stats.iterations,
+                         relativeResidual(ev), ev.forceContacts, ev.energy, h, stats.colliderRebuilds);
+    }
+
+    stats.converged = true;
+    stats.jammed = ev.forceContacts > 0;
+    stats.residual = relativeResidual(ev);
+    stats.meanForce = ev.meanForce;
+    stats.maxOverlapRatio = ev.maxOverlapRatio;
+    evaluateContacts(scene);
+    stats.seconds = total.seconds();
+    scene.relaxation = stats;
+}
+
+}  // namespace compacta
