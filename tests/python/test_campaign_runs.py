@@ -61,11 +61,15 @@ def dask_cluster(tables):
              "--dashboard-address", ":0", "--scheduler-file", str(scheduler_file)],
             env=env, stdout=subprocess.DEVNULL, stderr=open(root / "scheduler.log", "w"), start_new_session=True))
         deadline = time.time() + 60
-        while not scheduler_file.exists():
+        address = None
+        while address is None:          # the scheduler creates the file, then writes it
             if time.time() > deadline or processes[0].poll() is not None:
                 pytest.fail(f"the dask scheduler did not start: {(root / 'scheduler.log').read_text()[-2000:]}")
             time.sleep(0.1)
-        address = json.loads(scheduler_file.read_text())["address"]
+            try:
+                address = json.loads(scheduler_file.read_text())["address"]
+            except (OSError, ValueError, KeyError):
+                pass
         for k in range(2):
             processes.append(subprocess.Popen(
                 [PYTHON, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1", "--no-nanny",

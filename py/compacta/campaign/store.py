@@ -173,7 +173,8 @@ class CampaignDirectory:
         analysis["campaign"] = {"run": name, "hash": run["hash"], "spec": run["spec"],
                                 "versions": run["versions"], "host": result["host"], "pid": result["pid"],
                                 "seconds": result["seconds"], "compaction": result["compaction"],
-                                "analysis_seconds": analysis.get("timing", {}).get("seconds")}
+                                "analysis_seconds": analysis.get("timing", {}).get("seconds"),
+                                "analysis_cpu_seconds": result.get("analysis_cpu_seconds")}
         with contextlib.suppress(FileNotFoundError):
             self.error(name).unlink()         # a retried run that now finished
         write_json(self.analysis(name), analysis)

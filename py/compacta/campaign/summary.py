@@ -4,7 +4,8 @@ summary.json (format "compacta-campaign-summary", version 1):
   campaign, counts {done, failed, running, pending}
   runs     one row per planned run, in plan order: name, bed, m, seed, state; for a done run rho_c, Z_c, Z_0,
            theta (jamming fit), K, beta, K_over_kappa (pressure fit), each {value, ci95} or null, final_rho,
-           steps, and timing {seconds, compaction_seconds, analysis_seconds, host}; for a failed run
+           steps, and timing {seconds, compaction_seconds, analysis_seconds (wall), compaction_cpu_seconds,
+           analysis_cpu_seconds (null when the worker did not record them), host}; for a failed run
            error {type, message, stage, step, density}
   fits     per bed: beta and K, K_over_kappa across m (fits.py)
   states   per bed, per done run: the force and radius distribution parameters and the fabric coefficients
@@ -67,7 +68,9 @@ def _fitted(analysis: dict) -> dict:
     out["final_rho"] = compaction.get("final", {}).get("density")
     out["steps"] = compaction.get("steps")
     out["timing"] = {"seconds": campaign.get("seconds"), "compaction_seconds": compaction.get("seconds"),
-                     "analysis_seconds": campaign.get("analysis_seconds"), "host": campaign.get("host")}
+                     "compaction_cpu_seconds": compaction.get("cpu_seconds"),
+                     "analysis_seconds": campaign.get("analysis_seconds"),
+                     "analysis_cpu_seconds": campaign.get("analysis_cpu_seconds"), "host": campaign.get("host")}
     return out
 
 
@@ -114,11 +117,13 @@ def _cell(entry, digits=4) -> str:
 
 def markdown_table(summary: dict) -> str:
     """The runs as a Markdown table (value [95 % interval]), then the fits across m."""
-    lines = ["| bed | m | seed | state | ρ_c | Z̄_c | θ | β | K/κ | final ρ | steps | compaction [s] | analysis [s] |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| bed | m | seed | state | ρ_c | Z̄_c | θ | β | K/κ | final ρ | steps | compaction wall [s] | "
+             "analysis wall [s] | compaction CPU [s] | analysis CPU [s] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in summary["runs"]:
         timing = row.get("timing", {})
-        seconds = [timing.get("compaction_seconds"), timing.get("analysis_seconds")]
+        seconds = [timing.get(k) for k in ("compaction_seconds", "analysis_seconds", "compaction_cpu_seconds",
+                                           "analysis_cpu_seconds")]
         state = row["state"] if row["state"] != "failed" else f"failed: {row['error'].get('type')}"
         final = row.get("final_rho")
         lines.append(f"| {row['bed']} | {row['m']:g} | {row['seed']} | {state} | "

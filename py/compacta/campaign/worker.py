@@ -57,8 +57,10 @@ def execute(spec_json: dict, name: str, tmp_dir: str | None = None, versions: di
         result["curve"] = curve
         stage = "analysis"
         from ..stats.analysis import analyze
+        cpu = time.process_time()
         analysis = analyze(recording, **spec.analysis)
         result["analysis"] = analysis.json
+        result["analysis_cpu_seconds"] = time.process_time() - cpu
         result["status"] = "done"
         if tmp_dir is None:
             with open(recording, "rb") as handle:
@@ -94,6 +96,7 @@ def _compact(spec, bed, name, recording):
     scene = build_scene(bed, law, settings, out=recording,
                         parameters={"preset": spec.bed["name"], "campaign_run": name})
     curve = io.StringIO()
+    cpu = time.process_time()
     try:
         summary = run_compaction(scene, echo=curve)
     except Exception as err:
@@ -103,6 +106,6 @@ def _compact(spec, bed, name, recording):
         raise
     finally:
         scene["recorder"].close()
-    summary = {"steps": summary["steps"], "seconds": summary["seconds"],
+    summary = {"steps": summary["steps"], "seconds": summary["seconds"], "cpu_seconds": time.process_time() - cpu,
                "final": {k: float(v) for k, v in summary["final"].items()}}
     return summary, curve.getvalue()
