@@ -53,6 +53,9 @@ def test_identity_ignores_spelling_and_follows_settings():
     ("[campaign]\nbeds = ['6k']\nm = [1, 1]\n", "lists a value twice"),
     ("[campaign]\nbeds = ['x']\nm = [1]\n[bed.x]\nn = 10\nradius = 1e-4\n", "lacks die_diameter"),
     ("[campaign\n", "not valid TOML"),
+    (BASE + "[compaction]\nrho_max = 'high'\n", "rho_max = 'high': expected a value like the default 0.85"),
+    (BASE + "[analysis]\nauto_states = 2.5\n", "auto_states = 2.5"),
+    (BASE + "[[run]]\nbed = '6k'\nm = 3\ncompaction = { double_ended = 1 }\n", "double_ended = 1"),
 ])
 def test_bad_tables_are_named(text, message):
     with pytest.raises(CampaignError, match=message.replace("(", r"\(").replace(")", r"\)")):

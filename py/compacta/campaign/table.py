@@ -122,12 +122,11 @@ def parse(text: str, name: str = "campaign") -> Campaign:
     m_values = [_exponent(m, "[campaign] m") for m in _list(head, "m", (int, float), "[campaign]")]
     seeds = _list(head, "seeds", int, "[campaign]") if "seeds" in head else [1]
     kappa = _positive(head.get("kappa", DEFAULT_KAPPA), "[campaign] kappa")
-    compaction_base, compaction_known = compaction_defaults(), None
-    compaction_known = set(compaction_base)
+    compaction_base = compaction_defaults()
     analysis_base = analysis_defaults()
-    compaction = _settings(table.get("compaction", {}), compaction_known, "[compaction]")
-    analysis = _settings(table.get("analysis", {}), set(analysis_base), "[analysis]")
-    overrides = [_entry(o, OVERRIDE_KEYS, f"[[override]] {k + 1}", compaction_known, analysis_base)
+    compaction = _settings(table.get("compaction", {}), compaction_base, "[compaction]")
+    analysis = _settings(table.get("analysis", {}), analysis_base, "[analysis]")
+    overrides = [_entry(o, OVERRIDE_KEYS, f"[[override]] {k + 1}", compaction_base, analysis_base)
                  for k, o in enumerate(_tables(table.get("override", []), "override"))]
 
     def make(bed_name, m, seed, extra_compaction=None, extra_analysis=None):
@@ -148,7 +147,7 @@ def parse(text: str, name: str = "campaign") -> Campaign:
 
     runs = [make(b, m, s) for b in bed_names for m in m_values for s in seeds]
     for k, extra in enumerate(_tables(table.get("run", []), "run")):
-        entry = _entry(extra, RUN_KEYS, f"[[run]] {k + 1}", compaction_known, analysis_base)
+        entry = _entry(extra, RUN_KEYS, f"[[run]] {k + 1}", compaction_base, analysis_base)
         for key in ("bed", "m"):
             if key not in entry:
                 raise CampaignError(f"[[run]] {k + 1} needs '{key}'")
@@ -194,7 +193,7 @@ def _bed_definitions(custom) -> dict:
     return beds
 
 
-def _entry(entry, keys, where, compaction_known, analysis_base) -> dict:
+def _entry(entry, keys, where, compaction_base, analysis_base) -> dict:
     _unknown(entry, keys, where)
     out = dict(entry)
     if "m" in out:
@@ -202,16 +201,33 @@ def _entry(entry, keys, where, compaction_known, analysis_base) -> dict:
     if "seed" in out and (not isinstance(out["seed"], int) or isinstance(out["seed"], bool)):
         raise CampaignError(f"{where} seed must be an integer, got {out['seed']!r}")
     if "compaction" in out:
-        out["compaction"] = _settings(out["compaction"], compaction_known, f"{where} compaction")
+        out["compaction"] = _settings(out["compaction"], compaction_base, f"{where} compaction")
     if "analysis" in out:
-        out["analysis"] = _settings(out["analysis"], set(analysis_base), f"{where} analysis")
+        out["analysis"] = _settings(out["analysis"], analysis_base, f"{where} analysis")
     return out
 
 
-def _settings(values, known, where) -> dict:
+def _settings(values, defaults, where) -> dict:
+    """Settings checked against the keys and the kinds of the code's defaults (a number where the default is
+    a number, ...), so a wrong value stops the table here rather than failing every run on the workers."""
     if not isinstance(values, dict):
         raise CampaignError(f"{where} must be a table")
-    _unknown(values, known, where)
+    _unknown(values, set(defaults), where)
+    for key, value in values.items():
+        default = defaults[key]
+        if isinstance(default, bool):
+            ok = isinstance(value, bool)
+        elif isinstance(default, (int, float)):
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+            ok = ok and (isinstance(value, int) or not isinstance(default, int))
+        elif isinstance(default, str):
+            ok = isinstance(value, str) or (key == "states" and isinstance(value, list))
+        elif isinstance(default, (list, tuple)):
+            ok = isinstance(value, list)
+        else:                              # None: the code picks a value (e.g. max_iterations)
+            ok = isinstance(value, (int, float, str)) and not isinstance(value, bool)
+        if not ok:
+            raise CampaignError(f"{where} {key} = {value!r}: expected a value like the default {default!r}")
     return dict(values)
 
 
