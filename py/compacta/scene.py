@@ -1,6 +1,8 @@
 """Scene: the bodies, walls and engine list a script builds."""
 from __future__ import annotations
 
+from collections.abc import MutableSequence
+
 import numpy as np
 
 import _compacta
@@ -13,7 +15,7 @@ class Scene(_compacta.Scene):
 
     def __init__(self):
         super().__init__()
-        self._engine_list = []
+        self._engine_list = EngineList(self)
         self.law = None
 
     # -- construction
@@ -46,20 +48,13 @@ class Scene(_compacta.Scene):
 
     # -- engines
     @property
-    def engines(self):
-        return list(self._engine_list)
+    def engines(self) -> "EngineList":
+        """The engine list, run in order each step; append, insert, del and item assignment reach the scene."""
+        return self._engine_list
 
     @engines.setter
     def engines(self, engines):
-        engines = list(engines)
-        for e in engines:
-            if not isinstance(e, _compacta.Engine):
-                raise TypeError(f"scene.engines takes compacta engines, got {type(e).__name__}")
-        labels = [e.label for e in engines if e.label]
-        if len(labels) != len(set(labels)):
-            raise ValueError(f"engine labels must be unique, got {labels}")
-        self._engine_list = engines  # keeps the Python objects (and their subclass state) alive
-        self._engines = engines
+        self._engine_list = EngineList(self, engines)
 
     def __getitem__(self, label: str):
         for e in self._engine_list:
@@ -88,3 +83,57 @@ class Scene(_compacta.Scene):
             if w["name"] == name:
                 return k
         raise KeyError(f"no wall named {name!r}")
+
+
+class EngineList(MutableSequence):
+    """scene.engines: a list whose every change is checked and handed to the compiled scene at once, so
+    scene.engines.append(engine) runs the engine from the next step on."""
+
+    def __init__(self, scene: Scene, engines=()):
+        self._scene = scene
+        self._items: list = []
+        self._commit(list(engines))
+
+    def _commit(self, engines: list):
+        for e in engines:
+            if not isinstance(e, _compacta.Engine):
+                raise TypeError(f"scene.engines takes compacta engines, got {type(e).__name__}")
+        labels = [e.label for e in engines if e.label]
+        if len(labels) != len(set(labels)):
+            raise ValueError(f"engine labels must be unique, got {labels}")
+        self._items = engines  # keeps the Python objects (and their subclass state) alive
+        self._scene._engines = engines
+
+    def __getitem__(self, index):
+        return self._items[index]
+
+    def __setitem__(self, index, value):
+        engines = list(self._items)
+        engines[index] = value
+        self._commit(engines)
+
+    def __delitem__(self, index):
+        engines = list(self._items)
+        del engines[index]
+        self._commit(engines)
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def insert(self, index: int, value):
+        engines = list(self._items)
+        engines.insert(index, value)
+        self._commit(engines)
+
+    def extend(self, values):
+        self._commit(list(self._items) + list(values))
+
+    def __iadd__(self, values):
+        self.extend(values)
+        return self
+
+    def __eq__(self, other):
+        return list(self) == list(other) if isinstance(other, (list, tuple, EngineList)) else NotImplemented
+
+    def __repr__(self) -> str:
+        return f"EngineList({self._items!r})"
