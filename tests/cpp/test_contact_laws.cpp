@@ -80,6 +80,9 @@ double relErr(double a, double b) { return std::abs(a - b) / std::max(std::abs(b
 
 class ContactLawTable : public ::testing::TestWithParam<LawRow> {};
 
+// gtest prints a parameter in every test's description (ctest -N shows it): its name, not its bytes.
+void PrintTo(const LawRow& c, std::ostream* os) { *os << c.name; }
+
 }  // namespace
 
 TEST_P(ContactLawTable, MatchesSpecFormulaAndHandValue) {

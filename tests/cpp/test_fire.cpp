@@ -140,6 +140,9 @@ void expectInputErrorWithoutCollider(std::shared_ptr<Engine> solver) {
 
 class FireLaw : public ::testing::TestWithParam<LawCase> {};
 
+// gtest prints a parameter in every test's description (ctest -N shows it): its name, not its bytes.
+void PrintTo(const LawCase& c, std::ostream* os) { *os << c.name; }
+
 }  // namespace
 
 // Two unequal spheres on the axis between the punches: one force f through the three contacts with

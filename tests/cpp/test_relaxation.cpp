@@ -89,6 +89,9 @@ double independentResidual(const Scene& s, double forceThreshold) {
 
 class RelaxationLaw : public ::testing::TestWithParam<LawCase> {};
 
+// gtest prints a parameter in every test's description (ctest -N shows it): its name, not its bytes.
+void PrintTo(const LawCase& c, std::ostream* os) { *os << c.name; }
+
 }  // namespace
 
 // Two spheres of unequal radii on the axis between two punches, no die. Equilibrium: the three contacts
@@ -301,6 +304,8 @@ struct FdCase {
 };
 
 class EnergyFiniteDifferences : public ::testing::TestWithParam<FdCase> {};
+
+void PrintTo(const FdCase& c, std::ostream* os) { *os << c.name; }
 
 }  // namespace
 
