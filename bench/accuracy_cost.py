@@ -1,5 +1,5 @@
 """What accuracy costs in time: sweep the relaxation tolerance and the punch increment, compare every run
-with the tightest one, and write doc/accuracy.md plus doc/accuracy_frontier.png (issue 5).
+with the tightest one, and write doc/accuracy.md plus doc/accuracy_frontier.png.
 
 For each setting a compaction of the same cached ballistic bed is recorded and analysed with
 compacta.stats; its error against the reference run (per m: the smallest increment, then the tightest
@@ -32,7 +32,9 @@ import numpy as np
 
 import compacta as cp
 from compacta import stats
-from compacta.compaction import CompactionSettings, build_scene
+from compacta.compaction import CompactionSettings, SolverWork, build_scene, punch_steps
+from compacta.stats.curves import interpolate_curve
+from machine import commit
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DOC_DIR = os.path.join(HERE, "..", "doc")
@@ -44,19 +46,16 @@ def compact(bed, m, strain, tol, rho_max, path, max_iterations, relaxation):
     settings = CompactionSettings(strain=strain, rho_max=rho_max, tol=tol, relaxation=relaxation,
                                   max_iterations=max_iterations if relaxation == "newton" else None)
     scene = build_scene(bed, cp.StorakersPlastic(kappa=245e9, m=m), settings, out=path)
-    cpu, its, lin = time.process_time(), 0, 0
+    cpu, work = time.process_time(), SolverWork()
     status, why = "ok", ""
     try:
-        while not scene["punch"].done:
-            if not scene.advance():
-                break
-            its += scene.relaxation["iterations"] + scene.relaxation["fire_iterations"]
-            lin += scene.relaxation["linear_iterations"]
+        for _ in punch_steps(scene):
+            work.add(scene.relaxation)
     except cp.ConvergenceError as err:
         status, why = f"failed at step {err.step} (residual {err.residual:.1e})", str(err)
     scene.engines = []  # closes the recorder's file before analysis
-    return {"cpu": time.process_time() - cpu, "iterations": its, "factorizations": lin, "status": status,
-            "error": why, "steps": scene.step}
+    return {"cpu": time.process_time() - cpu, "iterations": work.solver_iterations,
+            "factorizations": work.totals["linear_iterations"], "status": status, "error": why, "steps": scene.step}
 
 
 def summary(path):
@@ -73,8 +72,7 @@ def summary(path):
 
 
 def _curve(run, key, grid):
-    ok = np.isfinite(run[key])
-    return np.interp(grid, run["rho"][ok], run[key][ok]) if ok.any() else np.full(grid.shape, np.nan)
+    return interpolate_curve(run["rho"], run[key], grid, outside="clamp")
 
 
 def errors(run, ref):
@@ -213,7 +211,7 @@ def write_doc(rows, args, bed):
              f"Bed: {bed.n} spheres, ballistic (seed 1), D = {bed.die_diameter * 1e3:g} mm, R = 220 µm; Storåkers "
              f"κ = 245 GPa; compaction to ρ = {args.rho_max}. Reference per m: the smallest increment and the "
              "tightest tolerance among the runs that finished (marked ref). Measured "
-             f"{time.strftime('%Y-%m-%d')} by", "",
+             f"{time.strftime('%Y-%m-%d')} at {commit()} by", "",
              "    PYTHONPATH=build/python:py /usr/bin/python3 bench/accuracy_cost.py " +
              " ".join(f"--{k.replace('_', '-')} {' '.join(map(str, v)) if isinstance(v, list) else v}"
                       for k, v in vars(args).items()

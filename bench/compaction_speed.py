@@ -1,4 +1,4 @@
-"""Time full die compactions and write doc/performance.md (issue 5).
+"""Time full die compactions and append their table to doc/performance.md (or --out).
 
 Each run compacts a cached ballistic bed with the engine list `compacta compact` builds
 (compacta.compaction.build_scene: punch, collider, relaxation; no recorder) and reports wall and CPU time, steps, solver iterations, factorizations (L-BFGS: energy evaluations), where the solve time
@@ -24,26 +24,19 @@ DOC = os.path.join(HERE, "..", "doc", "performance.md")
 WORKER = r"""
 import json, resource, sys, time
 import compacta as cp
-from compacta.compaction import CompactionSettings, build_scene
+from compacta.compaction import CompactionSettings, SolverWork, build_scene, punch_steps
 spec, m, strain, rho, tol, method, neighbours = (sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4]),
                                                  float(sys.argv[5]), sys.argv[6], sys.argv[7])
 bed = cp.presets.bed_from_spec(spec, seed=1)
 settings = CompactionSettings(strain=strain, rho_max=rho, tol=tol, relaxation=method, neighbours=neighbours)
 scene = build_scene(bed, cp.StorakersPlastic(kappa=245e9, m=m), settings)
-keys = ["iterations", "fire_iterations", "linear_iterations", "seconds", "assembly_seconds", "factor_seconds",
-        "linear_solve_seconds", "collider_seconds"]
-total = dict.fromkeys(keys, 0.0)
-worst = 0
+work = SolverWork()
 wall, cpu = time.perf_counter(), time.process_time()
-while not scene["punch"].done:
-    if not scene.advance():
-        break
-    r = scene.relaxation
-    for k in keys:
-        total[k] += r[k]
-    worst = max(worst, r["iterations"])
+for _ in punch_steps(scene):
+    work.add(scene.relaxation)
     print(json.dumps({"progress": scene.step, "rho": scene.measure()["density"]}), flush=True)
-out = dict(total, n=bed.n, steps=scene.step, worst_iterations=worst, rho=scene.measure()["density"],
+out = dict(work.totals, n=bed.n, steps=scene.step, worst_iterations=work.worst_iterations,
+           rho=scene.measure()["density"],
            wall=time.perf_counter() - wall, cpu=time.process_time() - cpu,
            peak_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
 print(json.dumps({"result": out}), flush=True)

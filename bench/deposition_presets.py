@@ -16,7 +16,7 @@ import sys
 import time
 from pathlib import Path
 
-from machine import cpu  # bench/machine.py: scripts run from bench/
+from machine import commit, cpu  # bench/machine.py: scripts run from bench/
 
 from compacta import packing, presets
 
@@ -83,8 +83,8 @@ def write(rows_by_seed, seeds, out: Path, command: str):
     text = [
         "# Ballistic deposition: the study's three beds",
         "",
-        f"Measured {datetime.date.today().isoformat()} on {cpu()}, Debian's Python {platform.python_version()}, "
-        f"by\n\n    {command}\n",
+        f"Measured {datetime.date.today().isoformat()} at {commit()} on {cpu()}, Debian's Python "
+        f"{platform.python_version()}, by\n\n    {command}\n",
         "Every bed is deposited afresh (no cache). Times are wall-clock for `compacta.packing.deposit`, the "
         f"C++ deposition, single-threaded; the 1-minute load average was {LOAD:.1f} when the run began "
         "(other work shares the cores, so the times are upper bounds).",

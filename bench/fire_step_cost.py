@@ -1,4 +1,4 @@
-"""Cost of one FIRE step on a real bed state: the floor under every compaction's time (issue 5).
+"""Cost of one FIRE step on a real bed state: the floor under every compaction's time.
 
 Compacts a bed with the defaults (FIRE, grid, tol 1e-9, 1.6e-2 per step) up to punch step S - 1, moves the
 punch for step S (affine predictor) and then runs exactly --steps FIRE steps on that state, timing them

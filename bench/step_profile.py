@@ -1,4 +1,4 @@
-"""Per-step profile of one compaction: where each static solve spends its time (issue 5).
+"""Per-step profile of one compaction: where each static solve spends its time.
 
 One line per punch step: density, Newton iterations, FIRE steps, factorizations, and the solve time split
 into force/Hessian assembly, CHOLMOD factorization, linear solves and collider rebuilds, then the run's
@@ -15,6 +15,7 @@ import argparse
 import time
 
 import compacta as cp
+from compacta.compaction import punch_steps
 
 
 def engines(args):
@@ -52,9 +53,7 @@ def main():
           f"{'factor':>7} {'linear':>7} {'collider':>8} {'rebuilds':>8} {'residual':>9} {'cpu[s]':>7}")
     start = time.process_time()
     newton_total = fire_total = 0
-    while not scene["punch"].done and time.process_time() - start < args.cpu_limit:
-        if not scene.advance():
-            break
+    for _ in punch_steps(scene):
         r = scene.relaxation
         newton, fire = (0, r["iterations"]) if args.relaxation == "fire" else (r["iterations"], r["fire_iterations"])
         newton_total += newton
@@ -63,6 +62,8 @@ def main():
               f"{r['seconds']:8.2f} {r['assembly_seconds']:8.2f} {r['factor_seconds']:7.2f} "
               f"{r['linear_solve_seconds']:7.2f} {r['collider_seconds']:8.2f} {r['collider_rebuilds']:8d} "
               f"{r['residual']:9.1e} {time.process_time() - start:7.1f}", flush=True)
+        if time.process_time() - start >= args.cpu_limit:
+            break
     print(f"total: {scene.step} steps to rho = {scene.measure()['density']:.4f}, {newton_total} Newton iterations, "
           f"{fire_total} FIRE steps, {time.process_time() - start:.1f} s CPU, "
           f"sigma_up = {scene.measure()['sigma_upper']:.4e} Pa")

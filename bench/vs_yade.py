@@ -1,4 +1,4 @@
-"""Compact the same deposited bed with YADE 2023.02a and with compacta, and report side by side (issue 5).
+"""Compact the same deposited bed with YADE 2023.02a and with compacta, and report side by side.
 
 Re-run the compacta side only, against YADE results already cached in --out-dir (the usual case after a
 change to compacta's solver; YADE's runs take ~15 min each and do not change):
@@ -21,8 +21,8 @@ spheres, same die) the script
      from the bed top to rho = 0.85, states recorded at --states, punch stopped and the bed relaxed to
      unbalancedForce() < 1e-4 at --relax-at; results in <out-dir>/yade_<bed>.json, log in yade_<bed>.log;
   3. runs compacta in a subprocess limited to --timeout seconds: law_from("hertz", E=10e9, nu=0.3),
-     build_scene with CompactionSettings() as it is (at commit a01a130: strain 1.6e-2, tol 1e-9, FIRE alone,
-     grid neighbours; --relaxation lbfgs|newton|fire overrides the solver; the JSON records the settings used)
+     build_scene with CompactionSettings() as it is (strain 1.6e-2, tol 1e-9, L-BFGS, grid neighbours;
+     --relaxation lbfgs|newton|fire overrides the solver; the JSON records the settings used)
      to rho = 0.85; per step sigma_up, sigma_low, the solver's |r|_inf/f_mean and YADE's measures computed
      on compacta's state (mean and max over particles of |net force|, over the mean force of all
      touching contacts, walls included: utils.unbalancedForce() and unbalancedForce(True));
@@ -71,7 +71,7 @@ WORKER = r"""
 import json, resource, sys, time
 import numpy as np
 import compacta as cp
-from compacta.compaction import CompactionSettings, build_scene, law_from
+from compacta.compaction import CompactionSettings, build_scene, law_from, punch_steps
 import dataclasses
 bed_file, rho_max, E, nu, relaxation = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4]), sys.argv[5]
 with open(bed_file) as fh:
@@ -113,14 +113,12 @@ def record(kind):
 wall, cpu = time.perf_counter(), time.process_time()
 print(json.dumps(record("start")), flush=True)
 wall, cpu = time.perf_counter(), time.process_time()
-while not scene["punch"].done:
-    try:
-        if not scene.advance():
-            break
-    except cp.CompactaError as err:
-        print(json.dumps({"error": f"{type(err).__name__}: {err}"}), flush=True)
-        sys.exit(3)
-    print(json.dumps(record("step")), flush=True)
+try:
+    for _ in punch_steps(scene):
+        print(json.dumps(record("step")), flush=True)
+except cp.CompactaError as err:
+    print(json.dumps({"error": f"{type(err).__name__}: {err}"}), flush=True)
+    sys.exit(3)
 print(json.dumps({"result": {"n": n, "steps": scene.step, "wall": time.perf_counter() - wall,
                              "cpu": time.process_time() - cpu,
                              "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}}), flush=True)
@@ -272,11 +270,8 @@ def bracket(steps, rho):
 
 
 def interp(a, b, rho, key):
-    t = 0.0 if b["rho"] == a["rho"] else min(1.0, max(0.0, (rho - a["rho"]) / (b["rho"] - a["rho"])))
-    va, vb = a[key], b[key]
-    if va > 0 and vb > 0:
-        return math.exp(math.log(va) + t * (math.log(vb) - math.log(va)))
-    return va + t * (vb - va)
+    from compacta.stats.curves import interpolate_curve
+    return interpolate_curve([a["rho"], b["rho"]], [a[key], b[key]], rho, outside="clamp", log=True)
 
 
 def compare(name, y, c):

@@ -22,8 +22,8 @@ class CompactionSettings:
     rho_max: float = 0.85         # stop at this relative density
     tol: float = 1e-9             # |r|_inf / f_mean
     linear_solver: str = "cholmod"
-    relaxation: str = "lbfgs"     # "fire" (FIRE alone), "lbfgs" (L-BFGS: half FIRE's time at m = 10 on the 6k bed,
-                                  # ~15 % more at m = 1) or "newton" (FIRE finishes solves Newton crawls through;
+    relaxation: str = "lbfgs"     # "lbfgs" (L-BFGS: FIRE takes 1.2-2.3x its CPU on the 6k bed to rho = 0.95),
+                                  # "fire" (FIRE alone) or "newton" (FIRE finishes solves Newton crawls through;
                                   # 3x slower than FIRE on 1000 spheres), doc/performance.md
     neighbours: str = "grid"      # candidate pairs from a cell "grid" or the CGAL "triangulation" (same pairs;
                                   # the grid rebuilds 10x faster for monodisperse beds, doc/performance.md)
@@ -89,6 +89,38 @@ def build_scene(bed: Bed, law, settings: CompactionSettings | None = None, out: 
     return scene
 
 
+def punch_steps(scene: Scene, *, max_steps: int = 1_000_000):
+    """Advances the scene one step at a time until the engine labelled "punch" is done, an engine stops the
+    run or max_steps have run; yields the scene after each step, whose relaxation and measure() are then that
+    step's. A ConvergenceError propagates from the step that raised it."""
+    steps = 0
+    while not scene["punch"].done and steps < max_steps:
+        if not scene.advance():
+            return
+        steps += 1
+        yield scene
+
+
+class SolverWork:
+    """What the static solves of a run cost: the per-step solver stats (scene.relaxation) summed over the
+    steps added, and the most iterations one step took."""
+
+    KEYS = ("iterations", "fire_iterations", "linear_iterations", "collider_rebuilds", "seconds",
+            "assembly_seconds", "factor_seconds", "linear_solve_seconds", "collider_seconds")
+
+    def __init__(self):
+        self.totals = dict.fromkeys(self.KEYS, 0)
+        self.worst_iterations = 0
+
+    def add(self, relaxation: dict):
+        for key in self.KEYS:
+            self.totals[key] += relaxation[key]
+        self.worst_iterations = max(self.worst_iterations, relaxation["iterations"])
+
+    @property
+    def solver_iterations(self) -> int:
+        """Newton iterations plus the FIRE steps it handed over, FIRE steps, or L-BFGS iterations."""
+        return self.totals["iterations"] + self.totals["fire_iterations"]
 
 
 def run_compaction(scene: Scene, *, echo=sys.stdout, max_steps: int = 1_000_000) -> dict:
@@ -97,14 +129,14 @@ def run_compaction(scene: Scene, *, echo=sys.stdout, max_steps: int = 1_000_000)
     if echo:
         print(CURVE_HEADER, file=echo, flush=True)
     steps = 0
-    while not scene["punch"].done and steps < max_steps:
-        if not scene.advance():
-            break
+    work = SolverWork()
+    for _ in punch_steps(scene, max_steps=max_steps):
         steps += 1
+        work.add(scene.relaxation)
         if echo:
             m, r = scene.measure(), scene.relaxation
             print(f"{scene.step:5d} {m['density']:7.4f} {m['sigma_upper']:12.4e} {m['sigma_lower']:13.4e} "
                   f"{m['die_pressure']:10.3e} {r['iterations']:4d} {r['residual']:9.2e} {r['seconds']:8.3f}",
                   file=echo, flush=True)
     return {"steps": steps, "seconds": time.perf_counter() - start, "final": scene.measure(),
-            "collider": scene["collider"].stats}
+            "collider": scene["collider"].stats, "solver": dict(work.totals, worst_iterations=work.worst_iterations)}

@@ -60,6 +60,16 @@ def non_rattlers(n: int, i, j, wall_particle, min_contacts: int = RATTLER_MIN_CO
         active &= ~rattlers
 
 
+def contacts_per_particle(radii, pairs: dict, walls: dict, eps_tol: float) -> float:
+    """Non-zero contacts per particle over the whole bed: a pair counts at both ends, a wall contact once
+    (the criteria of nonzero_pairs and nonzero_walls; no bulk selection, rattlers kept)."""
+    radii = np.asarray(radii, float)
+    if radii.size == 0:
+        return float("nan")
+    pp, pw = nonzero_pairs(pairs, radii, eps_tol), nonzero_walls(walls, radii, eps_tol)
+    return float(2 * np.count_nonzero(pp) + np.count_nonzero(pw)) / radii.size
+
+
 @dataclass
 class Coordination:
     n_bulk: int
