@@ -104,7 +104,6 @@ add_executable(compacta_tests
 target_link_libraries(compacta_tests PRIVATE compacta_pkg GTest::gtest_main ${HDF5_C_LIBRARIES})
 # test_recorder reopens recordings with the HDF5 C API.
 target_include_directories(compacta_tests SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS})
-target_compile_definitions(compacta_tests PRIVATE COMPACTA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/tests/data")
 include(GoogleTest)
 gtest_discover_tests(compacta_tests DISCOVERY_TIMEOUT 60)
 add_test(NAME pytest

@@ -8,9 +8,9 @@ from it. The bed file is JSON: {"n", "radius", "die_diameter", "positions": [[x,
 die axis x = y = 0, floor z = 0 (compacta's convention). Every sphere is created with utils.sphere at the
 given centre: YADE deposits nothing.
 
-Scene (as in /work/shared/YADE-BASELINE.md): frictionless Hertz spheres (FrictMat E, nu, friction 0, density
-2500), Ip2_FrictMat_FrictMat_MindlinPhys + Law2_ScGeom_MindlinPhys_Mindlin, no viscous damping, die wall
-from geom.facetCylinder (flat facets at D/2, i.e. vertices at (D/2)/cos(pi/segments)), punches as
+Scene (as in ../shared/YADE-BASELINE.md, the folder beside the project): frictionless Hertz spheres (FrictMat
+E, nu, friction 0, density 2500), Ip2_FrictMat_FrictMat_MindlinPhys + Law2_ScGeom_MindlinPhys_Mindlin, no viscous
+damping, die wall from geom.facetCylinder (flat facets at D/2, i.e. vertices at (D/2)/cos(pi/segments)), punches as
 utils.wall on z, NewtonIntegrator with Cundall damping, no gravity, dt = dt_factor * PWaveTimeStep(). The
 upper punch moves down at constant velocity from the bed top; the lower punch is fixed at z = 0.
 

@@ -2,13 +2,15 @@
 
 namespace compacta {
 
-// What the last static solve did; recorded with every step.
+// What the last static solve did (QuasiStaticRelaxation, FireRelaxation or LbfgsRelaxation); recorded with every
+// step.
 struct RelaxationStats {
     bool converged = false;
     bool jammed = false;          // some contact carries force; otherwise equilibrium is "no overlap"
-    int iterations = 0;           // nonlinear (Newton or FIRE) iterations
-    long linearIterations = 0;    // CG iterations, or factorizations for a direct solver
-    int fireIterations = 0;       // FIRE steps (FireRelaxation, or Newton handing a stalled solve over)
+    int iterations = 0;           // the solver's own iterations: Newton iterations, FIRE steps or L-BFGS iterations
+    long linearIterations = 0;    // Newton: CG iterations, or CHOLMOD factorizations; L-BFGS: energy evaluations
+                                  // (line search included); FIRE: 0
+    int fireIterations = 0;       // FIRE steps of a Newton solve handed over to FIRE (fireAfter); 0 otherwise
     double residual = 0.0;        // |r|_inf / f_mean (jammed) or max gamma/(2R) (unjammed)
     double meanForce = 0.0;       // [N] mean non-zero contact force f_mean
     double maxOverlapRatio = 0.0; // largest gamma/R over pair contacts

@@ -3,8 +3,8 @@
 
 namespace compacta {
 
-// The equilibrium criterion of SPEC 3, shared by every static solver (QuasiStaticRelaxation, FireRelaxation)
-// so that a tolerance means the same thing whichever method reached it.
+// The equilibrium criterion of SPEC 3, shared by every static solver (QuasiStaticRelaxation, FireRelaxation,
+// LbfgsRelaxation) so that a tolerance means the same thing whichever method reached it.
 
 // |r|_inf / f_mean when some contact carries force (gamma/(2R) above the EnergyModel's force threshold),
 // else the largest gamma/(2R): the number a ConvergenceError and RelaxationStats::residual report.

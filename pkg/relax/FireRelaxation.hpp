@@ -14,8 +14,10 @@ class Scene;
 // minimizer of Bitzek et al. (PRL 97, 170201, 2006) as the jamming literature uses it, by default with the
 // FIRE 2.0 refinements of Guenole et al. (Comput. Mater. Sci. 175, 109584, 2020): semi-implicit Euler,
 // half a step back and zero velocity when the power F.v turns non-positive, no time-step decrease during
-// an initial delay, and a floor under the time step. A comparison method for QuasiStaticRelaxation (issue 5):
-// same energy (EnergyModel), same convergence criterion (pkg/relax/Convergence.hpp), same RelaxationStats.
+// an initial delay, and a floor under the time step. One of three static solvers behind the same interface
+// (with QuasiStaticRelaxation and the default LbfgsRelaxation): same energy (EnergyModel), same convergence
+// criterion (pkg/relax/Convergence.hpp), same RelaxationStats. QuasiStaticRelaxation also runs it to finish
+// the solves Newton crawls through.
 //
 // Time step. Every particle has unit mass [kg], so only dt^2 k matters and the path in x does not depend on
 // the mass unit. With k_p the stiffness of a particle (sum over its contacts of F', walls 2 F' by the mirror
@@ -56,7 +58,7 @@ public:
     // The budget when Params::maxIterations is not set: max(200 000, 25 N) FIRE steps per scene step. The
     // worst increment of a compaction is a jamming-onset one, and its length grows with the bed: the 6k bed
     // needed up to 159 609 FIRE steps (24.5 N), the 40k bed 196 720, the 20k bed 218 089, so the old flat
-    // 200 000 stopped the study's 20k preset in its onset (doc/performance.md, fifth session).
+    // 200 000 would stop the study's 20k preset in its onset (doc/performance.md). LbfgsRelaxation uses the same.
     static long automaticBudget(std::size_t particles);
     // The stall window when Params::stallWindow is not set: max(20 000, 2 N) FIRE steps without a new
     // energy low or a halved residual (ProgressWatch, pkg/relax/SolverSupport.hpp). A solve at its

@@ -43,7 +43,7 @@ void bind_relax(py::module_& m) {
 }
 
 namespace {
-// FireRelaxation (issue 5): the FIRE minimizer behind the same interface, for comparisons.
+// FireRelaxation: the FIRE minimizer behind the same interface.
 void bind_fire(py::module_& m) {
     using F = FireRelaxation;
     py::class_<F, Engine, std::shared_ptr<F>>(m, "FireRelaxation")
@@ -71,7 +71,7 @@ void bind_fire(py::module_& m) {
         .def_property_readonly("fire2", [](const F& f) { return f.params().fire2; });
 }
 
-// LbfgsRelaxation (issue 5): limited-memory BFGS behind the same interface.
+// LbfgsRelaxation: limited-memory BFGS behind the same interface (the default of compacta compact).
 void bind_lbfgs(py::module_& m) {
     using L = LbfgsRelaxation;
     py::class_<L, Engine, std::shared_ptr<L>>(m, "LbfgsRelaxation")

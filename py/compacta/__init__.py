@@ -5,11 +5,13 @@ A scene script builds a Scene, gives it an engine list and runs it:
     import compacta as cp
     bed = cp.presets.bed("6k", seed=1)
     scene = cp.Scene.die(bed, law=cp.StorakersPlastic(kappa=245e9, m=5))
-    scene.engines = [cp.PunchController(strain=1e-3, until=cp.density(0.85), label="punch"),
-                     cp.RegularTriangulationCollider(),
-                     cp.QuasiStaticRelaxation(tol=1e-9, label="relax"),
+    scene.engines = [cp.PunchController(strain=1.6e-2, until=cp.density(0.85), label="punch"),
+                     cp.RegularTriangulationCollider(force_grid=True, label="collider"),
+                     cp.LbfgsRelaxation(tol=1e-9, label="relax"),  # or FireRelaxation, QuasiStaticRelaxation
                      cp.Hdf5Recorder("m5.h5")]
     scene.run_until(lambda s: s["punch"].done)
+
+The same engine list as README.md and `compacta compact` (compaction.build_scene).
 """
 from .recording import Recording, RecordingError, open  # noqa: A004 - compacta.open reads a recording
 from .bed import Bed, random_loose_bed

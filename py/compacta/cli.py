@@ -38,14 +38,14 @@ def add_compact_parser(sub):
     p.add_argument("--tol", type=float, default=1e-9, help="equilibrium tolerance |r|_inf / f_mean")
     p.add_argument("--linear-solver", choices=["cholmod", "cg"], default="cholmod")
     p.add_argument("--relaxation", choices=["fire", "lbfgs", "newton"], default="lbfgs",
-                   help="static solver: FIRE (default), L-BFGS, or Newton (FIRE finishes the solves it crawls "
-                        "through); all stop at the same criterion. On the 6k bed L-BFGS takes half FIRE's time at "
-                        "m = 10 and ~15 %% more at m = 1 (doc/performance.md)")
+                   help="static solver: L-BFGS (default), FIRE, or Newton (FIRE finishes the solves it crawls "
+                        "through); all stop at the same criterion. On the 6k bed to rho = 0.95 FIRE takes "
+                        "1.2x (m = 1) to 2.3x (m = 5) the CPU time of L-BFGS (doc/performance.md)")
     p.add_argument("--neighbours", choices=["grid", "triangulation"], default="grid",
                    help="candidate pairs from a cell grid (default) or CGAL's regular triangulation")
     p.add_argument("--max-iterations", type=int, default=None,
-                   help="solver iterations per step before it fails (default: FIRE max(200000, 25 N) for N "
-                        "spheres, Newton 1000)")
+                   help="solver iterations per step before it fails (default: L-BFGS and FIRE max(200000, 25 N) "
+                        "for N spheres, Newton 1000)")
     p.add_argument("--double-ended", action="store_true", help="move both punches")
     p.add_argument("--die-curvature", action="store_true", help="concave die wall radius correction")
     p.add_argument("--out", default="compaction.h5", help="recording to write (default compaction.h5)")

@@ -157,9 +157,7 @@ class Hdf5Recorder(_compacta.Hdf5Recorder):
             raise ValueError(f"Hdf5Recorder: folder {folder} does not exist")
         numbers_, texts = {}, {}
         for key, value in (parameters or {}).items():
-            if isinstance(value, bool):
-                numbers_[key] = float(value)
-            elif isinstance(value, numbers.Real):
+            if isinstance(value, numbers.Real):  # bool included: written as 1.0 or 0.0
                 numbers_[key] = float(value)
             else:
                 texts[key] = str(value)
