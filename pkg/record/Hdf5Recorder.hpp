@@ -18,7 +18,7 @@ class Hdf5Recorder final : public Engine {
 public:
     struct Params {
         std::string path;                               // output file, truncated on the first record
-        std::vector<std::string> fields{"positions", "contacts", "walls", "punch", "solver"};
+        std::vector<std::string> fields = knownFields();  // every field by default
         std::map<std::string, double> numbers;          // extra /parameters attributes from the script
         std::map<std::string, std::string> texts;
     };

@@ -3,6 +3,11 @@
 
 namespace compacta {
 
+// The default tolerance |r|_inf / f_mean of every static solver, and so of compacta compact and the Python
+// engines (exported as _compacta.DEFAULT_TOLERANCE): far above the round-off floor of the study's beds
+// (doc/accuracy.md), and ~1e-11 from the exact minimum of an increment.
+inline constexpr double kDefaultTolerance = 1e-9;
+
 // The equilibrium criterion of SPEC 3, shared by every static solver (QuasiStaticRelaxation, FireRelaxation,
 // LbfgsRelaxation) so that a tolerance means the same thing whichever method reached it.
 

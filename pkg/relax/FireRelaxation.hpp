@@ -1,5 +1,6 @@
 #pragma once
 #include "core/Engine.hpp"
+#include "pkg/relax/Convergence.hpp"
 #include "pkg/relax/EnergyModel.hpp"
 
 #include <cstddef>
@@ -37,7 +38,7 @@ class Scene;
 class FireRelaxation final : public Engine {
 public:
     struct Params {
-        double tol = 1e-9;              // |r|_inf / f_mean at convergence (as QuasiStaticRelaxation)
+        double tol = kDefaultTolerance;  // |r|_inf / f_mean at convergence (as QuasiStaticRelaxation)
         std::optional<int> maxIterations;  // FIRE steps per scene step before ConvergenceError; none: automaticBudget
         double forceThreshold = 1e-9;   // gamma/(2R) above which a contact counts in f_mean; none: unjammed
         double maxStep = 0.05;          // [R] largest displacement of any particle in one FIRE step (see below)

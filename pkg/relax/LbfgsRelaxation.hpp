@@ -1,5 +1,6 @@
 #pragma once
 #include "core/Engine.hpp"
+#include "pkg/relax/Convergence.hpp"
 #include "pkg/relax/EnergyModel.hpp"
 
 #include <Eigen/Core>
@@ -31,7 +32,7 @@ class Scene;
 class LbfgsRelaxation final : public Engine {
 public:
     struct Params {
-        double tol = 1e-9;                 // |r|_inf / f_mean at convergence (as the other solvers)
+        double tol = kDefaultTolerance;    // |r|_inf / f_mean at convergence (as the other solvers)
         std::optional<int> maxIterations;  // iterations per scene step before ConvergenceError; none: automaticBudget
         double forceThreshold = 1e-9;      // gamma/(2R) above which a contact counts in f_mean; none: unjammed
         double maxStep = 0.05;             // [R] largest displacement of any particle in one step

@@ -1,6 +1,7 @@
 #pragma once
 #include "core/Engine.hpp"
 #include "core/RelaxationStats.hpp"
+#include "pkg/relax/Convergence.hpp"
 #include "pkg/relax/EnergyModel.hpp"
 #include "pkg/relax/FireRelaxation.hpp"
 #include "pkg/relax/LinearSolver.hpp"
@@ -23,7 +24,7 @@ class Scene;
 class QuasiStaticRelaxation final : public Engine {
 public:
     struct Params {
-        double tol = 1e-9;              // |r|_inf / f_mean at convergence
+        double tol = kDefaultTolerance;  // |r|_inf / f_mean at convergence
         int maxIterations = 1000;       // Newton iterations per step before giving up (jamming onset needs hundreds)
         double forceThreshold = 1e-9;   // gamma/(2R) above which a contact counts in f_mean; none: unjammed
         double maxStep = 0.05;          // [R] largest displacement of any particle in one iteration

@@ -12,16 +12,21 @@ using namespace compacta;
 
 void bind_loading(py::module_& m) {
     using P = PunchController;
-    py::class_<P, Engine, std::shared_ptr<P>>(m, "PunchController")
-        .def(py::init([](double step, double strain, bool doubleEnded, double targetDensity, double targetPressure,
-                         bool affine, bool adaptive, std::string label) {
-                 return std::make_shared<P>(P::Params{step, strain, doubleEnded, targetDensity, targetPressure, affine,
-                                                      adaptive},
-                                            std::move(label));
-             }),
-             py::arg("step") = 0.0, py::arg("strain") = 0.0, py::arg("double_ended") = false,
-             py::arg("target_density") = 0.0, py::arg("target_pressure") = 0.0, py::arg("affine_predictor") = true,
-             py::arg("adaptive") = true, py::arg("label") = "")
+    // Params bound once by field name (as the solvers' in bind_relax.cpp); py/compacta/engines.py forwards
+    // keywords to it.
+    py::class_<P, Engine, std::shared_ptr<P>> cls(m, "PunchController");
+    py::class_<P::Params>(cls, "Params")
+        .def(py::init<>())
+        .def_readwrite("step", &P::Params::step)
+        .def_readwrite("strain", &P::Params::strain)
+        .def_readwrite("double_ended", &P::Params::doubleEnded)
+        .def_readwrite("target_density", &P::Params::targetDensity)
+        .def_readwrite("target_pressure", &P::Params::targetPressure)
+        .def_readwrite("affine_predictor", &P::Params::affinePredictor)
+        .def_readwrite("adaptive", &P::Params::adaptive);
+    cls.def(py::init([](const P::Params& p, std::string label) { return std::make_shared<P>(p, std::move(label)); }),
+            py::arg("params"), py::arg("label") = "")
+        .def_property_readonly("params", [](const P& p) { return p.params(); })
         .def_property_readonly("done", &P::done)
         .def_property_readonly("refinement", &P::refinement)
         .def_property_readonly("step", [](const P& p) { return p.params().step; })

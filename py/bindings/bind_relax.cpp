@@ -1,5 +1,6 @@
 #include "bindings.hpp"
 
+#include "pkg/relax/Convergence.hpp"
 #include "pkg/relax/FireRelaxation.hpp"
 #include "pkg/relax/LbfgsRelaxation.hpp"
 #include "pkg/relax/QuasiStaticRelaxation.hpp"
@@ -14,27 +15,27 @@ void bind_fire(py::module_& m);
 void bind_lbfgs(py::module_& m);
 }
 
+// Each solver's Params struct is bound once, field by field and by name, as <Solver>.Params (its defaults are
+// the C++ ones); the solver is built from a Params and a label. py/compacta/engines.py sets the keywords a
+// script gives on a Params by name, so a field that moves in the struct cannot take another's value.
 void bind_relax(py::module_& m) {
+    m.attr("DEFAULT_TOLERANCE") = kDefaultTolerance;
     using Q = QuasiStaticRelaxation;
-    py::class_<Q, Engine, std::shared_ptr<Q>>(m, "QuasiStaticRelaxation")
-        .def(py::init([](double tol, int maxIterations, double forceThreshold, double maxStep, std::string linear,
-                         bool gaussNewton, double minShift, bool lineSearch, int fireAfter, std::string label) {
-                 Q::Params p;
-                 p.tol = tol;
-                 p.maxIterations = maxIterations;
-                 p.forceThreshold = forceThreshold;
-                 p.maxStep = maxStep;
-                 p.linearSolver = std::move(linear);
-                 p.gaussNewton = gaussNewton;
-                 p.minShift = minShift;
-                 p.lineSearch = lineSearch;
-                 p.fireAfter = fireAfter;
-                 return std::make_shared<Q>(p, std::move(label));
-             }),
-             py::arg("tol") = 1e-9, py::arg("max_iterations") = 1000, py::arg("force_threshold") = 1e-9,
-             py::arg("max_step") = 0.05, py::arg("linear_solver") = "cholmod", py::arg("gauss_newton") = false,
-             py::arg("min_shift") = 1e-10, py::arg("line_search") = true, py::arg("fire_after") = 20,
-             py::arg("label") = "")
+    py::class_<Q, Engine, std::shared_ptr<Q>> cls(m, "QuasiStaticRelaxation");
+    py::class_<Q::Params>(cls, "Params")
+        .def(py::init<>())
+        .def_readwrite("tol", &Q::Params::tol)
+        .def_readwrite("max_iterations", &Q::Params::maxIterations)
+        .def_readwrite("force_threshold", &Q::Params::forceThreshold)
+        .def_readwrite("max_step", &Q::Params::maxStep)
+        .def_readwrite("linear_solver", &Q::Params::linearSolver)
+        .def_readwrite("gauss_newton", &Q::Params::gaussNewton)
+        .def_readwrite("min_shift", &Q::Params::minShift)
+        .def_readwrite("fire_after", &Q::Params::fireAfter)
+        .def_readwrite("line_search", &Q::Params::lineSearch);
+    cls.def(py::init([](const Q::Params& p, std::string label) { return std::make_shared<Q>(p, std::move(label)); }),
+            py::arg("params"), py::arg("label") = "")
+        .def_property_readonly("params", [](const Q& q) { return q.params(); })
         .def_property_readonly("tol", [](const Q& q) { return q.params().tol; })
         .def_property_readonly("linear_solver", [](const Q& q) { return q.params().linearSolver; });
 
@@ -46,24 +47,29 @@ namespace {
 // FireRelaxation: the FIRE minimizer behind the same interface.
 void bind_fire(py::module_& m) {
     using F = FireRelaxation;
-    py::class_<F, Engine, std::shared_ptr<F>>(m, "FireRelaxation")
-        .def(py::init([](double tol, std::optional<int> maxIterations, double forceThreshold, double maxStep, int nMin,
-                         double fInc, double fDec, double alphaStart, double fAlpha, double dtScale, double dtMaxFactor,
-                         double dtMinFactor, int initialDelay, int stiffnessEvery, bool fire2,
-                         std::optional<int> stallWindow, std::string label) {
-                 return std::make_shared<F>(F::Params{tol, maxIterations, forceThreshold, maxStep, nMin, fInc, fDec,
-                                                      alphaStart, fAlpha, dtScale, dtMaxFactor, dtMinFactor,
-                                                      initialDelay, stiffnessEvery, fire2, stallWindow},
-                                            std::move(label));
-             }),
-             py::arg("tol") = 1e-9, py::arg("max_iterations") = py::none(), py::arg("force_threshold") = 1e-9,
-             py::arg("max_step") = 0.05, py::arg("n_min") = 5, py::arg("f_inc") = 1.1, py::arg("f_dec") = 0.5,
-             py::arg("alpha_start") = 0.1, py::arg("f_alpha") = 0.99, py::arg("dt_scale") = 0.1,
-             py::arg("dt_max_factor") = 13.5, py::arg("dt_min_factor") = 0.02, py::arg("initial_delay") = 20,
-             py::arg("stiffness_every") = 100, py::arg("fire2") = true, py::arg("stall_window") = py::none(),
-             py::arg("label") = "")
+    py::class_<F, Engine, std::shared_ptr<F>> cls(m, "FireRelaxation");
+    py::class_<F::Params>(cls, "Params")
+        .def(py::init<>())
+        .def_readwrite("tol", &F::Params::tol)
+        .def_readwrite("max_iterations", &F::Params::maxIterations)  // None: FireRelaxation.automatic_budget
+        .def_readwrite("force_threshold", &F::Params::forceThreshold)
+        .def_readwrite("max_step", &F::Params::maxStep)
+        .def_readwrite("n_min", &F::Params::nMin)
+        .def_readwrite("f_inc", &F::Params::fInc)
+        .def_readwrite("f_dec", &F::Params::fDec)
+        .def_readwrite("alpha_start", &F::Params::alphaStart)
+        .def_readwrite("f_alpha", &F::Params::fAlpha)
+        .def_readwrite("dt_scale", &F::Params::dtScale)
+        .def_readwrite("dt_max_factor", &F::Params::dtMaxFactor)
+        .def_readwrite("dt_min_factor", &F::Params::dtMinFactor)
+        .def_readwrite("initial_delay", &F::Params::initialDelay)
+        .def_readwrite("stiffness_every", &F::Params::stiffnessEvery)
+        .def_readwrite("fire2", &F::Params::fire2)
+        .def_readwrite("stall_window", &F::Params::stallWindow);  // None: automatic_stall_window
+    cls.def(py::init([](const F::Params& p, std::string label) { return std::make_shared<F>(p, std::move(label)); }),
+            py::arg("params"), py::arg("label") = "")
+        .def_property_readonly("params", [](const F& f) { return f.params(); })
         .def_property_readonly("tol", [](const F& f) { return f.params().tol; })
-        // None: FireRelaxation::automaticBudget of the bed it relaxes.
         .def_property_readonly("max_iterations", [](const F& f) { return f.params().maxIterations; })
         .def_static("automatic_budget", &F::automaticBudget, py::arg("particles"))
         .def_property_readonly("stall_window", [](const F& f) { return f.params().stallWindow; })
@@ -74,18 +80,19 @@ void bind_fire(py::module_& m) {
 // LbfgsRelaxation: limited-memory BFGS behind the same interface (the default of compacta compact).
 void bind_lbfgs(py::module_& m) {
     using L = LbfgsRelaxation;
-    py::class_<L, Engine, std::shared_ptr<L>>(m, "LbfgsRelaxation")
-        .def(py::init([](double tol, std::optional<int> maxIterations, double forceThreshold, double maxStep, int memory,
-                         double armijo, std::optional<int> stallWindow,
-                         std::string label) {
-                 return std::make_shared<L>(L::Params{tol, maxIterations, forceThreshold, maxStep, memory, armijo,
-                                                      stallWindow},
-                                            std::move(label));
-             }),
-             py::arg("tol") = 1e-9, py::arg("max_iterations") = py::none(), py::arg("force_threshold") = 1e-9,
-             py::arg("max_step") = 0.05, py::arg("memory") = 8, py::arg("armijo") = 1e-4,
-             py::arg("stall_window") = py::none(),
-             py::arg("label") = "")
+    py::class_<L, Engine, std::shared_ptr<L>> cls(m, "LbfgsRelaxation");
+    py::class_<L::Params>(cls, "Params")
+        .def(py::init<>())
+        .def_readwrite("tol", &L::Params::tol)
+        .def_readwrite("max_iterations", &L::Params::maxIterations)  // None: LbfgsRelaxation.automatic_budget
+        .def_readwrite("force_threshold", &L::Params::forceThreshold)
+        .def_readwrite("max_step", &L::Params::maxStep)
+        .def_readwrite("memory", &L::Params::memory)
+        .def_readwrite("armijo", &L::Params::armijo)
+        .def_readwrite("stall_window", &L::Params::stallWindow);
+    cls.def(py::init([](const L::Params& p, std::string label) { return std::make_shared<L>(p, std::move(label)); }),
+            py::arg("params"), py::arg("label") = "")
+        .def_property_readonly("params", [](const L& l) { return l.params(); })
         .def_property_readonly("tol", [](const L& l) { return l.params().tol; })
         .def_property_readonly("max_iterations", [](const L& l) { return l.params().maxIterations; })
         .def_property_readonly("memory", [](const L& l) { return l.params().memory; })

@@ -11,12 +11,17 @@ using namespace compacta;
 
 void bind_topology(py::module_& m) {
     using C = RegularTriangulationCollider;
-    py::class_<C, Collider, std::shared_ptr<C>>(m, "RegularTriangulationCollider")
-        .def(py::init([](double skin, bool forceGrid, bool check, std::string label) {
-                 return std::make_shared<C>(C::Params{skin, forceGrid, check}, std::move(label));
-             }),
-             py::arg("skin") = 0.0, py::arg("force_grid") = false, py::arg("check_brute_force") = false,
-             py::arg("label") = "")
+    // Params bound once by field name (as the solvers' in bind_relax.cpp); py/compacta/engines.py forwards
+    // keywords to it.
+    py::class_<C, Collider, std::shared_ptr<C>> cls(m, "RegularTriangulationCollider");
+    py::class_<C::Params>(cls, "Params")
+        .def(py::init<>())
+        .def_readwrite("skin", &C::Params::skin)
+        .def_readwrite("force_grid", &C::Params::forceGrid)
+        .def_readwrite("check_brute_force", &C::Params::checkBruteForce);
+    cls.def(py::init([](const C::Params& p, std::string label) { return std::make_shared<C>(p, std::move(label)); }),
+            py::arg("params"), py::arg("label") = "")
+        .def_property_readonly("params", [](const C& c) { return c.params(); })
         .def_property_readonly("skin", &C::skin)
         .def_property_readonly("overlap_bound", &C::overlapBound)
         .def_property_readonly("stats", [](const C& c) {

@@ -35,7 +35,9 @@ def add_compact_parser(sub):
     p.add_argument("--rho-max", type=float, default=0.85, help="stop at this relative density")
     p.add_argument("--increment", type=float, default=1.6e-2,
                    help="punch strain per step, a fraction of the gap (default 1.6e-2: doc/accuracy.md)")
-    p.add_argument("--tol", type=float, default=1e-9, help="equilibrium tolerance |r|_inf / f_mean")
+    tol = _default_tolerance()
+    p.add_argument("--tol", type=float, default=tol,
+                   help="equilibrium tolerance |r|_inf / f_mean" + (f" (default {tol:g})" if tol else ""))
     p.add_argument("--linear-solver", choices=["cholmod", "cg"], default="cholmod")
     p.add_argument("--relaxation", choices=["fire", "lbfgs", "newton"], default="lbfgs",
                    help="static solver: L-BFGS (default), FIRE, or Newton (FIRE finishes the solves it crawls "
@@ -51,6 +53,16 @@ def add_compact_parser(sub):
     p.add_argument("--out", default="compaction.h5", help="recording to write (default compaction.h5)")
     p.add_argument("--quiet", action="store_true", help="do not print the compaction curve")
     p.set_defaults(func=_compact)
+
+
+def _default_tolerance():
+    """The solvers' default tolerance (pkg/relax/Convergence.hpp); None without the compiled module, whose
+    absence `compacta compact` reports when it runs."""
+    try:
+        import _compacta
+    except ImportError:
+        return None
+    return _compacta.DEFAULT_TOLERANCE
 
 
 def bed_for(args):

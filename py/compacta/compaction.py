@@ -20,7 +20,7 @@ CURVE_HEADER = (f"{'step':>5} {'rho':>7} {'sigma_up[Pa]':>12} {'sigma_low[Pa]':>
 class CompactionSettings:
     strain: float = 1.6e-2        # punch increment as a fraction of the current gap (doc/accuracy.md)
     rho_max: float = 0.85         # stop at this relative density
-    tol: float = 1e-9             # |r|_inf / f_mean
+    tol: float = _compacta.DEFAULT_TOLERANCE  # |r|_inf / f_mean (pkg/relax/Convergence.hpp)
     linear_solver: str = "cholmod"
     relaxation: str = "lbfgs"     # "lbfgs" (L-BFGS: FIRE takes 1.2-2.3x its CPU on the 6k bed to rho = 0.95),
                                   # "fire" (FIRE alone) or "newton" (FIRE finishes solves Newton crawls through;
@@ -32,7 +32,7 @@ class CompactionSettings:
     max_iterations: int | None = None  # solver iterations per step before ConvergenceError; None: the solver's
                                        # default (FIRE and L-BFGS max(200 000, 25 N), Newton 1 000). Onset
                                        # increments of the 20k and 40k beds take ~2e5 FIRE steps (doc/performance.md)
-    fields: tuple = ("positions", "contacts", "walls", "punch", "solver")
+    fields: tuple = tuple(_compacta.RECORDER_FIELDS)  # every field the recorder knows
     record_every: int = 1
 
 

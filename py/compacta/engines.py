@@ -1,7 +1,9 @@
 """The engines a scene script puts in scene.engines, with Python-side argument checks.
 
-Each class is the compiled engine with keyword arguments that read like a script; numeric ranges are
-checked again in C++, which raises compacta.InputError (a ValueError) naming the parameter."""
+Each class is the compiled engine with keyword arguments that read like a script. The keywords are the
+fields of the engine's C++ Params struct, bound by name (e.g. compacta.FireRelaxation.Params()), and set on
+it by name: the defaults are the C++ ones, written once in the struct. Numeric ranges are checked in C++,
+which raises compacta.InputError (a ValueError) naming the parameter."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -43,64 +45,78 @@ def _integers(**values):
             raise TypeError(f"{name} must be an integer")
 
 
-def _optional_int(value):
-    return None if value is None else int(value)
-
-
 def _label(label):
     if not isinstance(label, str):
         raise TypeError(f"label must be a string, got {type(label).__name__}")
     return label
 
 
+def params_fields(engine_class) -> list[str]:
+    """The keyword parameters of an engine class: the fields of its C++ Params struct."""
+    return sorted(name for name in dir(engine_class.Params) if not name.startswith("_"))
+
+
+def _params(engine_class, given: dict):
+    """engine_class.Params with each keyword given set on the field of that name (the C++ defaults for the
+    rest). A keyword that is no field, or a value of the wrong type, is a TypeError naming it."""
+    params = engine_class.Params()
+    fields = params_fields(engine_class)
+    for key, value in given.items():
+        if key not in fields:
+            raise TypeError(f"{engine_class.__name__}: unknown parameter {key!r}; "
+                            f"parameters: {', '.join(fields)}, label")
+        try:
+            setattr(params, key, value)
+        except TypeError:
+            raise TypeError(f"{engine_class.__name__}: {key} cannot be {value!r} ({type(value).__name__}); "
+                            f"the default is {getattr(params, key)!r}") from None
+    return params
+
+
 class PunchController(_compacta.PunchController):
     """Moves the upper punch (or both) by `step` metres, or by `strain` x the punch gap, per step."""
 
-    def __init__(self, step: float = 0.0, *, strain: float = 0.0, until: StopAt | list | None = None,
-                 double_ended: bool = False, affine_predictor: bool = True, adaptive: bool = True,
-                 label: str = ""):
+    def __init__(self, step: float | None = None, *, until: StopAt | list | None = None, label: str = "",
+                 **params):
+        """params: strain, double_ended, affine_predictor, adaptive (PunchController.Params)."""
         targets = [] if until is None else (list(until) if isinstance(until, (list, tuple)) else [until])
-        rho = p = 0.0
         for t in targets:
             if not isinstance(t, StopAt):
                 raise TypeError("until= takes compacta.density(x) or compacta.pressure(x) (or a list of them)")
-            if t.kind == "density":
-                rho = t.value
-            else:
-                p = t.value
-        super().__init__(step=float(step), strain=float(strain), double_ended=bool(double_ended),
-                         target_density=rho, target_pressure=p, affine_predictor=bool(affine_predictor),
-                         adaptive=bool(adaptive), label=_label(label))
+            params["target_density" if t.kind == "density" else "target_pressure"] = t.value
+        if step is not None:
+            params["step"] = step
+        super().__init__(_params(_compacta.PunchController, params), _label(label))
 
 
 class RegularTriangulationCollider(_compacta.RegularTriangulationCollider):
     """Candidate pairs from CGAL's regular triangulation; `skin` [m] defaults to 0.3 R."""
 
-    def __init__(self, skin: float = 0.0, *, force_grid: bool = False, check_brute_force: bool = False,
-                 label: str = ""):
-        super().__init__(skin=float(skin), force_grid=bool(force_grid), check_brute_force=bool(check_brute_force),
-                         label=_label(label))
+    def __init__(self, skin: float | None = None, *, label: str = "", **params):
+        """params: force_grid, check_brute_force (RegularTriangulationCollider.Params)."""
+        if skin is not None:
+            params["skin"] = skin
+        super().__init__(_params(_compacta.RegularTriangulationCollider, params), _label(label))
 
 
 class QuasiStaticRelaxation(_compacta.QuasiStaticRelaxation):
     """Newton static solver: converged when |r|_inf / f_mean <= tol."""
 
-    def __init__(self, tol: float = 1e-9, *, max_iterations: int = 1000, force_threshold: float = 1e-9,
-                 max_step: float = 0.05, linear_solver: str = "cholmod", gauss_newton: bool = False,
-                 min_shift: float = 1e-10, line_search: bool = True, fire_after: int = 20, label: str = ""):
-        if linear_solver not in ("cholmod", "cg"):
-            raise ValueError(f"linear_solver must be 'cholmod' or 'cg', got {linear_solver!r}")
-        if not isinstance(max_iterations, numbers.Integral):
-            raise TypeError("max_iterations must be an integer")
-        super().__init__(tol=float(tol), max_iterations=int(max_iterations), force_threshold=float(force_threshold),
-                         max_step=float(max_step), linear_solver=linear_solver, gauss_newton=bool(gauss_newton),
-                         min_shift=float(min_shift), line_search=bool(line_search), fire_after=int(fire_after),
-                         label=_label(label))
+    def __init__(self, tol: float | None = None, *, label: str = "", **params):
+        """params: max_iterations, force_threshold, max_step, linear_solver, gauss_newton, min_shift,
+        line_search, fire_after (QuasiStaticRelaxation.Params)."""
+        if tol is not None:
+            params["tol"] = tol
+        if params.get("linear_solver", "cholmod") not in ("cholmod", "cg"):
+            raise ValueError(f"linear_solver must be 'cholmod' or 'cg', got {params['linear_solver']!r}")
+        _integers(max_iterations=params.get("max_iterations"), fire_after=params.get("fire_after"))
+        super().__init__(_params(_compacta.QuasiStaticRelaxation, params), _label(label))
 
 
 class FireRelaxation(_compacta.FireRelaxation):
-    """FIRE static solver (Bitzek et al. 2006; FIRE 2.0 of Guenole et al. 2020 unless fire2=False), for
-    comparison with QuasiStaticRelaxation: same energy, same criterion |r|_inf / f_mean <= tol, same stats.
+    """FIRE static solver (Bitzek et al. 2006; FIRE 2.0 of Guenole et al. 2020 unless fire2=False), one of the
+    three behind the same interface (LbfgsRelaxation is the default of compacta compact): same energy, same
+    criterion |r|_inf / f_mean <= tol, same stats.
 
     Unit masses; dt0 = dt_scale / sqrt(k_max) with k_max the largest particle stiffness (sum of F' over its
     contacts) [s], dt_max = dt_max_factor * dt0, dt_min = dt_min_factor * dt0; at most max_step R of
@@ -110,19 +126,15 @@ class FireRelaxation(_compacta.FireRelaxation):
     stall_window: FIRE steps without progress (no new energy low, residual not halved) before
     ConvergenceError; None: max(20 000, 2 N) (FireRelaxation.automatic_stall_window)."""
 
-    def __init__(self, tol: float = 1e-9, *, max_iterations: int | None = None, force_threshold: float = 1e-9,
-                 max_step: float = 0.05, n_min: int = 5, f_inc: float = 1.1, f_dec: float = 0.5,
-                 alpha_start: float = 0.1, f_alpha: float = 0.99, dt_scale: float = 0.1,
-                 dt_max_factor: float = 13.5, dt_min_factor: float = 0.02, initial_delay: int = 20,
-                 stiffness_every: int = 100, fire2: bool = True, stall_window: int | None = None, label: str = ""):
-        _integers(n_min=n_min, initial_delay=initial_delay, stiffness_every=stiffness_every,
-                  max_iterations=max_iterations, stall_window=stall_window)
-        super().__init__(tol=float(tol), max_iterations=_optional_int(max_iterations), force_threshold=float(force_threshold),
-                         max_step=float(max_step), n_min=int(n_min), f_inc=float(f_inc), f_dec=float(f_dec),
-                         alpha_start=float(alpha_start), f_alpha=float(f_alpha), dt_scale=float(dt_scale),
-                         dt_max_factor=float(dt_max_factor), dt_min_factor=float(dt_min_factor),
-                         initial_delay=int(initial_delay), stiffness_every=int(stiffness_every), fire2=bool(fire2),
-                         stall_window=_optional_int(stall_window), label=_label(label))
+    def __init__(self, tol: float | None = None, *, label: str = "", **params):
+        """params: the fields of FireRelaxation.Params (max_iterations, force_threshold, max_step, n_min,
+        f_inc, f_dec, alpha_start, f_alpha, dt_scale, dt_max_factor, dt_min_factor, initial_delay,
+        stiffness_every, fire2, stall_window)."""
+        if tol is not None:
+            params["tol"] = tol
+        _integers(**{k: params.get(k) for k in ("n_min", "initial_delay", "stiffness_every", "max_iterations",
+                                                  "stall_window")})
+        super().__init__(_params(_compacta.FireRelaxation, params), _label(label))
 
 
 class LbfgsRelaxation(_compacta.LbfgsRelaxation):
@@ -134,13 +146,13 @@ class LbfgsRelaxation(_compacta.LbfgsRelaxation):
     max_iterations: iterations per scene step before ConvergenceError; None: max(200 000, 25 N) as FIRE.
     stall_window: iterations without progress before ConvergenceError; None: max(20 000, 2 N)."""
 
-    def __init__(self, tol: float = 1e-9, *, max_iterations: int | None = None, force_threshold: float = 1e-9,
-                 max_step: float = 0.05, memory: int = 8, armijo: float = 1e-4,
-                 stall_window: int | None = None, label: str = ""):
-        _integers(memory=memory, max_iterations=max_iterations, stall_window=stall_window)
-        super().__init__(tol=float(tol), max_iterations=_optional_int(max_iterations),
-                         force_threshold=float(force_threshold), max_step=float(max_step), memory=int(memory),
-                         armijo=float(armijo), stall_window=_optional_int(stall_window), label=_label(label))
+    def __init__(self, tol: float | None = None, *, label: str = "", **params):
+        """params: max_iterations, force_threshold, max_step, memory, armijo, stall_window
+        (LbfgsRelaxation.Params)."""
+        if tol is not None:
+            params["tol"] = tol
+        _integers(**{k: params.get(k) for k in ("memory", "max_iterations", "stall_window")})
+        super().__init__(_params(_compacta.LbfgsRelaxation, params), _label(label))
 
 
 class Hdf5Recorder(_compacta.Hdf5Recorder):
