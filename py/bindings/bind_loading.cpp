@@ -24,10 +24,8 @@ void bind_loading(py::module_& m) {
         .def_readwrite("target_pressure", &P::Params::targetPressure)
         .def_readwrite("affine_predictor", &P::Params::affinePredictor)
         .def_readwrite("adaptive", &P::Params::adaptive);
-    cls.def(py::init([](const P::Params& p, std::string label) { return std::make_shared<P>(p, std::move(label)); }),
-            py::arg("params"), py::arg("label") = "")
-        .def_property_readonly("params", [](const P& p) { return p.params(); })
-        .def_property_readonly("done", &P::done)
+    defFromParams<P>(cls);
+    cls.def_property_readonly("done", &P::done)
         .def_property_readonly("refinement", &P::refinement)
         .def_property_readonly("step", [](const P& p) { return p.params().step; })
         .def_property_readonly("strain", [](const P& p) { return p.params().strain; })

@@ -33,10 +33,8 @@ void bind_relax(py::module_& m) {
         .def_readwrite("min_shift", &Q::Params::minShift)
         .def_readwrite("fire_after", &Q::Params::fireAfter)
         .def_readwrite("line_search", &Q::Params::lineSearch);
-    cls.def(py::init([](const Q::Params& p, std::string label) { return std::make_shared<Q>(p, std::move(label)); }),
-            py::arg("params"), py::arg("label") = "")
-        .def_property_readonly("params", [](const Q& q) { return q.params(); })
-        .def_property_readonly("tol", [](const Q& q) { return q.params().tol; })
+    defFromParams<Q>(cls);
+    cls.def_property_readonly("tol", [](const Q& q) { return q.params().tol; })
         .def_property_readonly("linear_solver", [](const Q& q) { return q.params().linearSolver; });
 
     bind_fire(m);
@@ -66,10 +64,8 @@ void bind_fire(py::module_& m) {
         .def_readwrite("stiffness_every", &F::Params::stiffnessEvery)
         .def_readwrite("fire2", &F::Params::fire2)
         .def_readwrite("stall_window", &F::Params::stallWindow);  // None: automatic_stall_window
-    cls.def(py::init([](const F::Params& p, std::string label) { return std::make_shared<F>(p, std::move(label)); }),
-            py::arg("params"), py::arg("label") = "")
-        .def_property_readonly("params", [](const F& f) { return f.params(); })
-        .def_property_readonly("tol", [](const F& f) { return f.params().tol; })
+    defFromParams<F>(cls);
+    cls.def_property_readonly("tol", [](const F& f) { return f.params().tol; })
         .def_property_readonly("max_iterations", [](const F& f) { return f.params().maxIterations; })
         .def_static("automatic_budget", &F::automaticBudget, py::arg("particles"))
         .def_property_readonly("stall_window", [](const F& f) { return f.params().stallWindow; })
@@ -90,10 +86,8 @@ void bind_lbfgs(py::module_& m) {
         .def_readwrite("memory", &L::Params::memory)
         .def_readwrite("armijo", &L::Params::armijo)
         .def_readwrite("stall_window", &L::Params::stallWindow);
-    cls.def(py::init([](const L::Params& p, std::string label) { return std::make_shared<L>(p, std::move(label)); }),
-            py::arg("params"), py::arg("label") = "")
-        .def_property_readonly("params", [](const L& l) { return l.params(); })
-        .def_property_readonly("tol", [](const L& l) { return l.params().tol; })
+    defFromParams<L>(cls);
+    cls.def_property_readonly("tol", [](const L& l) { return l.params().tol; })
         .def_property_readonly("max_iterations", [](const L& l) { return l.params().maxIterations; })
         .def_property_readonly("memory", [](const L& l) { return l.params().memory; })
         .def_static("automatic_budget", &L::automaticBudget, py::arg("particles"));

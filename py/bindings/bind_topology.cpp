@@ -19,10 +19,8 @@ void bind_topology(py::module_& m) {
         .def_readwrite("skin", &C::Params::skin)
         .def_readwrite("force_grid", &C::Params::forceGrid)
         .def_readwrite("check_brute_force", &C::Params::checkBruteForce);
-    cls.def(py::init([](const C::Params& p, std::string label) { return std::make_shared<C>(p, std::move(label)); }),
-            py::arg("params"), py::arg("label") = "")
-        .def_property_readonly("params", [](const C& c) { return c.params(); })
-        .def_property_readonly("skin", &C::skin)
+    defFromParams<C>(cls);
+    cls.def_property_readonly("skin", &C::skin)
         .def_property_readonly("overlap_bound", &C::overlapBound)
         .def_property_readonly("stats", [](const C& c) {
             const auto& s = c.stats();
