@@ -45,6 +45,10 @@ def _integers(**values):
             raise TypeError(f"{name} must be an integer")
 
 
+def _optional_int(value):
+    return None if value is None else int(value)
+
+
 def _label(label):
     if not isinstance(label, str):
         raise TypeError(f"label must be a string, got {type(label).__name__}")
