@@ -14,6 +14,9 @@ public:
     explicit Engine(std::string label = "", Trigger when = Trigger::always())
         : label(std::move(label)), when(when) {}
     virtual ~Engine() = default;
+    // Called before every pass of the engine list, before any engine runs: an engine that must exist before the
+    // first step (the recorder's file, with zero records) sets itself up here. The default does nothing.
+    virtual void prepare(Scene& /*scene*/) {}
     virtual void run(Scene& scene) = 0;
     virtual const char* typeName() const = 0;
     // Whether refine() can ever make a step easier; the Scene snapshots the state only if some engine can.
@@ -24,6 +27,9 @@ public:
 
     std::string label;  // finds the engine from a script: scene["punch"]
     Trigger when;
+    // The scene this engine first ran in: engines keep state (a finished punch, an open file), so one engine
+    // in two scenes would silently carry it over. Scene::advance refuses that.
+    const Scene* owner = nullptr;
 };
 
 }  // namespace compacta

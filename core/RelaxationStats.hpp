@@ -11,7 +11,7 @@ struct RelaxationStats {
     int fireIterations = 0;       // FIRE steps (FireRelaxation, or Newton handing a stalled solve over)
     double residual = 0.0;        // |r|_inf / f_mean (jammed) or max gamma/(2R) (unjammed)
     double meanForce = 0.0;       // [N] mean non-zero contact force f_mean
-    double maxOverlapRatio = 0.0; // largest gamma/R over pair contacts
+    double maxOverlapRatio = 0.0; // largest gamma/R over pair and wall contacts (gamma_w = 2 delta)
     int colliderRebuilds = 0;
     double seconds = 0.0;         // wall time of the whole solve
     double assemblySeconds = 0.0;

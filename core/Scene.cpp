@@ -14,6 +14,14 @@ void Scene::runEngines() {
 }
 
 bool Scene::advance() {
+    for (const auto& e : engines) {
+        if (e->owner && e->owner != this)
+            throw InputError(std::string("Scene: the engine ") + e->typeName() +
+                             (e->label.empty() ? "" : " '" + e->label + "'") +
+                             " already ran in another scene; give each scene new engines");
+        e->owner = this;
+    }
+    for (const auto& e : engines) e->prepare(*this);
     stopRequested_ = false;
     stepRetries = 0;
     bool refinable = false;

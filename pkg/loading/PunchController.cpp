@@ -15,6 +15,8 @@ Plane& planeOf(Scene& scene, int index) { return std::get<Plane>(scene.walls[ind
 
 // Relative tolerance on hitting the density target, so the shortened last step counts as reaching it.
 constexpr double kTargetSlack = 1e-12;
+// Without a density target the punch stops here: past it the spheres' volume exceeds the die's.
+constexpr double kDensityLimit = 1.0;
 }  // namespace
 
 PunchController::PunchController(Params p, std::string label) : Engine(std::move(label)), params_(p) {
@@ -69,6 +71,9 @@ void PunchController::run(Scene& scene) {
         scene.requestStop();
         return;
     }
+    if (params_.targetDensity <= 0.0 && w.die >= 0 && measureDie(scene).density >= kDensityLimit)
+        throw InputError("PunchController: the density reached 1 (the spheres' volume fills the die) without a "
+                         "density target; give until=compacta.density(x) with x < 1");
     Plane& lower = planeOf(scene, w.lowerPunch);
     Plane& upper = planeOf(scene, w.upperPunch);
     const double gap = upper.point.z() - lower.point.z();

@@ -2,6 +2,13 @@
 
 #include "core/Errors.hpp"
 
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+
 namespace compacta {
 
 namespace {
@@ -24,25 +31,54 @@ hid_t variableString() {
 
 Hdf5File Hdf5File::create(const std::string& path) {
     silenceHdf5();
-    const hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-    if (id < 0) throw CompactaError("cannot create HDF5 file '" + path + "' (missing folder or no permission?)");
-    return Hdf5File(id, path);
+    struct stat existing;
+    if (::stat(path.c_str(), &existing) == 0 && !S_ISREG(existing.st_mode))
+        throw CompactaError("cannot create HDF5 file '" + path + "': it exists and is not a regular file");
+    const std::size_t slash = path.find_last_of('/');
+    const std::string folder = slash == std::string::npos ? "" : path.substr(0, slash + 1);
+    const std::string name = slash == std::string::npos ? path : path.substr(slash + 1);
+    const std::string building = folder + "." + name + ".creating-" + std::to_string(::getpid());
+    const hid_t access = H5Pcreate(H5P_FILE_ACCESS);
+    H5Pset_libver_bounds(access, H5F_LIBVER_LATEST, H5F_LIBVER_LATEST);
+    const hid_t id = H5Fcreate(building.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access);
+    H5Pclose(access);
+    if (id < 0)
+        throw CompactaError("cannot create HDF5 file '" + path + "': its folder is missing or not writable");
+    return Hdf5File(id, path, building);
 }
 
-Hdf5File::Hdf5File(Hdf5File&& other) noexcept : id_(other.id_), path_(std::move(other.path_)) { other.id_ = -1; }
+void Hdf5File::publish() {
+    if (building_.empty()) return;
+    if (std::rename(building_.c_str(), path_.c_str()) != 0)
+        throw CompactaError("cannot create HDF5 file '" + path_ + "': " + std::strerror(errno));
+    building_.clear();
+}
+
+Hdf5File::Hdf5File(Hdf5File&& other) noexcept
+    : id_(other.id_), path_(std::move(other.path_)), building_(std::move(other.building_)) {
+    other.id_ = -1;
+    other.building_.clear();
+}
 
 Hdf5File& Hdf5File::operator=(Hdf5File&& other) noexcept {
     if (this != &other) {
-        if (id_ >= 0) H5Fclose(id_);
+        release();
         id_ = other.id_;
         path_ = std::move(other.path_);
+        building_ = std::move(other.building_);
         other.id_ = -1;
+        other.building_.clear();
     }
     return *this;
 }
 
-Hdf5File::~Hdf5File() {
+Hdf5File::~Hdf5File() { release(); }
+
+void Hdf5File::release() {
     if (id_ >= 0) H5Fclose(id_);
+    id_ = -1;
+    if (!building_.empty()) std::remove(building_.c_str());  // never published: leave nothing behind
+    building_.clear();
 }
 
 void Hdf5File::check(long status, const std::string& what) const {
@@ -138,6 +174,18 @@ void Hdf5File::writeStrings(const std::string& dataset, const std::vector<std::s
     H5Sclose(space);
     check(status, "cannot write dataset " + dataset);
 }
+
+void Hdf5File::updateAttribute(const std::string& object, const std::string& name, long value) {
+    const hid_t o = openObject(object);
+    const hid_t a = H5Aopen(o, name.c_str(), H5P_DEFAULT);
+    const long long v = value;
+    const herr_t status = a < 0 ? -1 : H5Awrite(a, H5T_NATIVE_LLONG, &v);
+    if (a >= 0) H5Aclose(a);
+    H5Oclose(o);
+    check(status, "cannot update attribute " + object + "@" + name);
+}
+
+void Hdf5File::startSwmrWrite() { check(H5Fstart_swmr_write(id_), "cannot start SWMR write mode"); }
 
 void Hdf5File::flush() { check(H5Fflush(id_, H5F_SCOPE_GLOBAL), "cannot flush"); }
 

@@ -10,7 +10,11 @@ namespace compacta {
 // datasets). Every failure throws CompactaError naming the file and the object.
 class Hdf5File {
 public:
-    static Hdf5File create(const std::string& path);  // truncates
+    // The file uses the latest format (superblock 3), which single-writer/multiple-reader access (SWMR)
+    // needs. It is built under a temporary name in the same folder and appears at `path` (replacing what was
+    // there) only on publish(), so nobody, not even after a kill, ever sees a half-made file at `path`.
+    static Hdf5File create(const std::string& path);
+    void publish();
     Hdf5File(Hdf5File&& other) noexcept;
     Hdf5File& operator=(Hdf5File&& other) noexcept;
     Hdf5File(const Hdf5File&) = delete;
@@ -27,17 +31,25 @@ public:
     void setAttribute(const std::string& object, const std::string& name, const std::vector<long>& values);
     void writeDoubles(const std::string& dataset, const std::vector<double>& values, const std::string& unit);
     void writeStrings(const std::string& dataset, const std::vector<std::string>& values);
+    // Rewrites an existing scalar integer attribute in place: the one attribute change SWMR write mode allows.
+    void updateAttribute(const std::string& object, const std::string& name, long value);
+    // From here on no object may be created, and readers that open the file with SWMR read access see
+    // every flushed state consistently (HDF5 orders the metadata writes of each flush).
+    void startSwmrWrite();
     void flush();
     // Throws a CompactaError naming the file if status is negative.
     void check(long status, const std::string& what) const;
 
 private:
-    Hdf5File(hid_t id, std::string path) : id_(id), path_(std::move(path)) {}
+    Hdf5File(hid_t id, std::string path, std::string building)
+        : id_(id), path_(std::move(path)), building_(std::move(building)) {}
     hid_t openObject(const std::string& object) const;
+    void release();
     void writeAttribute(const std::string& object, const std::string& name, hid_t type, hid_t space,
                         const void* data);
     hid_t id_ = -1;
     std::string path_;
+    std::string building_;  // the temporary name until publish(), then empty
 };
 
 }  // namespace compacta

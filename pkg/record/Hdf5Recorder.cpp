@@ -194,8 +194,16 @@ void Hdf5Recorder::open(const Scene& scene) {
         f.createGroup("/contacts/wall");
         out->walls = std::make_unique<ContactSeries>(f, "/contacts/wall", true);
     }
+    // Every object exists: switch to SWMR, so that a reader opening the file while this process writes
+    // (or after it was killed) sees a consistent state of the last flush, never a half-written record.
+    f.startSwmrWrite();
+    f.publish();
     out_ = std::move(out);
     records_ = 0;
+}
+
+void Hdf5Recorder::prepare(Scene& scene) {
+    if (!out_) open(scene);
 }
 
 namespace {
@@ -271,9 +279,11 @@ void Hdf5Recorder::run(Scene& scene) {
                                             .contactRadius(2.0 * c.delta);
                            });
     }
+    // The record counts only once every part of it is on disk: flush it, then bump the counter and flush
+    // again, so the counter never runs ahead of the data for a reader (or after a kill).
+    out_->file.flush();
     ++records_;
-    // The record counts only once every part of it is on disk.
-    out_->file.setAttribute("/compacta", "records", records_);
+    out_->file.updateAttribute("/compacta", "records", records_);
     out_->file.flush();
 }
 

@@ -11,7 +11,9 @@ namespace compacta {
 class Scene;
 
 // Writes the requested fields of every step it runs on to an HDF5 file in the layout of
-// doc/file-format.md, flushing after each record so a killed run keeps every completed step. Fields:
+// doc/file-format.md, flushing after each record so a killed run keeps every completed step. The file is
+// created, with zero records, before the scene's first pass (prepare), and is written in HDF5's SWMR mode,
+// so concurrent readers and killed runs see only complete records. Fields:
 // "positions", "contacts" (pair contacts), "walls" (wall contacts), "punch" (density, pressures, die
 // reaction), "solver" (relaxation statistics). Only requested fields are computed or written.
 class Hdf5Recorder final : public Engine {
@@ -26,6 +28,7 @@ public:
 
     explicit Hdf5Recorder(Params p, std::string label = "", Trigger when = Trigger::always());
     ~Hdf5Recorder() override;
+    void prepare(Scene& scene) override;
     void run(Scene& scene) override;
     const char* typeName() const override { return "Hdf5Recorder"; }
     long records() const { return records_; }

@@ -97,8 +97,39 @@ bool EnergyModel::isBoundTo(const Scene& scene) const {
     return boundBuild_ == scene.colliderBuilds && boundParticles_ == scene.spheres.size();
 }
 
-void EnergyModel::bind(const Scene& scene, const ContactModel& model) {
+namespace {
+// The model with unit stiffness (kappa = 1 Pa or E = 1 Pa), and the stiffness it took out: forces are linear
+// in the stiffness (SPEC 1), so the laws of the copy are the user's divided by it, computed without it.
+ContactModel unitStiffness(const ContactModel& model, double& stiffness) {
+    ContactModel unit = model;
+    if (const auto* h = std::get_if<HertzElastic>(&model.law)) {
+        stiffness = h->params().youngModulus;
+        unit.law = HertzElastic({1.0, h->params().poissonRatio});
+    } else if (const auto* p = std::get_if<StorakersPlastic>(&model.law)) {
+        stiffness = p->params().kappa;
+        unit.law = StorakersPlastic({1.0, p->params().m});
+    }
+    return unit;
+}
+}  // namespace
+
+void EnergyModel::bind(const Scene& scene, const ContactModel& userModel) {
     const auto& s = scene.spheres;
+    // The solver's force unit: the stiffness times the unit-stiffness force of two mean spheres at overlap 2R,
+    // the second rounded to an even power of two. The laws the solvers see are then the same numbers for every
+    // kappa (or E), so their paths do not depend on it at all; and forces are of order one.
+    double stiffness = 1.0;
+    const ContactModel model = unitStiffness(userModel, stiffness);
+    double radiusSum = 0.0;
+    for (const Sphere& sp : s) radiusSum += sp.radius;
+    double scale = 1.0;
+    if (!s.empty() && radiusSum > 0.0) {
+        const double r = radiusSum / s.size();
+        const double reference = model.pair(r, r).force(2.0 * r);
+        // An even power of two, so that sqrt(stiffness) (FIRE's time step) scales exactly too.
+        if (std::isfinite(reference) && reference > 0.0) scale = std::exp2(2.0 * std::round(0.5 * std::log2(reference)));
+    }
+    forceUnit_ = stiffness * scale;
     bool uniform = true;
     for (const Sphere& sp : s) uniform = uniform && sp.radius == s.front().radius;
     pairLaws_.resize(scene.candidates.size());
@@ -113,6 +144,9 @@ void EnergyModel::bind(const Scene& scene, const ContactModel& model) {
         const auto& c = scene.wallCandidates[k];
         wallLaws_[k] = model.wall(s[c.particle].radius, scene.walls[c.wall]);
     }
+    const double toUnit = 1.0 / scale;  // a power of two: exact
+    for (PowerLaw& law : pairLaws_) law.coefficient *= toUnit;
+    for (PowerLaw& law : wallLaws_) law.coefficient *= toUnit;
     uniformLaw_ = uniform && !pairLaws_.empty();
     patternStale_ = true;
     boundBuild_ = scene.colliderBuilds;
@@ -181,7 +215,7 @@ EnergyModel::Evaluation EnergyModel::evaluate(const Scene& scene, Eigen::VectorX
             ++ev.forceContacts;
         }
     }
-    ev.maxOverlapRatio = 2.0 * ev.maxRelativeOverlap;  // pairs only: walls come next
+    ev.maxOverlapRatio = 2.0 * ev.maxRelativeOverlap;  // gamma/R of the pairs; the walls' gamma_w/R next
     forEachWallContact(scene, [&](std::size_t k, int particle, const WallGap& g, double delta) {
         double f, w;
         wallLaws_[k].forceAndEnergy(2.0 * delta, f, w);
@@ -189,6 +223,7 @@ EnergyModel::Evaluation EnergyModel::evaluate(const Scene& scene, Eigen::VectorX
         gradient.segment<3>(3 * particle) -= f * g.normal;
         const double relative = delta / s[particle].radius;
         ev.maxRelativeOverlap = std::max(ev.maxRelativeOverlap, relative);
+        ev.maxOverlapRatio = std::max(ev.maxOverlapRatio, 2.0 * relative);  // gamma_w = 2 delta
         if (relative > forceThreshold_) {
             forceSum += f;
             ++ev.forceContacts;

@@ -13,15 +13,21 @@ struct ContactModel;
 // The total energy of SPEC 3 over the collider's candidates: Pi(x) = sum W(gamma_ij) + sum W(2 delta)/2,
 // its gradient (minus the residual forces) and its sparse Hessian. Laws are resolved once per collider
 // rebuild, so evaluation is a tight loop over plain arrays.
+//
+// Forces are in units of forceUnit(): the stiffness (kappa or E) times the unit-stiffness force of a pair of
+// mean-radius spheres at overlap 2R, rounded to an even power of two. The laws the solvers evaluate are thus
+// the same numbers whatever the stiffness (kappa or E from 1e-200 to 1e200 Pa give the same iterations and
+// positions, bit for bit), forces are of order one, and no solver threshold (round-off estimates, curvature
+// tests, time steps) depends on the force scale.
 class EnergyModel {
 public:
     struct Evaluation {
-        double energy = 0.0;            // [J]
-        double maxResidual = 0.0;       // [N] max over particles of |net force|
-        double meanForce = 0.0;         // [N] mean force of force-carrying contacts
+        double energy = 0.0;            // [forceUnit m]
+        double maxResidual = 0.0;       // [forceUnit] max over particles of |net force|
+        double meanForce = 0.0;         // [forceUnit] mean force of force-carrying contacts
         int forceContacts = 0;          // contacts with gamma/(2R) above the force threshold
         double maxRelativeOverlap = 0.0;  // max gamma/(2R), walls with gamma_w = 2 delta
-        double maxOverlapRatio = 0.0;   // max gamma/R over pair contacts
+        double maxOverlapRatio = 0.0;   // max gamma/R over pair and wall contacts (gamma_w = 2 delta)
         bool finite = true;
     };
 
@@ -32,6 +38,8 @@ public:
     // assembleHessian: FIRE rebinds after every collider rebuild and never needs it.
     void bind(const Scene& scene, const ContactModel& model);
     bool isBoundTo(const Scene& scene) const;
+    // [N]: multiply an Evaluation's forces by it for newtons (1 until bound).
+    double forceUnit() const { return forceUnit_; }
 
     // Energy, gradient (size 3N) and contact statistics at the scene's current positions.
     Evaluation evaluate(const Scene& scene, Eigen::VectorXd& gradient) const;
@@ -63,6 +71,7 @@ private:
     int entryIndex(int row, int col) const;
 
     double forceThreshold_;
+    double forceUnit_ = 1.0;
     std::vector<PowerLaw> pairLaws_;
     std::vector<PowerLaw> wallLaws_;
     bool uniformLaw_ = false;       // one pair law for every candidate (equal radii): the vectorized fast path

@@ -161,7 +161,7 @@ void FireRelaxation::run(Scene& scene) {
     stats.converged = true;
     stats.jammed = ev.forceContacts > 0;
     stats.residual = relativeResidual(ev);
-    stats.meanForce = ev.meanForce;
+    stats.meanForce = ev.meanForce * energy_.forceUnit();  // [N]
     stats.maxOverlapRatio = ev.maxOverlapRatio;
     stats.linearIterations = 0;
     evaluateContacts(scene);

@@ -196,7 +196,7 @@ void LbfgsRelaxation::run(Scene& scene) {
     stats.converged = true;
     stats.jammed = ev.forceContacts > 0;
     stats.residual = relativeResidual(ev);
-    stats.meanForce = ev.meanForce;
+    stats.meanForce = ev.meanForce * energy_.forceUnit();  // [N]
     stats.maxOverlapRatio = ev.maxOverlapRatio;
     evaluateContacts(scene);
     stats.seconds = total.seconds();

@@ -252,7 +252,7 @@ void QuasiStaticRelaxation::run(Scene& scene) {
     stats.converged = true;
     stats.jammed = ev.forceContacts > 0;
     stats.residual = residualOf(ev);
-    stats.meanForce = ev.meanForce;
+    stats.meanForce = ev.meanForce * energy_.forceUnit();  // [N]
     stats.maxOverlapRatio = ev.maxOverlapRatio;
     evaluateContacts(scene);
     stats.seconds = total.seconds();

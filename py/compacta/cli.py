@@ -10,11 +10,27 @@ DEFAULT_N, DEFAULT_DIAMETER, DEFAULT_RADIUS = 1000, 5.4e-3, 220e-6  # the 6k die
 
 
 def _run(args) -> int:
-    if not os.path.isfile(args.scene):
-        raise SystemExit(f"compacta run: no such scene script: {args.scene}")
+    from . import validation
+    validation.input_file(args.scene, "scene script")
     sys.argv = [args.scene, *args.scene_args]
-    runpy.run_path(args.scene, run_name="__main__")
+    try:
+        runpy.run_path(args.scene, run_name="__main__")
+    except (ValueError, TypeError, KeyError, RuntimeError, OSError, MemoryError) as err:
+        raise ScriptError(args.scene, err) from None
     return 0
+
+
+class ScriptError(Exception):
+    """An error raised inside a scene script: reported as one line with the script's line number."""
+
+    def __init__(self, script, error):
+        import traceback
+        frames = [f for f in traceback.extract_tb(error.__traceback__)
+                  if os.path.abspath(f.filename) == os.path.abspath(script)]
+        where = f"{script}:{frames[-1].lineno}" if frames else script
+        first = str(error).splitlines()[0] if str(error) else ""
+        super().__init__(f"{where}: {type(error).__name__}: {first}")
+        self.error = error
 
 
 def add_compact_parser(sub):
@@ -64,9 +80,23 @@ def bed_for(args):
 
 
 def _compact(args) -> int:
+    from . import validation
+    # Everything the run needs is checked before the bed is deposited or the output touched.
+    if args.bed and args.preset:
+        raise ValueError("give either --bed or --preset, not both: both name the bed")
+    if args.bed:
+        validation.input_file(args.bed, "--bed")
+    validation.output_path(args.out, "--out", inputs=[args.bed])
+    if not args.bed and not args.preset:
+        from .packing import validate
+        validate(args.n, args.diameter, args.radius, args.seed)
+        validation.memory(args.n, args.diameter, args.radius)
+        validation.law(args.law, m=args.m, kappa=args.kappa, E=args.E, nu=args.nu, radius=args.radius)
     from .compaction import CompactionSettings, build_scene, law_from, run_compaction
-    law = law_from(args.law, m=args.m, kappa=args.kappa, E=args.E, nu=args.nu)
     bed = bed_for(args)
+    validation.bed(bed, args.bed or "the deposited bed")
+    validation.law(args.law, m=args.m, kappa=args.kappa, E=args.E, nu=args.nu, radius=bed.radius)
+    law = law_from(args.law, m=args.m, kappa=args.kappa, E=args.E, nu=args.nu)
     settings = CompactionSettings(strain=args.increment, rho_max=args.rho_max, tol=args.tol,
                                   linear_solver=args.linear_solver, relaxation=args.relaxation,
                                   neighbours=args.neighbours,
@@ -74,7 +104,10 @@ def _compact(args) -> int:
                                   die_curvature=args.die_curvature, max_iterations=args.max_iterations)
     print(f"bed: N = {bed.n}, D = {bed.die_diameter:g} m, R = {bed.radius:g} m, rho0 = {bed.relative_density():.4f}; "
           f"law {law!r}")
+    for warning in validation.compaction(settings, bed.relative_density()):
+        print(warning, file=sys.stderr)
     scene = build_scene(bed, law, settings, out=args.out, parameters={"preset": args.preset or "custom"})
+    args.interrupt_note = f": the recording {args.out} keeps every completed step"
     summary = run_compaction(scene, echo=None if args.quiet else sys.stdout)
     final = summary["final"]
     print(f"done: {summary['steps']} steps in {summary['seconds']:.1f} s, rho = {final['density']:.4f}, "
@@ -94,11 +127,49 @@ def main(argv=None) -> int:
     deposit_cli.add_parser(sub)
     analyze_cli.add_parser(sub)
     args = parser.parse_args(argv)
+    return _guarded(args)
+
+
+def stop_on_signals():
+    """SIGTERM and SIGHUP end a run as Ctrl-C does: KeyboardInterrupt(signal number), one line, no traceback."""
+    import signal
+
+    def stop(signum, _frame):
+        raise KeyboardInterrupt(signum)
+    for name in ("SIGTERM", "SIGHUP"):
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), stop)
+
+
+def _guarded(args) -> int:
+    """Runs the command; every failure a user can cause ends in one line on stderr and a non-zero exit."""
+    stop_on_signals()
+    command = f"compacta {args.command}"
     try:
         return args.func(args) or 0
-    except KeyboardInterrupt:
-        print("interrupted: every completed step is in the recording", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as stop:
+        import signal
+        signum = stop.args[0] if stop.args and isinstance(stop.args[0], int) else signal.SIGINT
+        name = signal.Signals(signum).name
+        print(f"{command}: interrupted by {name}{getattr(args, 'interrupt_note', '')}", file=sys.stderr)
+        return 128 + int(signum)
+    except ScriptError as err:
+        print(f"{command}: error: {err}", file=sys.stderr)
+        return 1
+    except MemoryError:
+        print(f"{command}: error: out of memory; use a smaller bed (--n, --diameter, --radius)", file=sys.stderr)
+        return 1
     except (ValueError, OSError) as err:  # bad input: a clear message, not a traceback
-        print(f"compacta {args.command}: error: {err}", file=sys.stderr)
+        print(f"{command}: error: {_one_line(err)}", file=sys.stderr)
         return 2
+    except RuntimeError as err:  # compacta.CompactaError, ConvergenceError (step and residual in the text)
+        hint = ""
+        if type(err).__name__ == "ConvergenceError" and getattr(args, "out", None):
+            hint = f"; the recording {args.out} keeps the completed steps"
+        print(f"{command}: error: {_one_line(err)}{hint}", file=sys.stderr)
+        return 1
+
+
+def _one_line(err) -> str:
+    text = " ".join(str(err).split())
+    return text if text else type(err).__name__

@@ -60,8 +60,15 @@ def parameters(args) -> dict:
 
 def main(args) -> int:
     from . import packing, presets
+    from . import validation
     try:
         params = parameters(args)
+        if args.preset is None:
+            from .packing import validate
+            validate(params["n"], params["die_diameter"], params["radius"], args.seed)
+            validation.memory(params["n"], params["die_diameter"], params["radius"], "the bed")
+        if args.out:
+            validation.output_path(args.out, "--out")
         started = time.perf_counter()
         if args.no_cache:
             bed = packing.deposit(**params, seed=args.seed)

@@ -59,6 +59,7 @@ class PunchController(_compacta.PunchController):
     def __init__(self, step: float = 0.0, *, strain: float = 0.0, until: StopAt | list | None = None,
                  double_ended: bool = False, affine_predictor: bool = True, adaptive: bool = True,
                  label: str = ""):
+        # Without a density target the controller stops with an InputError once the density reaches 1.
         targets = [] if until is None else (list(until) if isinstance(until, (list, tuple)) else [until])
         rho = p = 0.0
         for t in targets:
@@ -148,13 +149,19 @@ class Hdf5Recorder(_compacta.Hdf5Recorder):
 
     def __init__(self, path, fields=None, *, every: int = 1, parameters: dict | None = None, label: str = ""):
         import os
+        from . import validation
         fields = FIELDS if fields is None else list(fields)
         unknown = [f for f in fields if f not in FIELDS]
         if unknown:
             raise ValueError(f"Hdf5Recorder: unknown field(s) {unknown}; known fields: {FIELDS}")
-        folder = os.path.dirname(os.path.abspath(os.fspath(path)))
-        if not os.path.isdir(folder):
-            raise ValueError(f"Hdf5Recorder: folder {folder} does not exist")
+        if not fields:
+            raise ValueError(f"Hdf5Recorder: fields is empty; record at least one of {FIELDS}")
+        validation.output_path(path, "Hdf5Recorder: path")
+        key = os.path.realpath(os.fspath(path))
+        other = _RECORDING.get(key)
+        if other is not None and other() is not None and not other()._closed:
+            raise ValueError(f"Hdf5Recorder: another recorder of this process already writes {path}; give "
+                             f"each recorder its own file")
         numbers_, texts = {}, {}
         for key, value in (parameters or {}).items():
             if isinstance(value, bool):
@@ -166,3 +173,14 @@ class Hdf5Recorder(_compacta.Hdf5Recorder):
         if not isinstance(every, numbers.Integral) or every < 1:
             raise ValueError("Hdf5Recorder: every must be an integer >= 1")
         super().__init__(os.fspath(path), fields, numbers_, texts, int(every), _label(label))
+        import weakref
+        self._closed = False
+        _RECORDING[key] = weakref.ref(self)
+
+    def close(self):
+        """Closes the file (a later run would start it anew); another recorder may then write the path."""
+        self._closed = True
+        super().close()
+
+
+_RECORDING = {}  # realpath -> weakref of the recorder writing it, so that two recorders never share a file

@@ -78,6 +78,8 @@ def deposit(n: int, die_diameter: float, radius: float, seed: int = 1) -> Bed:
     SUPPORT_FLOOR, SUPPORT_WALL or SUPPORT_NONE padding), support_count, seconds, redraws (drops abandoned
     to round-off and drawn again), segments (rolling stretches) and algorithm_version."""
     n, die_diameter, radius, seed = validate(n, die_diameter, radius, seed)
+    from . import validation
+    validation.memory(n, die_diameter, radius, "deposit: the bed")  # before the cell grid is allocated
     if _compacta is None:
         from . import require_engine
         require_engine()

@@ -129,7 +129,7 @@ def bed_file_save(b: Bed, path) -> None:
     fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=path.name + ".", suffix=".tmp")
     os.close(fd)
     try:
-        with h5py.File(tmp, "w") as f:
+        with h5py.File(tmp, "w", libver="latest") as f:  # checksummed metadata: damage is detected on reading
             meta = f.create_group("compacta")
             meta.attrs.update(format=FORMAT_NAME, format_version=FORMAT_VERSION, method=b.method, n=b.n,
                               radius=b.radius, die_diameter=b.die_diameter,
@@ -169,6 +169,10 @@ def bed_file_load(path) -> Bed:
     except OSError as err:
         raise BedFileError(f"{path}: not an HDF5 file ({err})") from None
     with f:
+        try:  # open every object once: a damaged object header (checksummed) fails here, not silently later
+            f.visititems(lambda name, obj: None)
+        except (OSError, KeyError, ValueError, RuntimeError) as err:
+            raise BedFileError(f"{path}: damaged HDF5 file ({err})") from None
         meta = f.get("compacta")
         if not isinstance(meta, h5py.Group) or _scalar(meta.attrs.get("format", "")) != FORMAT_NAME:
             raise BedFileError(f"{path}: not a compacta bed (no /compacta group with format = '{FORMAT_NAME}')")

@@ -31,15 +31,26 @@ def _attribute_value(value):
 
 
 def _open_hdf5(path):
-    # Without locking we can read a file that a running or killed writer in another process still holds.
-    # When this process itself holds it open (a recorder not yet closed), HDF5 insists on that handle's
-    # locking flags, so fall back to the default.
+    # A finished recording opens like any HDF5 file; without locking we can read a file that a writer in
+    # another process holds. A file whose recorder still runs, or was killed, carries HDF5's "open for writing"
+    # mark: the recorder writes in SWMR mode, and a SWMR reader sees the state of its last flush, consistent
+    # (it flushes a record before it bumps /compacta@records). SWMR reading is the fallback only, because it
+    # retries every metadata read that fails its checksum, for seconds, which a damaged file would pay.
+    # When this process itself holds the file open (a recorder not yet closed), HDF5 insists on that handle's
+    # locking flags.
     try:
         return h5py.File(path, "r", locking=False)
     except OSError as err:
-        if "locking flag" not in str(err):
-            raise
-        return h5py.File(path, "r")
+        text = str(err)
+        if "already open for write" in text:
+            return h5py.File(path, "r", locking=False, swmr=True)
+        if "locking flag" in text:
+            return h5py.File(path, "r", swmr=True)
+        raise
+
+
+# What h5py raises on a damaged file (truncated, bit-flipped, a dataset of the wrong type or shape).
+_DAMAGE = (OSError, KeyError, ValueError, TypeError, RuntimeError, IndexError, AttributeError)
 
 
 class Recording:
@@ -53,27 +64,69 @@ class Recording:
             self._file = _open_hdf5(self.path)
         except OSError as err:
             raise RecordingError(f"{self.path}: not an HDF5 file ({err})") from None
-        meta = self._file.get("compacta")
-        if meta is None or _text(meta.attrs.get("format", "")) != FORMAT_NAME:
+        try:
+            meta = self._file.get("compacta")
+            if not isinstance(meta, h5py.Group) or _text(meta.attrs.get("format", "")) != FORMAT_NAME:
+                raise RecordingError(f"{self.path}: not a compacta recording (no /compacta group with "
+                                     f"format = '{FORMAT_NAME}')")
+            version = int(np.asarray(meta.attrs.get("format_version", -1)).item())
+            if version != FORMAT_VERSION:
+                raise RecordingError(f"{self.path}: recording format version {version}, this reader reads "
+                                     f"version {FORMAT_VERSION}")
+            self._load(meta)
+        except RecordingError:
             self.close()
-            raise RecordingError(f"{self.path}: not a compacta recording (no /compacta group with "
-                                 f"format = '{FORMAT_NAME}')")
-        version = int(meta.attrs.get("format_version", -1))
-        if version != FORMAT_VERSION:
+            raise
+        except _DAMAGE as err:
             self.close()
-            raise RecordingError(f"{self.path}: recording format version {version}, this reader reads "
-                                 f"version {FORMAT_VERSION}")
-        self._records = int(meta.attrs.get("records", 0))
+            raise RecordingError(f"{self.path}: damaged recording ({type(err).__name__}: {err})") from None
+
+    def _load(self, meta):
+        # Open every object once: a damaged object header (the latest format checksums them) fails here,
+        # with the file's name, rather than later in an analysis.
+        self._file.visititems(lambda name, obj: None)
+        try:
+            records = int(np.asarray(meta.attrs.get("records", 0)).item())
+        except (TypeError, ValueError):
+            raise RecordingError(f"{self.path}: /compacta@records is not an integer") from None
+        if records < 0:
+            raise RecordingError(f"{self.path}: /compacta@records = {records} is negative (damaged file)")
+        self._records = records
         self.parameters = {k: _attribute_value(v) for k, v in self._require("parameters").attrs.items()}
+        for key, value in self.parameters.items():
+            if isinstance(value, float) and not np.isfinite(value):
+                raise RecordingError(f"{self.path}: /parameters@{key} is {value} (damaged file)")
         params = self._file["parameters"]
         self.wall_names = [_text(v) for v in params["wall_names"][()]] if "wall_names" in params else []
         self.wall_kinds = [_text(v) for v in params["wall_kinds"][()]] if "wall_kinds" in params else []
-        self.radii = np.asarray(self._require("particles/all/radius")[()])
+        self.radii = np.asarray(self._require("particles/all/radius")[()], dtype=float)
+        if self.radii.ndim != 1 or not np.all(np.isfinite(self.radii)) or np.any(self.radii <= 0):
+            raise RecordingError(f"{self.path}: /particles/all/radius is not a list of positive finite radii")
+        self._check_lengths()
         self.observables = {}
         if "observables" in self._file:
             for name, group in self._file["observables"].items():
-                self.observables[name] = np.asarray(group["value"][: self._records])
+                values = np.asarray(group["value"][: self._records], dtype=float)
+                bad = np.flatnonzero(~np.isfinite(values))
+                if bad.size:
+                    raise RecordingError(f"{self.path}: observable '{name}' is {values[bad[0]]} at record "
+                                         f"{int(bad[0])} (damaged file)")
+                self.observables[name] = values
         self.steps = self._find_steps()
+
+    def _check_lengths(self):
+        """Every per-record dataset holds at least /compacta@records rows: else the counter lies (the file
+        was damaged, or written by something else)."""
+        per_record = ["particles/all/position/step", "particles/all/position/value"]
+        for kind in ("pair", "wall"):
+            per_record += [f"contacts/{kind}/{c}" for c in ("step", "start", "count")]
+        if "observables" in self._file:
+            for name in self._file["observables"]:
+                per_record += [f"observables/{name}/step", f"observables/{name}/value"]
+        for path in per_record:
+            if path in self._file and self._file[path].shape[0] < self._records:
+                raise RecordingError(f"{self.path}: /compacta@records = {self._records} but /{path} has only "
+                                     f"{self._file[path].shape[0]} rows (damaged or truncated file)")
 
     # -- context manager / cleanup
     def close(self):
@@ -107,7 +160,15 @@ class Recording:
     # -- per-record data
     def positions(self, k: int) -> np.ndarray:
         k = self._index(k)
-        return np.asarray(self._require("particles/all/position/value", "positions")[k])
+        try:
+            x = np.asarray(self._require("particles/all/position/value", "positions")[k], dtype=float)
+        except _DAMAGE as err:
+            raise RecordingError(f"{self.path}: record {k} of /particles/all/position cannot be read "
+                                 f"({type(err).__name__}: {err})") from None
+        if x.shape != (self.n_particles, 3) or not np.all(np.isfinite(x)):
+            raise RecordingError(f"{self.path}: record {k} of /particles/all/position is not {self.n_particles} "
+                                 f"finite positions (damaged file)")
+        return x
 
     def pair_contacts(self, k: int) -> dict:
         return self._contacts("pair", k, "contacts", ("i", "j", "overlap", "force", "contact_radius", "normal"))
@@ -147,9 +208,21 @@ class Recording:
     def _contacts(self, kind: str, k: int, field: str, names) -> dict:
         k = self._index(k)
         group = self._require(f"contacts/{kind}", field)
-        start = int(group["start"][k])
-        count = int(group["count"][k])
-        return {name: np.asarray(group[name][start:start + count]) for name in names}
+        try:
+            start = int(group["start"][k])
+            count = int(group["count"][k])
+            out = {name: np.asarray(group[name][start:start + count]) for name in names}
+        except _DAMAGE as err:
+            raise RecordingError(f"{self.path}: record {k} of /contacts/{kind} cannot be read "
+                                 f"({type(err).__name__}: {err})") from None
+        if start < 0 or count < 0 or any(len(v) != count for v in out.values()):
+            raise RecordingError(f"{self.path}: record {k} of /contacts/{kind} points outside its columns "
+                                 f"(start {start}, count {count}; damaged or truncated file)")
+        for name, v in out.items():
+            if v.dtype.kind == "f" and not np.all(np.isfinite(v)):
+                raise RecordingError(f"{self.path}: /contacts/{kind}/{name} of record {k} holds NaN or inf "
+                                     f"(damaged file)")
+        return out
 
 
 def open(path) -> Recording:  # noqa: A001 - mirrors h5py.File / builtins.open on purpose

@@ -29,8 +29,9 @@ class Scene(_compacta.Scene):
             scene.add_spheres(bed.positions, np.array([bed.radius]))
         rd = bed.die_diameter / 2
         top = bed.top if upper_punch_z is None else float(upper_punch_z)
-        if not top > 0:
-            raise ValueError("the upper punch must start above the lower punch (z > 0)")
+        if not (top > 0 and np.isfinite(top)):
+            raise ValueError(f"upper_punch_z = {upper_punch_z!r}: the upper punch must start above the lower "
+                             f"punch (finite z > 0)")
         scene.add_plane("lower_punch", (0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
         scene.add_plane("upper_punch", (0.0, 0.0, top), (0.0, 0.0, -1.0))
         scene.add_cylinder("die", (0.0, 0.0), rd)
@@ -68,8 +69,45 @@ class Scene(_compacta.Scene):
         raise KeyError(f"no engine labelled {label!r} (labels: {[e.label for e in self._engine_list if e.label]})")
 
     # -- running
+    def _require_engines(self):
+        # An empty list would count steps doing nothing (1e6 of them in run_until): a script's mistake.
+        if not self._engine_list:
+            raise ValueError("scene.engines is empty, so a step would do nothing: give it a punch, a collider and "
+                             "a relaxation (and a recorder)")
+        if self.step == 0:
+            self._check_punches()
+
+    def _check_punches(self):
+        """Before the first step: every sphere centre lies between the punches (Scene.die(upper_punch_z=) below
+        the bed, or positions set afterwards that stick out, would otherwise be 'done' at once or blow up).
+        A compressed state may overlap a punch; only a centre beyond it is refused."""
+        names = [w["name"] for w in self.walls]
+        if "upper_punch" not in names or "lower_punch" not in names or not self.n_particles:
+            return
+        z = self.positions[:, 2]
+        m = self.measure()
+        upper, lower = m["upper_punch_z"], m["lower_punch_z"]
+        if not z.max() < upper:
+            raise ValueError(f"the upper punch (upper_punch_z = {upper:g} m) starts below sphere {int(z.argmax())}, "
+                             f"whose centre is at z = {z.max():g} m: put the punch above the bed")
+        if not z.min() > lower:
+            raise ValueError(f"sphere {int(z.argmin())} has its centre at z = {z.min():g} m, below the lower punch "
+                             f"(z = {lower:g} m)")
+
+    def advance(self) -> bool:
+        """One pass of the engine list; False when an engine stopped the run."""
+        self._require_engines()
+        return super().advance()
+
+    def run(self, steps: int) -> None:
+        """Run `steps` passes of the engine list (fewer if an engine stops the run)."""
+        if isinstance(steps, int) and steps > 0:  # bad counts get the engine's own message
+            self._require_engines()
+        super().run(steps)
+
     def run_until(self, predicate, max_steps: int = 1_000_000) -> int:
         """Run steps until predicate(scene) holds, an engine stops the run, or max_steps have run."""
+        self._require_engines()
         return super().run_until(lambda _: bool(predicate(self)), max_steps)
 
     # -- inspection

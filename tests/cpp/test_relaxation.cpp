@@ -330,7 +330,8 @@ TEST_P(EnergyFiniteDifferences, GradientAndHessian) {
         }
         for (const auto& c : scene.wallContacts)
             if (c.particle == int(p)) net += c.force * c.normal;
-        EXPECT_LE((net + g.segment<3>(3 * p)).norm(), 1e-12 * g.cwiseAbs().maxCoeff()) << "particle " << p;
+        EXPECT_LE((net + model.forceUnit() * g.segment<3>(3 * p)).norm(), 1e-12 * model.forceUnit() * g.cwiseAbs().maxCoeff())
+            << "particle " << p;
     }
     // Energy of the walls: W(2 delta)/2 (mirror convention), pairs W(gamma).
     double expected = 0.0;
@@ -339,7 +340,7 @@ TEST_P(EnergyFiniteDifferences, GradientAndHessian) {
         expected += cm.pair(scene.spheres[c.i].radius, scene.spheres[c.j].radius).energy(c.overlap);
     for (const auto& c : scene.wallContacts)
         expected += 0.5 * cm.wall(scene.spheres[c.particle].radius, scene.walls[c.wall]).energy(2.0 * c.delta);
-    EXPECT_LT(relErr(ev.energy, expected), 1e-12);
+    EXPECT_LT(relErr(ev.energy * model.forceUnit(), expected), 1e-12);
 
     model.assembleHessian(scene, false);
     const int n = 3 * static_cast<int>(scene.spheres.size());

@@ -175,7 +175,7 @@ def test_killed_run_keeps_its_records(tmp_path, delay):
         child.wait(timeout=30)
     assert child.returncode == -signal.SIGKILL
     assert seen >= 6
-    with h5py.File(path, "r", locking=False) as f:
+    with h5py.File(path, "r", locking=False, swmr=True) as f:  # a killed SWMR writer's file (file-format.md)
         records = int(f["compacta"].attrs["records"])
     assert records >= seen
     with compacta.open(path) as rec:
@@ -272,8 +272,12 @@ def test_engine_subclass_in_python_runs_and_is_found_by_label():
 
 
 def test_run_until_with_a_python_predicate():
+    class Idle(compacta.Engine):
+        def run(self, scene):
+            pass
+
     scene = compacta.Scene()
-    scene.engines = []
+    scene.engines = [Idle("idle")]
     assert scene.run_until(lambda s: s.step >= 7, max_steps=100) == 7
     assert scene.run_until(lambda s: False, max_steps=3) == 3
     assert scene.step == 10
@@ -419,7 +423,7 @@ def test_the_compact_defaults_converge_at_every_step_and_both_searches_agree():
         build_scene(bed, compacta.StorakersPlastic(kappa=245e9, m=5), CompactionSettings(neighbours="octree"))
 
 
-def test_compaction_settings_pass_the_iteration_budget_to_every_solver(capsys):
+def test_compaction_settings_pass_the_iteration_budget_to_every_solver(capsys, tmp_path):
     """max_iterations (CLI --max-iterations) reaches the relaxation: a budget of 2 ends the first step with
     a ConvergenceError that names it, and a budget below 1 is refused when the scene is built."""
     from compacta.cli import main
@@ -434,8 +438,10 @@ def test_compaction_settings_pass_the_iteration_budget_to_every_solver(capsys):
             scene.run(1)
     with pytest.raises(compacta.InputError, match="max_iterations"):
         build_scene(bed, law, CompactionSettings(max_iterations=0))
-    assert main(["compact", "--n", "150", "--max-iterations", "0", "--quiet", "--out", os.devnull]) != 0
-    assert "max_iterations must be >= 1" in capsys.readouterr().err
+    out = tmp_path / "never.h5"
+    assert main(["compact", "--n", "150", "--max-iterations", "0", "--quiet", "--out", str(out)]) != 0
+    assert "--max-iterations must be >= 1" in capsys.readouterr().err
+    assert not out.exists()
 
 
 def test_newton_hands_a_crawling_solve_to_fire_at_the_same_criterion():

@@ -160,6 +160,7 @@ def test_lbfgs_convergence_error_on_a_tiny_budget(start):
 def test_fire_needs_a_collider(start):
     bed, positions, top = start
     scene = compacta.Scene.die(bed, law=_law(), upper_punch_z=top)
+    scene.positions = positions
     scene.engines = [compacta.FireRelaxation()]
     with pytest.raises(compacta.InputError, match="collider"):
         scene.run(1)

@@ -52,10 +52,20 @@ def axial_cosine(normals):
     return np.clip(np.abs(normals[:, 2]) / np.linalg.norm(normals, axis=1), 0.0, 1.0)
 
 
+def _weights(x, weights):
+    """Weights scaled to a largest of 1: only their ratios matter, and forces of a soft law (kappa = 1e-200 Pa)
+    would underflow when squared."""
+    if weights is None:
+        return np.ones_like(x)
+    w = np.asarray(weights, float)
+    top = np.max(np.abs(w)) if w.size else 0.0
+    return w / top if top > 0 and np.isfinite(top) else w
+
+
 def projection(x, weights=None) -> dict:
     """a_l0 = (2l+1) <P_l(x)> with 95 % intervals, for l = 2, 4, 6."""
     x = np.asarray(x, float)
-    w = np.ones_like(x) if weights is None else np.asarray(weights, float)
+    w = _weights(x, weights)
     total = w.sum()
     out = {}
     for k, (name, p) in enumerate(zip(COEFFICIENTS, legendre(x))):
@@ -72,7 +82,7 @@ def projection(x, weights=None) -> dict:
 def histogram(x, weights=None, bins: int = 18):
     """Histogram of p(x) in equal bins of x on [0, 1]: edges, density, standard error of each bin."""
     x = np.asarray(x, float)
-    w = np.ones_like(x) if weights is None else np.asarray(weights, float)
+    w = _weights(x, weights)
     edges = np.linspace(0.0, 1.0, bins + 1)
     width = np.diff(edges)
     total = w.sum()
