@@ -352,7 +352,6 @@ ANALYZE = [
     ("gap-negative", "{rec} --gap -1", ["--gap"]),
     ("gap-nan", "{rec} --gap nan", ["--gap"]),
     ("gap-huge", "{rec} --gap 1e6", ["--gap"]),
-    ("gap-wider-than-die", "{rec} --gap 100", ["gap", "bulk"]),
     ("bins-zero", "{rec} --bins 0", ["--bins"]),
     ("bins-one", "{rec} --bins 1", ["--bins"]),
     ("bins-negative", "{rec} --bins -4", ["--bins"]),
@@ -519,7 +518,7 @@ def test_convergence_error_is_one_line(files, tmp_path):
         assert np.all(rec.observable("converged") == 1.0)
 
 
-@pytest.mark.parametrize("rho", ["0.99", "1.5"])
+@pytest.mark.parametrize("rho", ["0.99", "1", "1.5"])
 def test_density_beyond_the_model_warns(files, tmp_path, rho):
     """The warning comes first; the run itself is cut short by an iteration budget to keep the test fast."""
     code, _, err = run_cli(["compact", "--quiet", "--bed", files["bed"], "--rho-max", rho, "--max-iterations", "1",
@@ -686,14 +685,36 @@ def _compact_scaled(bed, law, scale):
 def test_solvers_are_scale_free(files, law):
     bed = presets.bed_file_load(files["bed"])
     results = []
-    for scale in (1e-30, 1.0, 1e30):
+    for scale in (1e-200, 1e-30, 1.0, 1e30, 1e100):
         model = (compacta.StorakersPlastic(kappa=scale, m=5) if law == "storakers"
                  else compacta.HertzElastic(E=scale, nu=0.3))
         results.append(_compact_scaled(bed, model, scale))
-    sigma, z, x, steps = results[1]
+    sigma, z, x, steps = results[2]
     assert sigma > 0 and z > 3
-    for other in (results[0], results[2]):
+    for other in results:
         assert other[3] == steps
         assert other[0] == pytest.approx(sigma, rel=1e-9)
         assert other[1] == z
         np.testing.assert_allclose(other[2], x, rtol=0, atol=1e-9 * R)
+
+
+def test_soft_law_recording_analyses_like_a_stiff_one(files, tmp_path):
+    """kappa = 1e-200 Pa: forces ~1e-208 N, whose squares underflow; the statistics depend on force ratios only."""
+    import warnings
+    from compacta import stats
+    bed = presets.bed_file_load(files["bed"])
+    out = {}
+    for kappa in (1e-200, 245e9):
+        path = tmp_path / f"k{kappa:g}.h5"
+        scene = build_scene(bed, compacta.StorakersPlastic(kappa=kappa, m=5),
+                            CompactionSettings(strain=2e-2, rho_max=RHO), out=str(path))
+        run_compaction(scene, echo=None)
+        scene["recorder"].close()
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)
+            out[kappa] = stats.analyze(str(path), states=[-1]).json["fabric"]["states"][0]
+    soft, stiff = out[1e-200], out[245e9]
+    assert soft["all"]["force"]["n"] == stiff["all"]["force"]["n"] > 0
+    for name in ("a20", "a40", "a60"):
+        a, b = soft["all"]["force"]["projection"][name], stiff["all"]["force"]["projection"][name]
+        assert a["value"] == pytest.approx(b["value"], rel=1e-9, abs=1e-12)

@@ -138,9 +138,6 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
     radius = float(radii.mean()) if radii.size else 0.0
     gap = gap_in_radii * radius
     die_radius = float(rec.parameters["die_radius"])
-    if not gap < die_radius:
-        raise ValueError(f"gap {gap_in_radii:g} radii = {gap:.3g} m leaves no bulk particles in a die of radius "
-                         f"{die_radius:.3g} m")
     obs = rec.observables
 
     # ---- per-record coordination
