@@ -12,6 +12,8 @@
 #include "pkg/relax/QuasiStaticRelaxation.hpp"
 #include "pkg/topology/RegularTriangulationCollider.hpp"
 
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -353,6 +355,31 @@ TEST(Hdf5Recorder, RecordsCountTracksEveryRecord) {
         File f(path);
         EXPECT_EQ(f.attrInt("/compacta", "records"), 4);
     }
+}
+
+TEST(Hdf5Recorder, TheFileExistsCompleteWithZeroRecordsBeforeTheFirstStep) {
+    // A first step that fails in its relaxation comes after prepare(): the file is there, in the final place,
+    // with every dataset and records = 0, and no temporary file is left beside it.
+    struct FailingRelaxation final : Engine {
+        void run(Scene& scene) override { throw ConvergenceError(scene.step(), 1.0, "on purpose"); }
+        const char* typeName() const override { return "FailingRelaxation"; }
+    };
+    const std::string path = tempPath("zero");
+    std::remove(path.c_str());
+    Recorded r = compaction(path, {"positions", "punch"}, 0);
+    r.scene.engines[2] = std::make_shared<FailingRelaxation>();
+    r.scene.maxStepRetries = 0;
+    EXPECT_THROW(r.scene.run(1), ConvergenceError);
+    File f(path);
+    ASSERT_GE(f.id, 0);
+    EXPECT_EQ(f.attrInt("/compacta", "records"), 0);
+    EXPECT_TRUE(f.exists("/particles/all/position/value"));
+    EXPECT_TRUE(f.exists("/observables/density/value"));
+    const std::string folder = ::testing::TempDir();
+    std::FILE* leftover = std::fopen((folder + ".compacta_test_recorder_zero.h5.creating-" +
+                                      std::to_string(::getpid())).c_str(), "r");
+    EXPECT_EQ(leftover, nullptr);
+    if (leftover) std::fclose(leftover);
 }
 
 TEST(Hdf5Recorder, BadInputThrows) {

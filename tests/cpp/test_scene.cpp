@@ -176,6 +176,20 @@ TEST(Scene, EngineByLabelAndByType) {
     EXPECT_EQ(empty.engine(""), nullptr);
 }
 
+TEST(Scene, AnEngineRunsInOneSceneOnly) {
+    // Engines keep state (a finished punch, an open file): a second scene must not inherit it silently.
+    std::vector<std::string> log;
+    Scene first, second;
+    auto engine = std::make_shared<LoggingEngine>("shared", log);
+    first.engines = {engine};
+    first.run(1);
+    second.engines = {engine};
+    EXPECT_THROW(second.run(1), InputError);
+    EXPECT_EQ(engine->runs, 1);
+    first.run(1);  // its own scene still runs it
+    EXPECT_EQ(engine->runs, 2);
+}
+
 TEST(Scene, TwoScenesShareNothing) {
     std::vector<std::string> log;
     Scene a, b;
