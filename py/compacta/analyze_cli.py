@@ -51,27 +51,22 @@ def add_parser(subparsers):
 
 
 def main(args) -> int:
-    from . import validation
+    from . import stats          # scipy is imported only when the command runs
+    failure = _bad_arguments(args)
+    if failure:
+        print(f"compacta analyze: error: {failure}", file=sys.stderr)
+        return 2
     started = time.perf_counter()
     try:
-        # Every option and output path is checked before the analysis, which can take minutes.
-        validation.analysis_options(args)
-        validation.input_file(args.recording, "recording")
-        if args.json:
-            validation.output_path(args.json, "--json", inputs=[args.recording])
-        if args.plots:
-            validation.output_folder(args.plots, "--plots")
-        from . import stats      # scipy is imported only when the command runs
         result = stats.analyze(args.recording, eps_tol=args.eps_tol, gap_in_radii=args.gap,
                                rho_c_mode=args.rho_c, states=args.states, pressure=args.pressure,
                                jamming_z=args.jamming_z, bins=args.bins)
-        text = json.dumps(result.json, indent=1, allow_nan=False) if args.json else None
     except (RecordingError, ValueError) as err:
         print(f"compacta analyze: error: {err}", file=sys.stderr)
         return 2
     if args.json:
         with open(args.json, "w") as out:
-            out.write(text)
+            json.dump(result.json, out, indent=1, allow_nan=False)
     paths = stats.write_plots(result, args.plots) if args.plots else []
     j = result.json
     print(_summary(j, time.perf_counter() - started, len(paths)))
@@ -79,23 +74,17 @@ def main(args) -> int:
 
 
 def _fmt(entry):
-    """value [low, high], saying when an end stopped at a model bound or the data do not bound it."""
+    """value [low, high]; an end at a model constraint is marked "(at bound)", an end the data do not bound
+    "?", and a parameter the data do not determine says so instead of an interval."""
     if entry is None:
         return "n/a"
-    low, high = entry["ci95"]
     show = lambda v: "?" if v is None else f"{v:.4g}"  # noqa: E731
-    text = f"{show(entry['value'])} [{show(low)}, {show(high)}]"
-    notes = []
-    bounds = entry.get("ci95_at_bound", [False, False])
-    if any(bounds):
-        notes.append("interval at a model bound: " + " and ".join(end for end, hit in zip(("low", "high"), bounds)
-                                                                   if hit))
-    value = entry["value"]
-    if value is None or low is None or high is None:
-        notes.append("not identified by these data")
-    elif high - low > 2 * abs(value) and value != 0:
-        notes.append("poorly identified: interval wider than the value")
-    return text + (f" ({'; '.join(notes)})" if notes else "")
+    if entry.get("identifiable") is False:
+        return f"{show(entry['value'])} (not identifiable)"
+    low, high = entry["ci95"]
+    at_low, at_high = entry.get("ci95_at_bound", [False, False])
+    ends = [show(low) + (" (at bound)" if at_low else ""), show(high) + (" (at bound)" if at_high else "")]
+    return f"{show(entry['value'])} [{ends[0]}, {ends[1]}]"
 
 
 def _summary(j, seconds, n_figures) -> str:
@@ -111,6 +100,22 @@ def _summary(j, seconds, n_figures) -> str:
         lines.append(f"  pressure: K = {_fmt(pr['K'])} Pa, beta = {_fmt(pr['beta'])}")
     lines.append(f"  {n_figures} figures, {seconds:.1f} s")
     return "\n".join(lines)
+
+
+def _bad_arguments(args):
+    """The first problem with the options or the paths, checked before the analysis (which can take minutes),
+    or None."""
+    from . import validation
+    try:
+        validation.analysis_options(args)
+        validation.input_file(args.recording, "recording")
+        if args.json:
+            validation.output_path(args.json, "--json", inputs=[args.recording])
+        if args.plots:
+            validation.output_folder(args.plots, "--plots")
+    except ValueError as err:
+        return str(err)
+    return None
 
 
 if __name__ == "__main__":

@@ -540,10 +540,11 @@ def test_single_sphere_overlap_ratio_counts_walls(tmp_path):
 
 
 def test_short_curve_summary_flags_intervals():
+    """An interval end at a model bound is marked in the printed summary, as it is in the JSON."""
     from compacta.analyze_cli import _fmt
-    assert "model bound" in _fmt({"value": 6.3, "ci95": [5.0, 7.0], "ci95_at_bound": [True, False]})
-    assert "poorly identified" in _fmt({"value": 6.323, "ci95": [-174.0, 142.8]})
-    assert "not identified" in _fmt({"value": 6.3, "ci95": [None, 7.0]})
+    assert _fmt({"value": 6.323, "ci95": [-174.0, 142.8], "ci95_at_bound": [True, False]}) == \
+        "6.323 [-174 (at bound), 142.8]"
+    assert _fmt({"value": 6.3, "ci95": [None, 7.0]}) == "6.3 [?, 7]"
     assert "(" not in _fmt({"value": 6.3, "ci95": [6.0, 6.6]})
 
 
