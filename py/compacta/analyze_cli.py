@@ -74,17 +74,11 @@ def main(args) -> int:
 
 
 def _fmt(entry):
-    """value [low, high]; an end at a model constraint is marked "(at bound)", an end the data do not bound
-    "?", and a parameter the data do not determine says so instead of an interval."""
     if entry is None:
         return "n/a"
-    show = lambda v: "?" if v is None else f"{v:.4g}"  # noqa: E731
-    if entry.get("identifiable") is False:
-        return f"{show(entry['value'])} (not identifiable)"
     low, high = entry["ci95"]
-    at_low, at_high = entry.get("ci95_at_bound", [False, False])
-    ends = [show(low) + (" (at bound)" if at_low else ""), show(high) + (" (at bound)" if at_high else "")]
-    return f"{show(entry['value'])} [{ends[0]}, {ends[1]}]"
+    show = lambda v: "?" if v is None else f"{v:.4g}"  # noqa: E731
+    return f"{show(entry['value'])} [{show(low)}, {show(high)}]"
 
 
 def _summary(j, seconds, n_figures) -> str:

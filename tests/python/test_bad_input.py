@@ -539,15 +539,6 @@ def test_single_sphere_overlap_ratio_counts_walls(tmp_path):
     assert scene.relaxation["max_overlap_ratio"] == pytest.approx((2 * R - gap) / R, rel=1e-6)
 
 
-def test_short_curve_summary_flags_intervals():
-    """An interval end at a model bound is marked in the printed summary, as it is in the JSON."""
-    from compacta.analyze_cli import _fmt
-    assert _fmt({"value": 6.323, "ci95": [-174.0, 142.8], "ci95_at_bound": [True, False]}) == \
-        "6.323 [-174 (at bound), 142.8]"
-    assert _fmt({"value": 6.3, "ci95": [None, 7.0]}) == "6.3 [?, 7]"
-    assert "(" not in _fmt({"value": 6.3, "ci95": [6.0, 6.6]})
-
-
 # ---- signals -----------------------------------------------------------------------------------------
 
 def _launcher():
