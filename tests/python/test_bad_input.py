@@ -564,6 +564,20 @@ def test_signals_end_a_run_with_one_line(files, tmp_path, signum):
     assert signal.Signals(signum).name in err and "keeps every completed step" in err
 
 
+def test_interrupted_analysis_claims_no_recording(files):
+    """Ctrl-C in `analyze` (or while it starts) is one line that says nothing about a recording's steps."""
+    proc = subprocess.Popen([_launcher(), "analyze", files["rec"]], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    if proc.returncode == 0:
+        pytest.skip("the analysis finished before the interrupt")
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert "interrupted by SIGINT" in err and "step" not in err
+
+
 @pytest.mark.parametrize("delay", [0.02, 0.1, 0.2, 0.35])
 def test_interrupt_during_imports_is_one_line(tmp_path, delay):
     proc = subprocess.Popen([_launcher(), "analyze", "x.h5"], stderr=subprocess.PIPE, text=True)
