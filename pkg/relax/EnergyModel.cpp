@@ -127,7 +127,8 @@ void EnergyModel::bind(const Scene& scene, const ContactModel& userModel) {
         const double r = radiusSum / s.size();
         const double reference = model.pair(r, r).force(2.0 * r);
         // An even power of two, so that sqrt(stiffness) (FIRE's time step) scales exactly too.
-        if (std::isfinite(reference) && reference > 0.0) scale = std::exp2(2.0 * std::round(0.5 * std::log2(reference)));
+        if (std::isfinite(reference) && reference > 0.0)
+            scale = std::exp2(2.0 * std::round(0.5 * std::log2(reference)));
     }
     forceUnit_ = stiffness * scale;
     bool uniform = true;

@@ -330,8 +330,8 @@ TEST_P(EnergyFiniteDifferences, GradientAndHessian) {
         }
         for (const auto& c : scene.wallContacts)
             if (c.particle == int(p)) net += c.force * c.normal;
-        EXPECT_LE((net + model.forceUnit() * g.segment<3>(3 * p)).norm(), 1e-12 * model.forceUnit() * g.cwiseAbs().maxCoeff())
-            << "particle " << p;
+        const double unit = model.forceUnit();  // [N] per unit of the gradient
+        EXPECT_LE((net + unit * g.segment<3>(3 * p)).norm(), 1e-12 * unit * g.cwiseAbs().maxCoeff()) << "particle " << p;
     }
     // Energy of the walls: W(2 delta)/2 (mirror convention), pairs W(gamma).
     double expected = 0.0;
