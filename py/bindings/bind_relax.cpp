@@ -95,6 +95,7 @@ void bind_lbfgs(py::module_& m) {
         .def_property_readonly("memory", [](const L& l) { return l.params().memory; })
         .def_static("automatic_budget", &L::automaticBudget, py::arg("particles"));
 }
+
 // GradientFlowRelaxation: the overdamped reference path.
 void bind_gradient_flow(py::module_& m) {
     using G = GradientFlowRelaxation;
@@ -108,10 +109,8 @@ void bind_gradient_flow(py::module_& m) {
         .def_readwrite("dt_scale", &G::Params::dtScale)
         .def_readwrite("stiffness_every", &G::Params::stiffnessEvery)
         .def_readwrite("stall_window", &G::Params::stallWindow);  // None: automatic_stall_window
-    cls.def(py::init([](const G::Params& p, std::string label) { return std::make_shared<G>(p, std::move(label)); }),
-            py::arg("params"), py::arg("label") = "")
-        .def_property_readonly("params", [](const G& g) { return g.params(); })
-        .def_property_readonly("tol", [](const G& g) { return g.params().tol; })
+    defFromParams<G>(cls);
+    cls.def_property_readonly("tol", [](const G& g) { return g.params().tol; })
         .def_property_readonly("max_step", [](const G& g) { return g.params().maxStep; })
         .def_static("automatic_budget", &G::automaticBudget, py::arg("particles"))
         .def_static("automatic_stall_window", &G::automaticStallWindow, py::arg("particles"));

@@ -57,6 +57,10 @@ def add_parser(subparsers):
 
 def main(args) -> int:
     from . import stats          # scipy is imported only when the command runs
+    failure = _bad_arguments(args)
+    if failure:
+        print(f"compacta analyze: error: {failure}", file=sys.stderr)
+        return 2
     started = time.perf_counter()
     try:
         result = stats.analyze(args.recording, eps_tol=args.eps_tol, gap_in_radii=args.gap,
@@ -147,6 +151,22 @@ def _summary(j, seconds, n_figures) -> str:
         lines.extend("    " + n for n in notes)
     lines.append(f"  {n_figures} figures, {seconds:.1f} s")
     return "\n".join(lines)
+
+
+def _bad_arguments(args):
+    """The first problem with the options or the paths, checked before the analysis (which can take minutes),
+    or None."""
+    from . import validation
+    try:
+        validation.analysis_options(args)
+        validation.input_file(args.recording, "recording")
+        if args.json:
+            validation.output_path(args.json, "--json", inputs=[args.recording])
+        if args.plots:
+            validation.output_folder(args.plots, "--plots")
+    except ValueError as err:
+        return str(err)
+    return None
 
 
 if __name__ == "__main__":

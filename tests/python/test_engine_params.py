@@ -22,6 +22,8 @@ FIELD_VALUES = {
                                   fire2=False, stall_window=23456),
     compacta.LbfgsRelaxation: dict(tol=2e-8, max_iterations=12345, force_threshold=3e-9, max_step=0.04, memory=5,
                                    armijo=2e-4, stall_window=23456),
+    compacta.GradientFlowRelaxation: dict(tol=2e-8, max_iterations=1234567, force_threshold=3e-9, max_step=0.004,
+                                          dt_scale=0.4, stiffness_every=9, stall_window=234567),
     compacta.RegularTriangulationCollider: dict(skin=5e-5, force_grid=True, check_brute_force=True),
     compacta.PunchController: dict(strain=0.02, double_ended=True, target_density=0.8, target_pressure=1e8,
                                    affine_predictor=False, adaptive=False),
