@@ -1,5 +1,6 @@
 """A campaign killed with SIGKILL in the middle of a run resumes: only the missing runs are computed, and
-no finished run is lost or computed again (same files, same inodes and mtimes, one "done" in the log)."""
+no finished run is lost or computed again (same files, same inodes and mtimes, one "done" in the log).
+Then the analysis settings change: the runs are analysed again and their recordings are kept."""
 import json
 import os
 import signal
@@ -13,7 +14,7 @@ M_VALUES = (1, 16)
 
 
 def _done_files(out):
-    """{run name: (inode, mtime) of its analysis and recording} for the finished runs."""
+    """{run name: [(inode, mtime) of its analysis, of its recording]} for the finished runs."""
     files = {}
     for run in campaign.status(out)["runs"]:
         if run["state"] == "done":
@@ -69,3 +70,17 @@ def test_sigkill_mid_run_then_resume(tmp_path):
             done_counts[e["run"]] = done_counts.get(e["run"], 0) + 1
     assert done_counts == {r["name"]: 1 for r in status["runs"]}
     assert not list((out / "runs").glob(".tmp-*"))             # the killed run's partial recording is gone
+
+    # New analysis settings: same compactions, so the recordings stay and only the analyses are redone.
+    table.write_text(tiny_table(M_VALUES, name="resume").replace("auto_states = 1", "auto_states = 1\nbins = 12"))
+    result = compacta_cli(["campaign", "run", str(table), "--out", str(out), "--workers", "2", "--no-report"], env)
+    assert result.returncode == 0, result.stderr
+    assert f"{len(M_VALUES)} of them only analysed" in result.stdout
+    reanalysed = _done_files(out)
+    assert set(reanalysed) == set(after)
+    for name in after:
+        assert reanalysed[name][1] == after[name][1], f"the recording of {name} was rewritten"
+        assert reanalysed[name][0] != after[name][0]
+        analysis = json.loads((out / "runs" / f"{name}.json").read_text())
+        assert analysis["settings"]["bins"] == 12 and analysis["campaign"]["analysis_only"]
+        assert analysis["campaign"]["compaction"]["steps"] > 0        # the compaction's record carried over

@@ -123,6 +123,6 @@ def test_dask_cluster_gives_the_local_summary(local_campaign, tables, dask_clust
     remote = json.loads(json.dumps(summarize(CampaignDirectory(out))))     # as summary.json holds it
     assert comparable(remote) == comparable(local)
     assert_close_tree(remote.get("structure"), local.get("structure"))
-    pids = {json.loads(p.read_text())["campaign"]["pid"] for p in (out / "runs").glob("*.json")
-             if not p.name.endswith(".error.json")}
+    pids = {json.loads((out / "runs" / f"{r['name']}.json").read_text())["campaign"]["pid"]
+            for r in campaign.status(out)["runs"] if r["state"] == "done"}
     assert len(pids) == 2 and os.getpid() not in pids      # computed on both workers, not in the client

@@ -43,6 +43,14 @@ def test_identity_ignores_spelling_and_follows_settings():
     assert identity.run_name(implicit).startswith("6k-m1-seed1-")
     other_version = dict(identity.versions(), compacta="0.0.0")
     assert identity.run_hash(implicit, other_version) != identity.run_hash(implicit)
+    # The analysis settings and schema decide the run hash, not the compaction hash that names the files.
+    reanalysed = parse(BASE + "[analysis]\nbins = 12\n").runs[0]
+    assert identity.run_hash(reanalysed) != identity.run_hash(implicit)
+    assert identity.compaction_hash(reanalysed) == identity.compaction_hash(implicit)
+    assert identity.run_name(reanalysed) == identity.run_name(implicit)
+    other_schema = dict(identity.versions(), analysis_schema=-1)
+    assert identity.compaction_hash(implicit, other_schema) == identity.compaction_hash(implicit)
+    assert identity.compaction_hash(changed) != identity.compaction_hash(implicit)
 
 
 @pytest.mark.parametrize("text, message", [
@@ -62,10 +70,11 @@ def test_bad_tables_are_named(text, message):
         parse(text)
 
 
-def test_the_same_run_twice_is_refused():
-    c = parse(BASE + "[[run]]\nbed = '6k'\nm = 1\n")
-    with pytest.raises(CampaignError, match="same run twice"):
-        runner.plan(c)
+def test_the_same_compaction_twice_is_refused():
+    for extra in ("", "analysis = { bins = 12 }\n"):     # a compaction is analysed once per campaign
+        c = parse(BASE + "[[run]]\nbed = '6k'\nm = 1\n" + extra)
+        with pytest.raises(CampaignError, match="same compaction twice"):
+            runner.plan(c)
 
 
 def test_restrict_keeps_identities():

@@ -11,6 +11,7 @@ import multiprocessing
 import os
 import signal
 import time
+from pathlib import Path
 
 from . import worker
 
@@ -37,15 +38,15 @@ def _local_init(start_queue) -> None:
     worker.single_thread_environment()
 
 
-def _local_task(spec_json, name, tmp_dir, versions):
+def _local_task(spec_json, name, tmp_dir, versions, recording):
     _START_QUEUE.put(name)
-    return worker.execute(spec_json, name, tmp_dir, versions)
+    return worker.execute(spec_json, name, tmp_dir, versions, recording)
 
 
-def _dask_task(spec_json, name, tmp_dir, versions):
+def _dask_task(spec_json, name, tmp_dir, versions, recording):
     from distributed import Pub
     Pub(START_TOPIC).put(name)
-    return worker.execute(spec_json, name, tmp_dir, versions)
+    return worker.execute(spec_json, name, tmp_dir, versions, recording)
 
 
 class LocalPool:
@@ -64,8 +65,10 @@ class LocalPool:
         self._executor = concurrent.futures.ProcessPoolExecutor(
             max_workers=self.workers, mp_context=context, initializer=_local_init, initargs=(self._starts,))
 
-    def submit(self, spec_json, name, tmp_dir, versions=None):
-        return self._executor.submit(_local_task, spec_json, name, tmp_dir, versions)
+    def submit(self, spec_json, name, tmp_dir, versions=None, recording=None):
+        """recording: the path of the run's existing recording, to analyse it without compacting."""
+        return self._executor.submit(_local_task, spec_json, name, tmp_dir, versions,
+                                     None if recording is None else str(recording))
 
     def wait(self, futures, timeout: float):
         done, _ = concurrent.futures.wait(futures, timeout=timeout, return_when=concurrent.futures.FIRST_COMPLETED)
@@ -108,9 +111,13 @@ class DaskCluster:
         self.workers = max(1, sum(w.get("nthreads", 1) for w in self._client.scheduler_info()["workers"].values()))
         self._sub = Sub(START_TOPIC, client=self._client)
 
-    def submit(self, spec_json, name, tmp_dir, versions=None):
+    def submit(self, spec_json, name, tmp_dir, versions=None, recording=None):
+        """recording: the path of the run's existing recording; its bytes go to the worker unless the workers
+        see the campaign directory (workers_write)."""
+        if recording is not None:
+            recording = str(recording) if self.workers_write else Path(recording).read_bytes()
         return self._client.submit(_dask_task, spec_json, name, tmp_dir if self.workers_write else None, versions,
-                                   key=f"compacta-run-{name}", pure=False)
+                                   recording, key=f"compacta-run-{name}", pure=False)
 
     def wait(self, futures, timeout: float):
         # Polling future.done() rather than distributed.wait(timeout=...): a timed-out wait leaves an

@@ -24,7 +24,7 @@ def collect(directory) -> dict:
             row["seconds"] = campaign.get("seconds")
             row["final_rho"] = campaign.get("compaction", {}).get("final", {}).get("density")
         elif state == "failed":
-            error = directory.load_error(run["name"]) or {}
+            error = directory.load_error(run["name"], run["hash"]) or {}
             row["error"] = f"{error.get('type')}: {error.get('message')}"
         rows.append(row)
     client = directory.client()

@@ -21,15 +21,17 @@ REFRESH_SECONDS = 5.0
 def plan(campaign) -> list:
     """[{name, hash, spec, versions}] of a campaign's runs; CampaignError when two runs are the same run."""
     version_info = identity.versions()
-    planned, seen = [], {}
+    planned, seen = [], set()
     for spec in campaign.runs:
-        digest = identity.run_hash(spec, version_info)
-        name = identity.run_name(spec, digest)
-        if digest in seen:
-            raise table_module.CampaignError(f"the table lists the same run twice ({name}); "
-                                             "give one of them different settings or remove it")
-        seen[digest] = name
-        planned.append({"name": name, "hash": digest, "spec": spec.to_json(), "versions": version_info})
+        compaction = identity.compaction_hash(spec, version_info)
+        name = identity.run_name(spec, compaction)
+        if compaction in seen:
+            raise table_module.CampaignError(
+                f"the table lists the same compaction twice ({name}); a campaign analyses each compaction once: "
+                "give one of them different compaction settings or remove it")
+        seen.add(compaction)
+        planned.append({"name": name, "hash": identity.run_hash(spec, version_info), "compaction_hash": compaction,
+                        "spec": spec.to_json(), "versions": version_info})
     return planned
 
 
@@ -44,23 +46,26 @@ def run(table, out, *, beds=None, scheduler: str | None = None, workers: int | N
     directory = CampaignDirectory(out)
     specs = {p["name"]: table_module.RunSpec.from_json(p["spec"]) for p in planned}
     todo = [p for p in planned if not directory.is_done(p["name"], p["hash"])
-            and (retry_failed or not directory.error(p["name"]).exists())]
+            and (retry_failed or directory.load_error(p["name"], p["hash"]) is None)]
+    reuse = {p["name"] for p in todo if directory.load_compaction(p["name"], p["compaction_hash"]) is not None}
     finished = len(planned) - len(todo)
-    todo.sort(key=lambda p: -cost.run_seconds(specs[p["name"]]))     # longest first: the shortest wall time
+    # Longest first (the shortest wall time); a run whose recording exists is only analysed: charged nothing.
+    todo.sort(key=lambda p: 0.0 if p["name"] in reuse else -cost.run_seconds(specs[p["name"]]))
+    to_compact = [specs[p["name"]] for p in todo if p["name"] not in reuse]
     if dry_run:
         n_workers = workers or os.cpu_count() or 1
-        print(f"campaign {campaign.name}: {len(planned)} runs, {finished} finished or failed, {len(todo)} to run",
-              file=echo)
-        print(cost.describe(cost.estimate([specs[p["name"]] for p in todo], n_workers)), file=echo)
+        print(f"campaign {campaign.name}: {len(planned)} runs, {finished} finished or failed, {len(todo)} to run"
+              f"{_reuse_note(reuse)}", file=echo)
+        print(cost.describe(cost.estimate(to_compact, n_workers)), file=echo)
         return {"planned": len(planned), "to_run": len(todo), "computed": 0}
     with directory.exclusive():
         directory.create(campaign, planned)
         directory.remove_stale_temporaries()
         backend = DaskCluster(scheduler, workers_write=workers_write) if scheduler else LocalPool(workers)
         print(f"campaign {campaign.name}: {len(planned)} runs, {finished} finished or failed (skipped), "
-              f"{len(todo)} to run on a {backend.kind} of {backend.workers} worker(s)", file=echo)
-        print(cost.describe(cost.estimate([specs[p["name"]] for p in todo], backend.workers)), file=echo, flush=True)
-        counts = _execute(directory, backend, todo, echo)
+              f"{len(todo)} to run{_reuse_note(reuse)} on a {backend.kind} of {backend.workers} worker(s)", file=echo)
+        print(cost.describe(cost.estimate(to_compact, backend.workers)), file=echo, flush=True)
+        counts = _execute(directory, backend, todo, reuse, echo)
     if report:
         from . import summary as report_module
         paths = report_module.write(directory)
@@ -68,22 +73,34 @@ def run(table, out, *, beds=None, scheduler: str | None = None, workers: int | N
     return counts
 
 
-def _execute(directory, backend, todo, echo) -> dict:
+def _reuse_note(reuse) -> str:
+    return f" ({len(reuse)} of them only analysed: their recordings exist)" if reuse else ""
+
+
+def _execute(directory, backend, todo, reuse, echo) -> dict:
     from tqdm import tqdm
     started_at = time.time()
     counts = {"done": 0, "failed": 0, "computed": 0}
     futures, running, completed = {}, set(), set()
+    queue = list(todo)
+    # Runs are submitted as workers free up, a few ahead: a recording sent to a cluster worker for analysis
+    # is read only when its run is submitted.
+    in_flight = 2 * backend.workers + 1
     bar = None
     try:
         tmp_dir = str(directory.runs_dir)
-        for p in todo:
-            futures[backend.submit(p["spec"], p["name"], tmp_dir, p["versions"])] = p
-            directory.log("submitted", p["name"])
         bar = tqdm(total=len(todo), unit="run", desc="campaign", file=sys.stderr, dynamic_ncols=True)
         directory.set_running(running, started_at)
-        pending = set(futures)
+        pending = set()
         last_refresh = time.monotonic()
-        while pending:
+        while pending or queue:
+            while queue and len(pending) < in_flight:
+                p = queue.pop(0)
+                recording = directory.recording(p["name"]) if p["name"] in reuse else None
+                future = backend.submit(p["spec"], p["name"], tmp_dir, p["versions"], recording)
+                futures[future] = p
+                pending.add(future)
+                directory.log("submitted", p["name"], analysis_only=recording is not None)
             done = backend.wait(pending, POLL_SECONDS)
             changed = _note_starts(backend, running, completed)
             for future in done:
@@ -96,7 +113,8 @@ def _execute(directory, backend, todo, echo) -> dict:
                 counts["computed"] += 1
                 bar.update(1)
                 if state == "failed":
-                    bar.write(f"failed: {p['name']}: {directory.load_error(p['name']).get('message', '')[:200]}")
+                    error = directory.load_error(p["name"], p["hash"]) or {}
+                    bar.write(f"failed: {p['name']}: {error.get('type')}: {str(error.get('message'))[:200]}")
                 changed = True
             if changed:
                 last_refresh = time.monotonic()

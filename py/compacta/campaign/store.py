@@ -3,6 +3,9 @@
     DIR/campaign.toml          the table the last `campaign run` used
     DIR/plan.json              its runs: name, hash, complete settings (status and report read only this)
     DIR/runs/NAME.h5           the recording (doc/file-format.md)
+    DIR/runs/NAME.compaction.json   written once the recording is in place: compaction hash, steps, seconds,
+                               final state; a run that has it is only analysed again when its analysis
+                               settings change (NAME: bed, m, seed and the compaction hash, identity.py)
     DIR/runs/NAME.json         the analysis (doc/statistics.md) plus a "campaign" key; its presence marks the
                                run done, so it is written last, atomically (temporary file + rename)
     DIR/runs/NAME.error.json   a failed run: exception type, message, traceback, where it stopped
@@ -72,6 +75,9 @@ class CampaignDirectory:
     def curve(self, name: str) -> Path:
         return self.runs_dir / f"{name}.curve.txt"
 
+    def compaction_record(self, name: str) -> Path:
+        return self.runs_dir / f"{name}.compaction.json"
+
     @property
     def plan_path(self) -> Path:
         return self.root / "plan.json"
@@ -115,11 +121,24 @@ class CampaignDirectory:
             return None
         return data
 
-    def load_error(self, name: str) -> dict | None:
+    def load_error(self, name: str, digest: str) -> dict | None:
+        """The run's error record when it failed with these settings (digest: the run hash), else None."""
         try:
-            return json.loads(self.error(name).read_text())
+            data = json.loads(self.error(name).read_text())
         except (OSError, ValueError):
             return None
+        return data if data.get("hash") == digest else None
+
+    def load_compaction(self, name: str, compaction_digest: str) -> dict | None:
+        """The record of a finished compaction whose recording is in place (for these compaction settings),
+        else None: such a run needs only its analysis."""
+        try:
+            data = json.loads(self.compaction_record(name).read_text())
+        except (OSError, ValueError):
+            return None
+        if data.get("compaction_hash") != compaction_digest or not self.recording(name).exists():
+            return None
+        return data
 
     def is_done(self, name: str, digest: str) -> bool:
         return self.load_analysis(name, digest) is not None
@@ -145,7 +164,7 @@ class CampaignDirectory:
                 state = "done"
             elif run["name"] in running:
                 state = "running"
-            elif self.error(run["name"]).exists():
+            elif self.load_error(run["name"], run["hash"]) is not None:
                 state = "failed"
             else:
                 state = "pending"
@@ -154,8 +173,18 @@ class CampaignDirectory:
 
     # ---- writing results (client only)
     def store(self, run: dict, result: dict) -> str:
-        """Write a worker's result; returns "done" or "failed"."""
+        """Write a worker's result; returns "done" or "failed". A finished compaction's recording is kept even
+        when its analysis failed, so the next attempt only analyses it."""
         name = run["name"]
+        if result.get("recording_bytes") is not None or result.get("recording_path"):
+            if result.get("recording_bytes") is not None:
+                write_atomic(self.recording(name), result["recording_bytes"])
+            else:
+                os.replace(result["recording_path"], self.recording(name))
+            write_atomic(self.curve(name), result.get("curve", ""))
+            write_json(self.compaction_record(name), {
+                "run": name, "compaction_hash": run["compaction_hash"], "compaction": result["compaction"],
+                "host": result.get("host"), "pid": result.get("pid")})
         if result["status"] != "done":
             write_json(self.error(name), {"run": name, "hash": run["hash"], "host": result.get("host"),
                                           "pid": result.get("pid"), "seconds": result.get("seconds"),
@@ -163,22 +192,22 @@ class CampaignDirectory:
             self.log("failed", name, host=result.get("host"), error=result["error"]["type"],
                      message=result["error"]["message"][:300])
             return "failed"
-        if "recording_bytes" in result:
-            write_atomic(self.recording(name), result["recording_bytes"])
-        else:
-            os.replace(result["recording_path"], self.recording(name))
-        write_atomic(self.curve(name), result.get("curve", ""))
+        record = self.load_compaction(name, run["compaction_hash"]) or {}
         analysis = dict(result["analysis"])
         analysis["source"] = {**analysis["source"], "path": self.recording(name).name}
-        analysis["campaign"] = {"run": name, "hash": run["hash"], "spec": run["spec"],
-                                "versions": run["versions"], "host": result["host"], "pid": result["pid"],
-                                "seconds": result["seconds"], "compaction": result["compaction"],
+        analysis["campaign"] = {"run": name, "hash": run["hash"], "compaction_hash": run["compaction_hash"],
+                                "spec": run["spec"], "versions": run["versions"], "host": result["host"],
+                                "pid": result["pid"], "seconds": result["seconds"],
+                                "compaction": record.get("compaction"),
+                                "compaction_host": record.get("host"),
+                                "analysis_only": result.get("compaction") is None,
                                 "analysis_seconds": analysis.get("timing", {}).get("seconds"),
                                 "analysis_cpu_seconds": result.get("analysis_cpu_seconds")}
         with contextlib.suppress(FileNotFoundError):
             self.error(name).unlink()         # a retried run that now finished
         write_json(self.analysis(name), analysis)
-        self.log("done", name, host=result["host"], seconds=result["seconds"])
+        self.log("done", name, host=result["host"], seconds=result["seconds"],
+                 analysis_only=result.get("compaction") is None)
         return "done"
 
     def log(self, event: str, name: str, **extra) -> None:

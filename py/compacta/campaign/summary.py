@@ -40,7 +40,7 @@ def summarize(directory: CampaignDirectory) -> dict:
                 structure[run["name"]] = {"bed": row["bed"], "m": row["m"], "seed": row["seed"],
                                           "structure": analysis["structure"]}
         elif state == "failed":
-            error = directory.load_error(run["name"]) or {}
+            error = directory.load_error(run["name"], run["hash"]) or {}
             row["error"] = {k: error.get(k) for k in ("type", "message", "stage", "step", "density")}
         rows.append(row)
     by_bed = {}

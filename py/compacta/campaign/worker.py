@@ -8,6 +8,7 @@ local pool process and on a dask worker:
   written to a temporary file in tmp_dir and only its path comes back; the client renames it into place.
 - tmp_dir None (a dask cluster, the default): the recording is written to the worker's own temporary
   directory and its bytes come back with the analysis; the client writes both. No shared filesystem needed.
+- recording given: the run's compaction exists; only the analysis runs (its settings changed, or it failed).
 
 The bed comes from compacta.presets' cache on the worker (~/.cache/compacta/beds or $COMPACTA_CACHE): a
 worker that lacks it deposits it (deterministic for a seed; 0.3 s for 6k) under the cache's file lock.
@@ -30,51 +31,61 @@ def single_thread_environment(env=os.environ) -> None:
         env[name] = "1"
 
 
-def execute(spec_json: dict, name: str, tmp_dir: str | None = None, versions: dict | None = None) -> dict:
-    """Compact and analyse one run; returns a picklable dict (see the module docstring). `versions`: the
-    client's identity.versions(); a worker whose code differs fails the run instead of computing other
-    numbers under the same name."""
+def execute(spec_json: dict, name: str, tmp_dir: str | None = None, versions: dict | None = None,
+            recording=None) -> dict:
+    """Compact and analyse one run; returns a picklable dict (see the module docstring).
+
+    versions: the client's identity.versions(); a worker whose code differs fails the run instead of computing
+    other numbers under the same name. recording: the run's existing recording (a path, or its bytes on a
+    cluster without a shared filesystem), to analyse it again without compacting."""
     single_thread_environment()
     from .identity import versions as worker_versions
     from .table import RunSpec
     spec = RunSpec.from_json(spec_json)
-    result = {"name": name, "host": socket.gethostname(), "pid": os.getpid(), "started": time.time()}
-    own_dir = None
-    if tmp_dir is None:
-        own_dir = tempfile.mkdtemp(prefix="compacta-campaign-")
-    folder = tmp_dir or own_dir
-    recording = os.path.join(folder, f".tmp-{name}-{os.getpid()}.h5")
+    result = {"name": name, "host": socket.gethostname(), "pid": os.getpid(), "started": time.time(),
+              "compaction": None}
+    own_dir = tempfile.mkdtemp(prefix="compacta-campaign-") if tmp_dir is None or isinstance(recording, bytes) \
+        else None
+    temporary = None              # a file of ours to remove at the end, unless it is handed back
+    if recording is None:
+        temporary = path = os.path.join(tmp_dir or own_dir, f".tmp-{name}-{os.getpid()}.h5")
+    elif isinstance(recording, bytes):
+        temporary = path = os.path.join(own_dir, f"{name}.h5")
+        with open(path, "wb") as handle:
+            handle.write(recording)
+    else:
+        path = os.fspath(recording)
     stage = "versions"
     try:
         if versions is not None and worker_versions() != versions:
             raise RuntimeError(f"this worker runs {worker_versions()}, the campaign was planned with {versions}: "
                                "install the client's compacta on the worker")
-        stage = "bed"
-        bed = _bed(spec)
-        stage = "compaction"
-        compaction, curve = _compact(spec, bed, name, recording)
-        result["compaction"] = compaction
-        result["curve"] = curve
+        if recording is None:
+            stage = "bed"
+            bed = _bed(spec)
+            stage = "compaction"
+            result["compaction"], result["curve"] = _compact(spec, bed, name, path)
+            # The finished recording goes back even if the analysis fails: the next attempt only analyses it.
+            if tmp_dir is None:
+                with open(path, "rb") as handle:
+                    result["recording_bytes"] = handle.read()
+            else:
+                result["recording_path"] = path
+                temporary = None                 # the client renames it
         stage = "analysis"
         from ..stats.analysis import analyze
         cpu = time.process_time()
-        analysis = analyze(recording, **spec.analysis)
+        analysis = analyze(path, **spec.analysis)
         result["analysis"] = analysis.json
         result["analysis_cpu_seconds"] = time.process_time() - cpu
         result["status"] = "done"
-        if tmp_dir is None:
-            with open(recording, "rb") as handle:
-                result["recording_bytes"] = handle.read()
-        else:
-            result["recording_path"] = recording
-            recording = None                    # the client renames it
     except Exception as err:  # noqa: BLE001 - every failure is recorded, none stops the campaign
         result["status"] = "failed"
         result["error"] = {"type": type(err).__name__, "message": str(err), "stage": stage,
                            "traceback": traceback.format_exc(), **getattr(err, "campaign_context", {})}
     finally:
-        if recording is not None and os.path.exists(recording):
-            os.unlink(recording)
+        if temporary is not None and os.path.exists(temporary):
+            os.unlink(temporary)
         if own_dir is not None:
             os.rmdir(own_dir)
     result["seconds"] = time.time() - result["started"]
