@@ -30,6 +30,7 @@ import sys
 import time
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 import compacta as cp
 from compacta import compaction
@@ -66,23 +67,50 @@ def solver_engine(name: str, tol: float):
 
 
 def state_measures(scene, radius):
-    """rho, sigma_up and the bulk coordination (SPEC 5) of the scene's current equilibrium."""
+    """rho, sigma_up and the bulk coordination (SPEC 5) of the scene's current equilibrium; `radius` the
+    mean radius (the unit of the bulk gap)."""
     m = scene.measure()
     pos = scene.positions
     walls = {w["name"]: w for w in scene.walls}
     lower = walls["lower_punch"]["point"][2]
     upper = walls["upper_punch"]["point"][2]
-    radii = np.full(len(pos), radius)
-    c = coord.coordination(pos, radii, scene.pair_contacts(), scene.wall_contacts(), walls["die"]["radius"],
+    c = coord.coordination(pos, scene.radii, scene.pair_contacts(), scene.wall_contacts(), walls["die"]["radius"],
                            lower, upper, EPS_TOL, GAP_IN_RADII * radius)
     return {"rho": m["density"], "sigma": m["sigma_upper"], "Z": c.z, "Z_nr": c.z_non_rattlers,
             "lower": lower, "upper": upper}
 
 
-def run_ensemble_one(bed, m, strain, solver, tol, rho_max, checkpoints, npz_path):
+def variant_radii(bed, variant):
+    """Sphere radii of a variant: "mono" and "double" keep the bed's; "polyS" shrinks each sphere in place to
+    R (1 - S u), u uniform in [0, 1] (seeded by the bed): a polydisperse bed with the deposited topology and
+    no overlaps (the deposition itself is monodisperse)."""
+    if variant.startswith("poly"):
+        spread = float(variant[4:])
+        u = np.random.default_rng(1000 + (bed.seed or 0)).uniform(0.0, 1.0, bed.n)
+        return bed.radius * (1.0 - spread * u)
+    if variant in ("mono", "double"):
+        return np.full(bed.n, bed.radius)
+    raise ValueError(f"unknown variant {variant!r}: mono, double (double-ended punching) or polyS")
+
+
+def variant_scene(bed, m, settings, variant):
+    """The reference engine list of compacta compact (punch, collider) on the variant's bed."""
+    law = cp.StorakersPlastic(kappa=245e9, m=m)
+    settings.double_ended = variant == "double"
+    if not variant.startswith("poly"):
+        return compaction.build_scene(bed, law, settings)
+    empty = cp.Bed(np.zeros((0, 3)), bed.radius, bed.die_diameter, seed=bed.seed, method=bed.method)
+    scene = cp.Scene.die(empty, law, upper_punch_z=bed.top)
+    scene.add_spheres(bed.positions, variant_radii(bed, variant))
+    scene.engines = [cp.PunchController(strain=settings.strain, until=cp.density(settings.rho_max), label="punch"),
+                     compaction.collider_engine(settings)]
+    return scene
+
+
+def run_ensemble_one(bed, m, strain, solver, tol, rho_max, checkpoints, npz_path, variant="mono"):
     """One compaction; returns its per-step curve and cost, and writes the checkpoint states to npz_path."""
     settings = compaction.CompactionSettings(strain=strain, rho_max=rho_max, tol=tol)
-    scene = compaction.build_scene(bed, cp.StorakersPlastic(kappa=245e9, m=m), settings)
+    scene = variant_scene(bed, m, settings, variant)
     scene.engines = scene.engines[:2] + solver_engine(solver, tol)
     curve = {k: [] for k in ("rho", "sigma", "Z", "Z_nr", "iterations", "jammed")}
     saved, previous, pending = {}, None, sorted(checkpoints)
@@ -106,7 +134,7 @@ def run_ensemble_one(bed, m, strain, solver, tol, rho_max, checkpoints, npz_path
             previous = state
     except cp.ConvergenceError as err:
         status, message = "failed", str(err)
-    arrays = {}
+    arrays = {"radii": scene.radii}
     for key, (pos, rho, lower, upper) in saved.items():
         arrays[key + "_positions"] = pos
         arrays[key + "_state"] = np.array([rho, lower, upper])
@@ -152,12 +180,16 @@ def ensemble(args):
                     rho_max = args.small_rho_max
                 for seed in args.seeds:
                     key = (args.bed, seed, float(m), solver, float(strain), float(args.tol), float(rho_max))
+                    if args.variant != "mono":
+                        key += (args.variant,)
                     if key in store.entries:
                         continue
                     bed = cp.presets.bed_from_spec(args.bed, seed=seed)
-                    npz = os.path.join(states_dir, f"{args.bed}_s{seed}_m{m:g}_{solver}_e{strain:g}_r{rho_max:g}.npz")
+                    npz = os.path.join(states_dir, f"{args.bed}_s{seed}_m{m:g}_{solver}_e{strain:g}_r{rho_max:g}"
+                                                   f"{'' if args.variant == 'mono' else '_' + args.variant}.npz")
                     print(f"run {key}", flush=True)
-                    cost, curve = run_ensemble_one(bed, m, strain, solver, args.tol, rho_max, args.checkpoints, npz)
+                    cost, curve = run_ensemble_one(bed, m, strain, solver, args.tol, rho_max, args.checkpoints, npz,
+                                                   args.variant)
                     print(f"  {cost['status']} {cost['cpu']:.1f} s CPU, {cost['steps']} steps, "
                           f"{cost['iterations']} iterations {cost['message']}", flush=True)
                     store.add(key, {"cost": cost, "curve": curve, "states": os.path.relpath(npz, states_dir),
@@ -271,15 +303,14 @@ def same_state_table(rows):
 STRUCTURE_KEYS = ("crystalline_fraction_bulk", "crystalline_fraction_wall", "layered_bond_fraction", "q6bar_mean")
 
 
-def structure_at(positions, radius, die_radius, lower, upper):
+def structure_at(positions, radii, die_radius, lower, upper):
     """The structure statistics of one die state, with the non-zero contacts (SPEC 5) found from the centres."""
-    tree = structure.cKDTree(positions) if hasattr(structure, "cKDTree") else None
-    if tree is None:
-        from scipy.spatial import cKDTree
-        tree = cKDTree(positions)
-    pairs = tree.query_pairs(2 * radius * (1 - EPS_TOL), output_type="ndarray")
-    out = structure.summary(positions, radius, walls={"die_radius": die_radius, "lower_z": lower, "upper_z": upper},
-                            contacts=(pairs[:, 0], pairs[:, 1]))
+    pairs = cKDTree(positions).query_pairs(2 * radii.max(), output_type="ndarray")
+    i, j = pairs[:, 0], pairs[:, 1]
+    reach = radii[i] + radii[j]
+    nonzero = reach - np.linalg.norm(positions[i] - positions[j], axis=1) > EPS_TOL * reach
+    out = structure.summary(positions, radii, walls={"die_radius": die_radius, "lower_z": lower, "upper_z": upper},
+                            contacts=(i[nonzero], j[nonzero]))
     return {k: float(out[k]) for k in STRUCTURE_KEYS}
 
 
@@ -301,8 +332,8 @@ def run_structure(entry, states_dir, cache):
             if k + "_positions" not in states.files:
                 continue
             rho, lower, upper = states[k + "_state"]
-            values.append((rho, structure_at(states[k + "_positions"], entry["radius"], entry["die_radius"],
-                                             lower, upper)))
+            radii = states["radii"] if "radii" in states.files else np.full(entry["n"], entry["radius"])
+            values.append((rho, structure_at(states[k + "_positions"], radii, entry["die_radius"], lower, upper)))
         if len(values) == 2 and values[1][0] > values[0][0]:
             (r0, a), (r1, b) = values
             w = (target - r0) / (r1 - r0)
@@ -353,21 +384,22 @@ def ensemble_report(paths, densities):
         cache_path = os.path.splitext(path)[0] + "_structure.json"
         cache = json.load(open(cache_path)) if os.path.exists(cache_path) else {}
         for key, entry in Results(path).entries.items():
-            bed, seed, m, solver, strain, tol, rho_max = key
+            bed, seed, m, solver, strain, tol, rho_max = key[:7]
+            group = (bed, key[7] if len(key) > 7 else "mono", m, solver, strain, rho_max)
             if entry["cost"]["status"] != "ok":
-                groups.setdefault((bed, m, solver, strain, rho_max), []).append(("failed", seed, entry))
+                groups.setdefault(group, []).append(("failed", seed, entry))
                 continue
             entry["structure"] = run_structure(entry, states_dir, cache)
             entry["fits"] = curve_fits(entry["curve"])
-            groups.setdefault((bed, m, solver, strain, rho_max), []).append(("ok", seed, entry))
+            groups.setdefault(group, []).append(("ok", seed, entry))
         with open(cache_path, "w") as fh:
             json.dump(cache, fh)
     lines = []
-    for (bed, m, solver, strain, rho_max), runs in sorted(groups.items()):
+    for (bed, variant, m, solver, strain, rho_max), runs in sorted(groups.items()):
         ok = [e for status, _, e in runs if status == "ok"]
         failed = [seed for status, seed, _ in runs if status != "ok"]
         seeds = sorted(seed for status, seed, _ in runs if status == "ok")
-        lines += [f"### {bed}, m = {m:g}, {solver}, increment {strain:g} (to ρ = {rho_max:g})", "",
+        lines += [f"### {bed} ({variant}), m = {m:g}, {solver}, increment {strain:g} (to ρ = {rho_max:g})", "",
                   f"Seeds {', '.join(map(str, seeds))}" + (f"; failed: {', '.join(map(str, failed))}" if failed else "")
                   + f". CPU per run {np.mean([e['cost']['cpu'] for e in ok]):.0f} s, "
                   f"{np.mean([e['cost']['steps'] for e in ok]):.0f} steps.", ""]
@@ -390,6 +422,89 @@ def ensemble_report(paths, densities):
     return "\n".join(lines), groups
 
 
+def ensemble_figure(groups, bed, variant, m, solver, out, densities):
+    """Crystalline fraction (bulk), layered-bond fraction, Z and sigma_up against rho, one line per increment
+    (mean ± standard error over the seeds)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, 4, figsize=(16, 3.8))
+    chosen = sorted((k for k in groups if k[0] == bed and k[1] == variant and k[2] == m and k[3] == solver),
+                    key=lambda k: -k[4])
+    for k in chosen:
+        ok = [e for status, _, e in groups[k] if status == "ok"]
+        if not ok:
+            continue
+        label = f"{k[4]:g} ({len(ok)} seeds)"
+        for ax, name in zip(axes[:2], ("crystalline_fraction_bulk", "layered_bond_fraction")):
+            mu = [mean_sem([e["structure"].get(f"{r:g}", {}).get(name, np.nan) for e in ok]) for r in densities]
+            ax.errorbar(densities, [x[0] for x in mu], yerr=[x[1] for x in mu], marker="o", ms=3, capsize=2,
+                        label=label)
+        grid = np.linspace(min(densities), max(densities), 40)
+        for ax, name in zip(axes[2:], ("Z", "sigma")):
+            values = np.array([[interpolate(e["curve"], name, r) for r in grid] for e in ok])
+            ax.plot(grid, np.nanmean(values, axis=0), label=label)
+    axes[0].set_ylabel("crystalline fraction, bulk")
+    axes[1].set_ylabel("layered-bond fraction, bulk")
+    axes[1].axhline(0.2253, color="grey", ls=":", lw=1, label="isotropic")
+    axes[2].set_ylabel("Z (bulk)")
+    axes[3].set_ylabel("σ_up [Pa]")
+    axes[3].set_yscale("log")
+    for ax in axes:
+        ax.set_xlabel("ρ")
+    axes[0].legend(title="increment", fontsize=7)
+    axes[1].legend(fontsize=7)
+    fig.suptitle(f"{bed} ({variant}), Storåkers m = {m:g}, {solver}")
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def cell_control(args):
+    """Frictionless Storakers spheres in a triply periodic cell (no walls), compressed affinely and then
+    relaxed by L-BFGS, step by step from a random state below jamming to rho_max: either uniaxially (the
+    cell and the centres shrink along z only, the die's strain without its walls) or isotropically (the same
+    volume strain on every axis). The crystalline fraction at each --checkpoints packing fraction tells
+    whether the uniaxial strain or the walls order the die."""
+    from compacta import periodic
+    store = Results(args.results)
+    law = cp.StorakersPlastic(kappa=245e9, m=args.m)
+    for seed in args.seeds:
+        key = ("cell", args.mode, args.n, seed, float(args.m), float(args.strain), float(args.rho_max))
+        if key in store.entries:
+            continue
+        scene = periodic.random_cell(args.n, packing_fraction=0.3, radius=220e-6, seed=seed, law=law)
+        relax = cp.LbfgsRelaxation(tol=1e-9, label="relax")
+        scene.engines = [cp.RegularTriangulationCollider(label="collider"), relax]
+        start = cpu_seconds()
+        curve, found, pending = [], {}, sorted(args.checkpoints)
+        phi = periodic.packing_fraction_of(scene)
+        while phi < args.rho_max - 1e-12:
+            # the affine step; below rho_start isotropic for every mode (the random start is a fluid)
+            volume_strain = min(args.strain, 1.0 - phi / args.rho_max)
+            cell = np.array(scene.cell, float)
+            if args.mode == "uniaxial" and phi >= args.rho_start:
+                scale = np.array([1.0, 1.0, 1.0 - volume_strain])
+            else:
+                scale = np.full(3, (1.0 - volume_strain) ** (1.0 / 3.0))
+            positions = scene.positions * scale
+            scene.cell = tuple(cell * scale)
+            scene.positions = positions
+            scene.run(1)
+            phi = periodic.packing_fraction_of(scene)
+            state = periodic.state_of(scene)
+            curve.append({"phi": phi, "pressure": state["pressure"], "z": state["z"],
+                          "iterations": state["iterations"]})
+            while pending and phi >= pending[0] - 1e-9:
+                target = pending.pop(0)
+                out = structure.summary(scene.positions, scene.radii, box=scene.cell)
+                found[f"{target:g}"] = {k: float(out[k]) for k in ("crystalline_fraction", "q6bar_mean")}
+                found[f"{target:g}"]["phi"] = phi
+                print(f"  {args.mode} seed {seed} phi {phi:.4f} crystalline {out['crystalline_fraction']:.3f} "
+                      f"q6bar {out['q6bar_mean']:.3f}", flush=True)
+        store.add(key, {"cpu": cpu_seconds() - start, "curve": curve, "structure": found})
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="command", required=True)
@@ -405,6 +520,8 @@ def main(argv=None):
                    help="increments below this stop at --small-rho-max instead (their cost)")
     e.add_argument("--small-rho-max", type=float, default=0.75)
     e.add_argument("--checkpoints", nargs="+", type=float, default=[0.62, 0.65, 0.70, 0.75, 0.80, 0.85, 0.90, 0.95])
+    e.add_argument("--variant", default="mono", help="mono, double (double-ended punching) or polyS (radii "
+                   "shrunk in place to R(1 - S u), u uniform)")
     e.add_argument("--results", required=True, help="JSON-lines file of finished runs, read and appended")
     s = sub.add_parser("same-state", help="one increment from the same states, every solver against gradient flow")
     s.add_argument("--n", type=int, default=1000)
@@ -421,9 +538,26 @@ def main(argv=None):
     q = sub.add_parser("ensemble-report", help="the ensemble tables of finished runs")
     q.add_argument("results", nargs="+")
     q.add_argument("--densities", nargs="+", type=float, default=[0.62, 0.65, 0.70, 0.75, 0.80, 0.85])
+    q.add_argument("--figure", nargs=5, metavar=("BED", "VARIANT", "M", "SOLVER", "PNG"), action="append",
+                   default=[], help="draw one setting's lines over the increments")
+    c = sub.add_parser("cell", help="uniaxial or isotropic compression of a periodic cell (no walls)")
+    c.add_argument("--mode", choices=["uniaxial", "isotropic"], required=True)
+    c.add_argument("--n", type=int, default=2000)
+    c.add_argument("--seeds", nargs="+", type=int, default=[1, 2])
+    c.add_argument("--m", type=float, default=1.0)
+    c.add_argument("--strain", type=float, default=1.6e-2, help="volume strain per step")
+    c.add_argument("--rho-start", type=float, default=0.58, help="isotropic below this packing fraction")
+    c.add_argument("--rho-max", type=float, default=0.85)
+    c.add_argument("--checkpoints", nargs="+", type=float, default=[0.62, 0.65, 0.70, 0.75, 0.80, 0.85])
+    c.add_argument("--results", required=True)
     args = ap.parse_args(argv)
+    if args.command == "cell":
+        cell_control(args)
     if args.command == "ensemble-report":
-        print(ensemble_report(args.results, args.densities)[0])
+        text, groups = ensemble_report(args.results, args.densities)
+        print(text)
+        for bed, variant, m, solver, png in args.figure:
+            ensemble_figure(groups, bed, variant, float(m), solver, png, args.densities)
     if args.command == "ensemble":
         ensemble(args)
     elif args.command == "same-state":
