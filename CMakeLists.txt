@@ -41,6 +41,7 @@ add_library(compacta_pkg STATIC
   pkg/topology/RegularTriangulationCollider.cpp
   pkg/topology/TriangulationNeighbours.cpp
   pkg/topology/GridNeighbours.cpp
+  pkg/topology/PeriodicNeighbours.cpp
   pkg/relax/EnergyModel.cpp
   pkg/relax/VectorPow.cpp
   pkg/relax/LinearSolver.cpp
@@ -50,6 +51,8 @@ add_library(compacta_pkg STATIC
   pkg/relax/LbfgsRelaxation.cpp
   pkg/loading/DieMeasures.cpp
   pkg/loading/PunchController.cpp
+  pkg/loading/IsotropicCompression.cpp
+  pkg/loading/PeriodicMeasures.cpp
   pkg/packing/BallisticDeposition.cpp
   pkg/packing/DepositionGrid.cpp
   pkg/packing/RollingPath.cpp
@@ -100,6 +103,7 @@ add_executable(compacta_tests
   tests/cpp/test_punch.cpp
   tests/cpp/test_packing.cpp
   tests/cpp/test_recorder.cpp
+  tests/cpp/test_periodic.cpp
 )
 target_link_libraries(compacta_tests PRIVATE compacta_pkg GTest::gtest_main ${HDF5_C_LIBRARIES})
 # test_recorder reopens recordings with the HDF5 C API.

@@ -1,6 +1,7 @@
 #pragma once
 #include "core/Engine.hpp"
 #include "core/Interaction.hpp"
+#include "core/PeriodicCell.hpp"
 #include "core/RelaxationStats.hpp"
 #include "core/Sphere.hpp"
 #include "core/Wall.hpp"
@@ -8,6 +9,7 @@
 #include <any>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,9 +22,14 @@ public:
     std::vector<Sphere> spheres;
     std::vector<Wall> walls;
     std::vector<std::shared_ptr<Engine>> engines;
+    // Set for a triply periodic scene (no walls); unset, every code path is the die's.
+    std::optional<PeriodicCell> cell;
 
     // Maintained by the collider.
     std::vector<CandidatePair> candidates;
+    // Periodic scenes only (empty otherwise): per candidate, the integer image n of j, so the pair's
+    // separation is x_j - x_i + n .* L.
+    std::vector<Eigen::Vector3d> candidateImages;
     std::vector<WallCandidate> wallCandidates;
     long colliderBuilds = 0;  // bumped on every rebuild so dependants know when lists changed
 

@@ -9,10 +9,12 @@ void evaluateContacts(Scene& scene) {
     const ContactModel& model = contactModelOf(scene);
     scene.pairContacts.clear();
     scene.wallContacts.clear();
-    for (const CandidatePair& c : scene.candidates) {
+    for (std::size_t k = 0; k < scene.candidates.size(); ++k) {
+        const CandidatePair& c = scene.candidates[k];
         const Sphere& a = scene.spheres[c.i];
         const Sphere& b = scene.spheres[c.j];
-        const Eigen::Vector3d d = b.position - a.position;
+        Eigen::Vector3d d = b.position - a.position;
+        if (scene.cell) d += scene.cell->translation(scene.candidateImages[k]);  // the collider's image of j
         const double dist = d.norm();
         const double overlap = a.radius + b.radius - dist;
         if (overlap <= 0.0 || dist <= 0.0) continue;

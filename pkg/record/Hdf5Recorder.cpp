@@ -76,6 +76,7 @@ struct Hdf5Recorder::Output {
     Hdf5File file;
     std::vector<Hdf5Series> punchSteps, punchValues, solverSteps, solverValues;
     std::unique_ptr<Hdf5Series> positionStep, positionValue;
+    std::unique_ptr<Hdf5Series> boxStep, boxValue;  // periodic scenes: the cell lengths with the positions
     std::unique_ptr<ContactSeries> pairs, walls;
     std::size_t particles = 0;
     explicit Output(Hdf5File f) : file(std::move(f)) {}
@@ -173,6 +174,16 @@ void Hdf5Recorder::open(const Scene& scene) {
                                                          std::vector<hsize_t>{}, "1", 256);
         out->positionValue = std::make_unique<Hdf5Series>(f, "/particles/all/position/value", Type::Float64,
                                                           std::vector<hsize_t>{n, 3}, "m", 1);
+        if (scene.cell) {  // H5MD's box group: the cell changes with every compression step
+            f.createGroup("/particles/all/box");
+            f.setAttribute("/particles/all/box", "dimension", 3L);
+            f.setAttribute("/particles/all/box", "boundary", std::vector<std::string>(3, "periodic"));
+            f.createGroup("/particles/all/box/edges");
+            out->boxStep = std::make_unique<Hdf5Series>(f, "/particles/all/box/edges/step", Type::Int64,
+                                                        std::vector<hsize_t>{}, "1", 256);
+            out->boxValue = std::make_unique<Hdf5Series>(f, "/particles/all/box/edges/value", Type::Float64,
+                                                         std::vector<hsize_t>{3}, "m", 256);
+        }
     }
     if (wants("punch") || wants("solver")) f.createGroup("/observables");
     if (wants("punch"))
@@ -244,6 +255,10 @@ void Hdf5Recorder::run(Scene& scene) {
             for (int d = 0; d < 3; ++d) xyz[3 * i + d] = scene.spheres[i].position[d];
         out_->positionStep->append(&step, 1);
         out_->positionValue->append(xyz.data(), 1);
+        if (out_->boxValue && scene.cell) {
+            out_->boxStep->append(&step, 1);
+            out_->boxValue->append(scene.cell->lengths.data(), 1);
+        }
     }
     if (!out_->punchValues.empty())
         appendObservables(out_->punchSteps, out_->punchValues, punchValues(measureDie(scene)), step);

@@ -1,11 +1,13 @@
 #include "pkg/relax/EnergyModel.hpp"
 
+#include "core/Errors.hpp"
 #include "core/Scene.hpp"
 #include "pkg/contact/ContactModel.hpp"
 #include "pkg/relax/VectorPow.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 namespace compacta {
 
@@ -21,6 +23,23 @@ inline void addBlock(double* values, const int* columnStart, const Block& b, boo
     }
 }
 
+// Calls body(std::true_type) in a periodic cell, body(std::false_type) otherwise: each loop over the pairs is
+// compiled twice, and a die scene runs the loop it always ran, without image translations.
+template <class Body>
+inline decltype(auto) withCellKind(const Scene& scene, Body&& body) {
+    if (scene.cell) return body(std::true_type{});
+    return body(std::false_type{});
+}
+
+// x_j - x_i of candidate k; in a periodic cell, through the image the collider chose.
+template <bool Periodic>
+inline Eigen::Vector3d separation(const Scene& scene, std::size_t k) {
+    const auto& c = scene.candidates[k];
+    const Eigen::Vector3d d = scene.spheres[c.j].position - scene.spheres[c.i].position;
+    if constexpr (Periodic) return d + scene.cell->translation(scene.candidateImages[k]);
+    return d;
+}
+
 struct PairGeometry {
     Eigen::Vector3d normal;  // from i to j
     double distance;
@@ -29,12 +48,12 @@ struct PairGeometry {
 
 // Calls touching(k, candidate, geometry) for every candidate pair k that overlaps (pairs apart are rejected
 // on the squared distance, before any square root). evaluate() has its own vectorized loop.
-template <class Touching>
-inline void forEachPairContact(const Scene& scene, Touching&& touching) {
+template <bool Periodic, class Touching>
+inline void forEachPairContactIn(const Scene& scene, Touching& touching) {
     const auto& s = scene.spheres;
     for (std::size_t k = 0; k < scene.candidates.size(); ++k) {
         const auto& c = scene.candidates[k];
-        const Eigen::Vector3d d = s[c.j].position - s[c.i].position;
+        const Eigen::Vector3d d = separation<Periodic>(scene, k);
         const double reach = s[c.i].radius + s[c.j].radius;
         const double dist2 = d.squaredNorm();
         if (!(dist2 < reach * reach)) continue;
@@ -42,6 +61,11 @@ inline void forEachPairContact(const Scene& scene, Touching&& touching) {
         const Eigen::Vector3d normal = dist > 0.0 ? Eigen::Vector3d(d * (1.0 / dist)) : Eigen::Vector3d::UnitZ();
         touching(k, c, PairGeometry{normal, dist, reach - dist});
     }
+}
+
+template <class Touching>
+inline void forEachPairContact(const Scene& scene, Touching&& touching) {
+    withCellKind(scene, [&](auto periodic) { forEachPairContactIn<decltype(periodic)::value>(scene, touching); });
 }
 
 // The passes of evaluate() after the gather, each branch-free over plain arrays so the compiler vectorizes
@@ -108,6 +132,8 @@ void EnergyModel::bind(const Scene& scene, const ContactModel& model) {
         for (std::size_t k = 0; k < scene.candidates.size(); ++k)
             pairLaws_[k] = model.pair(s[scene.candidates[k].i].radius, s[scene.candidates[k].j].radius);
     }
+    if (scene.cell && scene.candidateImages.size() != scene.candidates.size())
+        throw CompactaError("EnergyModel: a periodic scene's candidates have no images (its collider is not periodic)");
     wallLaws_.resize(scene.wallCandidates.size());
     for (std::size_t k = 0; k < scene.wallCandidates.size(); ++k) {
         const auto& c = scene.wallCandidates[k];
@@ -154,17 +180,22 @@ int EnergyModel::entryIndex(int row, int col) const {
 }
 
 EnergyModel::Evaluation EnergyModel::evaluate(const Scene& scene, Eigen::VectorXd& gradient) const {
+    return withCellKind(scene, [&](auto periodic) { return evaluateIn<decltype(periodic)::value>(scene, gradient); });
+}
+
+template <bool Periodic>
+EnergyModel::Evaluation EnergyModel::evaluateIn(const Scene& scene, Eigen::VectorXd& gradient) const {
     const auto& s = scene.spheres;
     const int n = static_cast<int>(s.size());
     gradient.setZero(3 * n);
     Evaluation ev;
     double forceSum = 0.0;
-    const std::size_t touching = gatherTouchingPairs(scene);
+    const std::size_t touching = gatherTouchingPairs<Periodic>(scene);
     pairForces(touching);
     // Scatter and statistics; the centre difference is read again rather than stored (fewer streams).
     for (std::size_t t = 0; t < touching; ++t) {
         const auto& c = scene.candidates[scratch_.pair[t]];
-        Eigen::Vector3d d = s[c.j].position - s[c.i].position;
+        Eigen::Vector3d d = separation<Periodic>(scene, scratch_.pair[t]);
         double relative = scratch_.relative[t];
         double scale = scratch_.scale[t];
         if (!(scratch_.distance2[t] > 0.0)) {  // coincident centres: push apart along z
@@ -202,6 +233,7 @@ EnergyModel::Evaluation EnergyModel::evaluate(const Scene& scene, Eigen::VectorX
     return ev;
 }
 
+template <bool Periodic>
 std::size_t EnergyModel::gatherTouchingPairs(const Scene& scene) const {
     const auto& s = scene.spheres;
     const std::size_t candidates = scene.candidates.size();
@@ -210,7 +242,7 @@ std::size_t EnergyModel::gatherTouchingPairs(const Scene& scene) const {
     for (std::size_t k = 0; k < candidates; ++k) {
         const auto& c = scene.candidates[k];
         const double reach = s[c.i].radius + s[c.j].radius;
-        const double dist2 = (s[c.j].position - s[c.i].position).squaredNorm();
+        const double dist2 = separation<Periodic>(scene, k).squaredNorm();
         if (dist2 < reach * reach) {
             scratch_.pair[t] = static_cast<int>(k);
             scratch_.distance2[t] = dist2;
@@ -248,11 +280,14 @@ void EnergyModel::PairScratch::resize(std::size_t candidates) {
 double EnergyModel::energy(const Scene& scene) const {
     const auto& s = scene.spheres;
     double e = 0.0;
-    for (std::size_t k = 0; k < scene.candidates.size(); ++k) {
-        const auto& c = scene.candidates[k];
-        const double overlap = s[c.i].radius + s[c.j].radius - (s[c.j].position - s[c.i].position).norm();
-        if (overlap > 0.0) e += pairLaws_[k].energy(overlap);
-    }
+    withCellKind(scene, [&](auto periodic) {
+        for (std::size_t k = 0; k < scene.candidates.size(); ++k) {
+            const auto& c = scene.candidates[k];
+            const double overlap =
+                s[c.i].radius + s[c.j].radius - separation<decltype(periodic)::value>(scene, k).norm();
+            if (overlap > 0.0) e += pairLaws_[k].energy(overlap);
+        }
+    });
     forEachWallContact(scene, [&](std::size_t k, int, const WallGap&, double delta) {
         e += 0.5 * wallLaws_[k].energy(2.0 * delta);
     });

@@ -57,7 +57,10 @@ private:
         std::vector<double> distance2, reach, overlap, power, scale, force, energy, relative;
         void resize(std::size_t candidates);
     };
-    std::size_t gatherTouchingPairs(const Scene& scene) const;
+    // Periodic: separations through the collider's lattice images (Scene::candidateImages); a die scene
+    // runs the instantiation without them.
+    template <bool Periodic> Evaluation evaluateIn(const Scene& scene, Eigen::VectorXd& gradient) const;
+    template <bool Periodic> std::size_t gatherTouchingPairs(const Scene& scene) const;
     void pairForces(std::size_t touching) const;
     void buildPattern(const Scene& scene);
     int entryIndex(int row, int col) const;

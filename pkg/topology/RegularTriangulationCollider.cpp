@@ -3,6 +3,7 @@
 #include "core/Errors.hpp"
 #include "core/Scene.hpp"
 #include "pkg/topology/GridNeighbours.hpp"
+#include "pkg/topology/PeriodicNeighbours.hpp"
 #include "pkg/topology/TriangulationNeighbours.hpp"
 
 #include <algorithm>
@@ -42,6 +43,32 @@ bool samePairs(std::vector<CandidatePair> a, const std::vector<CandidatePair>& b
     for (std::size_t k = 0; k < a.size(); ++k)
         if (a[k].i != b[k].i || a[k].j != b[k].j) return false;
     return true;
+}
+
+// A periodic cell has no triangulation here (CGAL's periodic one is not used): its centres are wrapped into
+// the cell and its pairs found by the wrapped grid, with the image each pair touches through. Returns the
+// largest overlap.
+double periodicCandidates(Scene& scene, double skin, bool checkBruteForce) {
+    if (!scene.walls.empty())
+        throw InputError("RegularTriangulationCollider: a periodic scene cannot have walls");
+    const PeriodicCell& cell = *scene.cell;
+    checkPeriodicCell(cell, scene.spheres, skin);
+    for (Sphere& s : scene.spheres) s.position = cell.wrap(s.position);
+    PeriodicPairs found = periodicGridPairs(scene.spheres, cell, skin);
+    if (checkBruteForce) {
+        const PeriodicPairs reference = periodicBruteForcePairs(scene.spheres, cell, skin);
+        if (!samePairs(reference.pairs, found.pairs) || reference.images != found.images)
+            throw CompactaError("RegularTriangulationCollider: periodic candidates differ from brute force (bug)");
+    }
+    double worst = 0.0;
+    for (std::size_t k = 0; k < found.pairs.size(); ++k) {
+        const Sphere &a = scene.spheres[found.pairs[k].i], &b = scene.spheres[found.pairs[k].j];
+        const double d = (b.position - a.position + cell.translation(found.images[k])).norm();
+        worst = std::max(worst, a.radius + b.radius - d);
+    }
+    scene.candidates = std::move(found.pairs);
+    scene.candidateImages = std::move(found.images);
+    return worst;
 }
 }  // namespace
 
@@ -112,7 +139,13 @@ void RegularTriangulationCollider::rebuildPairs(Scene& scene) {
 
     stats_.lastUsedGrid = false;
     stats_.lastFallbackReason.clear();
-    if (params_.forceGrid) {
+    if (scene.cell) {
+        const double worst = periodicCandidates(scene, skin_, params_.checkBruteForce);
+        stats_.maxOverlapRatio = minRadius_ > 0.0 ? worst / minRadius_ : 0.0;
+        stats_.lastUsedGrid = true;
+        stats_.lastFallbackReason = "periodic cell: wrapped grid search";
+        ++stats_.gridBuilds;
+    } else if (params_.forceGrid) {
         stats_.lastFallbackReason = "grid forced by parameter";
     } else {
         TriangulationPairs tri = triangulationPairs(spheres, skin_);
@@ -126,13 +159,13 @@ void RegularTriangulationCollider::rebuildPairs(Scene& scene) {
         else
             scene.candidates = std::move(tri.pairs);
     }
-    if (!stats_.lastFallbackReason.empty()) {
+    if (!stats_.lastFallbackReason.empty() && !scene.cell) {
         scene.candidates = gridPairs(spheres, skin_);
         stats_.maxOverlapRatio = minRadius_ > 0.0 ? largestOverlap(spheres, scene.candidates) / minRadius_ : 0.0;
         stats_.lastUsedGrid = true;
         ++stats_.gridBuilds;
     }
-    if (params_.checkBruteForce && !samePairs(bruteForcePairs(spheres, skin_), scene.candidates))
+    if (params_.checkBruteForce && !scene.cell && !samePairs(bruteForcePairs(spheres, skin_), scene.candidates))
         throw CompactaError("RegularTriangulationCollider: candidate pairs differ from brute force (bug)");
 
     positionsAtBuild_.resize(spheres.size());

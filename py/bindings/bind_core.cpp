@@ -169,6 +169,29 @@ void bind_core(py::module_& m) {
                 std::get<Plane>(s.walls[wall].shape).point = vec(point);
             },
             py::arg("wall"), py::arg("point"))
+        .def_property(
+            "cell",
+            [](const Scene& s) -> py::object {
+                if (!s.cell) return py::none();
+                return tup(s.cell->lengths);
+            },
+            [](Scene& s, const std::optional<Xyz>& lengths) {
+                if (lengths) {
+                    const Eigen::Vector3d l = vec(*lengths);
+                    if (!l.allFinite() || !(l.minCoeff() > 0.0))
+                        throw InputError("cell: the periodic lengths (Lx, Ly, Lz) must be positive and finite [m]");
+                    if (!s.walls.empty()) throw InputError("cell: a periodic scene cannot have walls");
+                    s.cell = PeriodicCell{l};
+                } else {
+                    s.cell.reset();
+                }
+                // The candidate lists no longer describe the scene: the collider rebuilds, the laws rebind.
+                s.candidates.clear();
+                s.candidateImages.clear();
+                s.contactsStep = -1;
+                ++s.colliderBuilds;
+            },
+            "triply periodic cell lengths (Lx, Ly, Lz) [m], or None (a walled scene)")
         .def_readwrite("_engines", &Scene::engines)
         .def("advance", &Scene::advance, "run one pass of the engine list; False if an engine stopped the run")
         .def("run", &Scene::run, py::arg("steps"), py::call_guard<py::gil_scoped_release>())
@@ -179,6 +202,15 @@ void bind_core(py::module_& m) {
             },
             py::arg("predicate"), py::arg("max_steps") = 1000000)
         .def_property_readonly("stop_requested", &Scene::stopRequested)
+        .def_property_readonly("candidate_images",
+                               [](const Scene& s) {
+                                   const auto n = static_cast<py::ssize_t>(s.candidateImages.size());
+                                   py::array_t<int> out({n, py::ssize_t{3}});
+                                   auto v = out.mutable_unchecked<2>();
+                                   for (std::size_t k = 0; k < s.candidateImages.size(); ++k)
+                                       for (int d = 0; d < 3; ++d) v(k, d) = static_cast<int>(s.candidateImages[k][d]);
+                                   return out;
+                               })
         .def_property_readonly("n_candidates", [](const Scene& s) { return s.candidates.size(); })
         .def_property_readonly("n_wall_candidates", [](const Scene& s) { return s.wallCandidates.size(); })
         .def_property_readonly("candidate_pairs",

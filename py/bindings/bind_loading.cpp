@@ -3,8 +3,11 @@
 #include "core/Scene.hpp"
 #include "pkg/contact/ContactEvaluation.hpp"
 #include "pkg/loading/DieMeasures.hpp"
+#include "pkg/loading/IsotropicCompression.hpp"
+#include "pkg/loading/PeriodicMeasures.hpp"
 #include "pkg/loading/PunchController.hpp"
 
+#include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
 namespace py = pybind11;
@@ -44,6 +47,39 @@ void bind_loading(py::module_& m) {
             out["sigma_lower"] = d.sigmaLower;
             out["die_radial_force"] = d.dieRadialForce;
             out["die_pressure"] = d.diePressure;
+            return out;
+        },
+        py::arg("scene"));
+
+    using I = IsotropicCompression;
+    py::class_<I, Engine, std::shared_ptr<I>>(m, "IsotropicCompression")
+        .def(py::init([](double strain, double targetPackingFraction, double targetPressure, std::string label) {
+                 return std::make_shared<I>(I::Params{strain, targetPackingFraction, targetPressure}, std::move(label));
+             }),
+             py::arg("strain"), py::arg("target_packing_fraction") = 0.0, py::arg("target_pressure") = 0.0,
+             py::arg("label") = "")
+        .def_property_readonly("done", &I::done)
+        .def_property_readonly("strain", [](const I& i) { return i.params().strain; })
+        .def_property_readonly("target_packing_fraction", [](const I& i) { return i.params().targetPackingFraction; })
+        .def_property_readonly("target_pressure", [](const I& i) { return i.params().targetPressure; });
+
+    m.def(
+        "measure_periodic",
+        [](Scene& s) {
+            ensureContactsEvaluated(s);
+            const PeriodicMeasures p = measurePeriodic(s);
+            py::array_t<double> stress({py::ssize_t{3}, py::ssize_t{3}});
+            auto v = stress.mutable_unchecked<2>();
+            for (int r = 0; r < 3; ++r)
+                for (int c = 0; c < 3; ++c) v(r, c) = p.stress(r, c);
+            py::dict out;
+            out["packing_fraction"] = p.packingFraction;
+            out["volume"] = p.volume;
+            out["pressure"] = p.pressure;
+            out["stress"] = stress;
+            out["energy"] = p.energy;
+            out["energy_per_particle"] = s.spheres.empty() ? 0.0 : p.energy / s.spheres.size();
+            out["contacts"] = p.contacts;
             return out;
         },
         py::arg("scene"));

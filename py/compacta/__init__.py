@@ -24,8 +24,9 @@ else:
                            StorakersPlastic, PowerLaw)
     from .engines import (PunchController, RegularTriangulationCollider, QuasiStaticRelaxation,
                           FireRelaxation, LbfgsRelaxation, Hdf5Recorder, density, pressure)
+    from .engines import IsotropicCompression, packing_fraction
     from .scene import Scene
-    from . import packing, presets  # noqa: F401
+    from . import packing, presets, periodic  # noqa: F401
 
 __version__ = "0.1.0"
 

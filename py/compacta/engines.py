@@ -26,9 +26,15 @@ def density(value: float) -> StopAt:
 
 
 def pressure(value: float) -> StopAt:
-    """Stop when the upper punch pressure reaches `value` [Pa]."""
+    """Stop when the upper punch pressure (a periodic cell: the virial pressure) reaches `value` [Pa]."""
     _positive("pressure target", value)
     return StopAt("pressure", float(value))
+
+
+def packing_fraction(value: float) -> StopAt:
+    """Stop when the packing fraction of a periodic cell reaches `value`."""
+    _positive("packing fraction target", value)
+    return StopAt("packing_fraction", float(value))
 
 
 def _positive(name, value):
@@ -71,6 +77,23 @@ class PunchController(_compacta.PunchController):
         super().__init__(step=float(step), strain=float(strain), double_ended=bool(double_ended),
                          target_density=rho, target_pressure=p, affine_predictor=bool(affine_predictor),
                          adaptive=bool(adaptive), label=_label(label))
+
+
+class IsotropicCompression(_compacta.IsotropicCompression):
+    """Scales a periodic cell and every centre by 1 - strain per step (strain < 0 dilates), until a target:
+    compacta.packing_fraction(x) or compacta.pressure(p) (the virial pressure [Pa]), or a list of both."""
+
+    def __init__(self, strain: float, *, until: StopAt | list | None = None, label: str = ""):
+        targets = [] if until is None else (list(until) if isinstance(until, (list, tuple)) else [until])
+        phi = p = 0.0
+        for t in targets:
+            if not isinstance(t, StopAt) or t.kind not in ("packing_fraction", "pressure"):
+                raise TypeError("until= takes compacta.packing_fraction(x) or compacta.pressure(p) (or a list)")
+            if t.kind == "packing_fraction":
+                phi = t.value
+            else:
+                p = t.value
+        super().__init__(strain=float(strain), target_packing_fraction=phi, target_pressure=p, label=_label(label))
 
 
 class RegularTriangulationCollider(_compacta.RegularTriangulationCollider):

@@ -37,6 +37,19 @@ class Scene(_compacta.Scene):
         scene.bed = bed
         return scene
 
+    @classmethod
+    def periodic(cls, positions, radii, box, law) -> "Scene":
+        """Spheres in a triply periodic cell [0, Lx) x [0, Ly) x [0, Lz), box = (Lx, Ly, Lz) [m] (or one length
+        for a cube); radii of shape (N,) or one radius. No walls; centres are wrapped into the cell."""
+        box = np.broadcast_to(np.asarray(box, float), (3,))
+        positions = np.asarray(positions, float)
+        scene = cls()
+        scene.set_law(law)
+        scene.cell = tuple(box)
+        if positions.size:
+            scene.add_spheres(positions, np.atleast_1d(np.asarray(radii, float)))
+        return scene
+
     def set_law(self, law, die_curvature: bool = False):
         if not isinstance(law, (_compacta.HertzElastic, _compacta.StorakersPlastic)):
             raise TypeError("law must be compacta.HertzElastic(E=, nu=) or compacta.StorakersPlastic(kappa=, m=)")
@@ -80,7 +93,10 @@ class Scene(_compacta.Scene):
         return _compacta.wall_contacts(self)
 
     def measure(self) -> dict:
-        """Density, punch pressures and die reaction of the current state."""
+        """Density, punch pressures and die reaction of the current state; in a periodic cell its packing
+        fraction, virial stress and pressure, and elastic energy."""
+        if self.cell is not None:
+            return _compacta.measure_periodic(self)
         return _compacta.measure_die(self)
 
     def wall_index(self, name: str) -> int:
