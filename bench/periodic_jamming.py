@@ -147,9 +147,10 @@ def report(runs, args):
              "far under O'Hern's floor of 1e-16 ε, and a jammed one E/N of order ε Δφ^{5/2}: the two are never "
              "confused, and the floor itself corresponds to Δφ of order 1e-6.",
              f"- The bisection here stops at Δφ < {args.dphi_min:g}, not at O'Hern's ~1e-6, for cost: a relaxation "
-             "within 1e-3 of φ_J takes 1e4–1e5 L-BFGS iterations (critical slowing down), and the machine is "
-             "shared. φ_J is therefore also taken from the pressure: p = B (φ − φ_0)^b fitted with φ_0, B and b "
-             "free to each seed's jammed states (φ_0 lies inside the bisection bracket when the two agree).",
+             "near φ_J takes 1e4–1e5 L-BFGS iterations (critical slowing down), and the machine is shared. "
+             "The scaling fits use Δφ = φ − φ_J(bisection) of each seed and only states with "
+             f"Δφ ≥ {args.fit_from:g}, where the bracket's half-width is a small part of Δφ. As a cross-check, "
+             "p = B (φ − φ_0)^b is also fitted with φ_0, B and b all free to each seed's jammed states.",
              f"- Above the bracket: compression to φ_J(bisection) + Δφ, Δφ = {args.first_above:g} … {args.above:g} "
              f"({args.points} geometric points), in increments of at most {args.max_increment:g} in φ, each state "
              "relaxed from the last and measured (virial pressure, energy, Z).",
@@ -160,8 +161,8 @@ def report(runs, args):
              "averages), at the first state above the bracket and at the end of the compression.", ""]
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
     lines += ["## Per seed", "",
-              "| mixture | seed | φ_J bisection [unjammed, jammed] | φ_0 from p (95 %) | b | Z at the closest "
-              "jammed state | its φ − φ_0 | rattlers there | crystalline at jamming / at φ_end | φ_end | CPU s |",
+              "| mixture | seed | φ_J bisection [unjammed, jammed] | φ_0 of a free fit of p (95 %) | its b | Z at "
+              "the closest jammed state | its φ − φ_J | rattlers there | crystalline at jamming / at φ_end | φ_end | CPU s |",
               "|---|---|---|---|---|---|---|---|---|---|---|"]
     summary = {}
     colours = {"monodisperse": "C0", "bidisperse": "C3"}
@@ -169,7 +170,7 @@ def report(runs, args):
         rs = sorted([r for r in runs if r["mixture"] == mixture], key=lambda r: r["seed"])
         if not rs:
             continue
-        d_all, z_all, p_all, d_bis, z_bis, p_bis = [], [], [], [], [], []
+        d_all, z_all, p_all = [], [], []
         phi0s, zcs = [], []
         for r in rs:
             st = jammed_states(r)
@@ -179,9 +180,10 @@ def report(runs, args):
             B, phi0, b = onset_fit(phi, pr)
             phi0s.append(phi0[0])
             zcs.append(z[0])
-            d = phi - phi0[0]
-            d_all += list(d); z_all += list(z); p_all += list(pr)
-            d_bis += list(phi - r["phi_j"]); z_bis += list(z); p_bis += list(pr)
+            d = phi - r["phi_j"]
+            d_all += list(d)
+            z_all += list(z)
+            p_all += list(pr)
             lines.append(f"| {mixture} | {r['seed']} | {r['phi_j']:.4f} [{r['phi_unjammed']:.4f}, "
                          f"{r['phi_jammed']:.4f}] | {phi0[0]:.4f} ± {phi0[1]:.4f} | {b[0]:.2f} ± {b[1]:.2f} | "
                          f"{z[0]:.3f} | {d[0]:.1e} | {st[0]['rattler_fraction']:.3f} | "
@@ -192,12 +194,15 @@ def report(runs, args):
             axes[1].loglog(d, z - 6, "o-", ms=3, color=colours[mixture], alpha=0.7, label=label)
             axes[2].plot(phi, pr ** (2 / 3), "o", ms=3, color=colours[mixture], alpha=0.7, label=label)
         d_all, z_all, p_all = map(np.array, (d_all, z_all, p_all))
-        ok = d_all > 0
+        ok = d_all >= args.fit_from
+        low = ok & (d_all <= args.fit_to)
         summary[mixture] = dict(
             phi_j=[r["phi_j"] for r in rs], phi0=phi0s, zc=zcs,
             p=fit(lambda x, B, b: B * x ** b, d_all[ok], p_all[ok], [1.0, 1.5], relative=True),
             z=fit(lambda x, c, A, a: c + A * x ** a, d_all[ok], z_all[ok], [6.0, 5.0, 0.5]),
             z6=fit(lambda x, A, a: A * x ** a, d_all[ok], z_all[ok] - 6.0, [5.0, 0.5], relative=True),
+            p_low=fit(lambda x, B, b: B * x ** b, d_all[low], p_all[low], [1.0, 1.5], relative=True),
+            z6_low=fit(lambda x, A, a: A * x ** a, d_all[low], z_all[low] - 6.0, [5.0, 0.5], relative=True),
             crystal_j=[r["crystalline_jamming"] for r in rs], crystal=[r["crystalline_top"] for r in rs],
             phi_end=[r["states"][-1]["phi"] for r in rs], n_states=int(ok.sum()))
 
@@ -215,23 +220,25 @@ def report(runs, args):
 
     lines += ["", "## Against the literature", "",
               "| quantity | monodisperse | bidisperse 1:1.4 | O'Hern et al. 2003 |", "|---|---|---|---|",
-              row("φ_J, bisection midpoint", lambda s: mean_sd(s["phi_j"]), "—"),
-              row("φ_J = φ_0 of p = B (φ − φ_0)^b", lambda s: mean_sd(s["phi0"]),
+              row("φ_J, bisection midpoint", lambda s: mean_sd(s["phi_j"]),
                   "0.639 ± 0.001 mono (N → ∞), 0.648 bidisperse"),
+              row("φ_0 of p = B (φ − φ_0)^b, all free (cross-check)", lambda s: mean_sd(s["phi0"]), "—"),
               row("Z at the closest jammed state, no rattlers", lambda s: mean_sd(s["zc"], 3), "Z_c = 6"),
               row("Z = Z_c + A Δφ^a: Z_c", lambda s: iv(s["z"][0]), "6"),
               row("… exponent a", lambda s: iv(s["z"][2]), "0.5"),
               row("Z − 6 = A Δφ^a: a", lambda s: iv(s["z6"][1]), "0.5"),
               row("p/E* = B Δφ^b: b", lambda s: iv(s["p"][1]), "3/2 (α − 1, α = 5/2)"),
+              row(f"… b over Δφ ≤ {args.fit_to:g}", lambda s: iv(s["p_low"][1]), "3/2"),
+              row(f"Z − 6 = A Δφ^a over Δφ ≤ {args.fit_to:g}: a", lambda s: iv(s["z6_low"][1]), "0.5"),
               row("crystalline fraction at jamming", lambda s: mean_sd(s["crystal_j"], 3), "—"),
               row("crystalline fraction at φ_end", lambda s: mean_sd(s["crystal"], 3), "—"),
               row("φ_end", lambda s: mean_sd(s["phi_end"], 4), "—"),
               "",
-              "Pooled fits over the seeds' jammed states with Δφ = φ − φ_0 of each seed; intervals 95 % (Student t "
-              "on curve_fit's covariance; they ignore the uncertainty of φ_0). "
+              f"Pooled fits over the seeds' jammed states with Δφ = φ − φ_J(bisection) ≥ {args.fit_from:g}; "
+              "intervals 95 % (Student t on curve_fit's covariance; they ignore the uncertainty of φ_J). "
               + ", ".join(f"{m}: {summary[m]['n_states']} states" for m in summary) + ".", ""]
-    axes[0].set(xlabel="φ − φ_0", ylabel="p / E*", title="virial pressure")
-    axes[1].set(xlabel="φ − φ_0", ylabel="Z − 6", title="excess coordination (rattlers removed)")
+    axes[0].set(xlabel="φ − φ_J", ylabel="p / E*", title="virial pressure")
+    axes[1].set(xlabel="φ − φ_J", ylabel="Z − 6", title="excess coordination (rattlers removed)")
     axes[2].set(xlabel="φ", ylabel="(p / E*)^(2/3)", title="p^(2/3) vanishes linearly at φ_J")
     xs = np.geomspace(1e-3, 0.08, 10)
     axes[0].loglog(xs, 0.3 * xs ** 1.5, "k--", label="∝ Δφ^1.5")
@@ -240,7 +247,7 @@ def report(runs, args):
         a.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(os.path.join(os.path.dirname(os.path.abspath(args.out)), "periodic_jamming.png"), dpi=110)
-    lines += ["![pressure and coordination against φ − φ_0](periodic_jamming.png)", ""]
+    lines += ["![pressure and coordination against φ − φ_J](periodic_jamming.png)", ""]
     with open(args.out, "w") as f:
         f.write("\n".join(lines) + "\n")
     print("\n".join(lines))
@@ -257,6 +264,8 @@ def main():
     ap.add_argument("--above", type=float, default=0.06)
     ap.add_argument("--points", type=int, default=12)
     ap.add_argument("--max-increment", type=float, default=2e-3)
+    ap.add_argument("--fit-from", type=float, default=3e-3, help="smallest phi - phi_J in the scaling fits")
+    ap.add_argument("--fit-to", type=float, default=2e-2, help="largest phi - phi_J of the low-range fits")
     ap.add_argument("--results", default=os.path.join(HERE, "out", "periodic.jsonl"))
     ap.add_argument("--structure", default="/work/main/py/compacta/stats/structure.py")
     ap.add_argument("--out", default=os.path.join(ROOT, "doc", "periodic_control.md"))
