@@ -82,9 +82,14 @@ def run_one(n, mixture, seed, args, structure, log):
     js["crystalline"] = float("nan")
     states.append(js)
     for target in targets:
-        while cp.periodic.packing_fraction_of(scene) < target - 1e-12:
-            step = min(target, cp.periodic.packing_fraction_of(scene) + args.max_increment)
-            state = compressor.to(step)
+        try:
+            while cp.periodic.packing_fraction_of(scene) < target - 1e-12:
+                step = min(target, cp.periodic.packing_fraction_of(scene) + args.max_increment)
+                state = compressor.to(step)
+        except cp.ConvergenceError as stall:  # at the round-off floor near phi_J: skip this target
+            log(f"  target {target:.6f}: {stall}")
+            compressor.restore(compressor.save())  # the solver's last positions; rebuild the lists
+            continue
         # the crystalline fraction at jamming (the first target) and at the end of the compression
         state["crystalline"] = crystalline(structure, scene) if target in (targets[0], targets[-1]) else float("nan")
         states.append(state)
@@ -92,6 +97,7 @@ def run_one(n, mixture, seed, args, structure, log):
             f"Z {state['z']:.3f} ratt {state['rattler_fraction']:.3f} iters {state['iterations']}")
     return {"mixture": mixture, "seed": seed, "n": n, "phi_j": phi_j, "phi_unjammed": jam["phi_unjammed"],
             "phi_jammed": jam["phi_jammed"], "bisection_steps": len(jam["history"]), "states": states,
+            "floor": jam["floor"],
             "bisection_cpu_seconds": bisection_cpu, "cpu_seconds": time.process_time() - t0,
             "crystalline_top": states[-1]["crystalline"], "crystalline_jamming": states[1]["crystalline"]}
 

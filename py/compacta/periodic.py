@@ -122,21 +122,40 @@ class Compressor:
 
 
 def find_jamming(compressor: Compressor, dphi: float = 1e-2, dphi_min: float = 1e-6, phi_max: float = 0.9,
-                 log=None) -> dict:
+                 stall_stop: float = 1e-3, log=None) -> dict:
     """Bisection for the jamming point along compaction (O'Hern et al., PRE 68, 011306, section II): from an
     unjammed relaxed state, compress by dphi and relax; if the relaxed state is jammed (a force-carrying
     contact after the solver's force balance, i.e. not every overlap relaxed below force_threshold), go
     back to the last unjammed state and halve dphi; stop when dphi < dphi_min. The scene is left in the last
-    unjammed state. Returns phi_unjammed, phi_jammed (the closest pair), the jammed state and the history."""
+    unjammed state. Returns phi_unjammed, phi_jammed (the closest pair), the jammed state and the history.
+
+    A relaxation that stops with a ConvergenceError for lack of progress (energy flat, residual not halving)
+    counts as jammed: an unjammed state keeps losing energy. Close to phi_J this is the round-off floor of
+    the force balance (SPEC 3: about eps L / gamma) passing the solver's tol; a stall at dphi < stall_stop
+    ends the bisection there ("floor" in the result), keeping the last converged jammed state as the
+    closest one, since every finer step would stall too."""
     scene = compressor.scene
     history = []
     unjammed = compressor.save()
     phi_u = packing_fraction_of(scene)
-    phi_j, jammed_state = None, None
+    phi_j, jammed_state, floor = None, None, None
     while dphi >= dphi_min:
         if phi_u + dphi > phi_max:
             raise RuntimeError(f"no jamming below phi = {phi_max}")
-        state = compressor.to(phi_u + dphi)
+        try:
+            state = compressor.to(phi_u + dphi)
+        except _compacta_errors() as stall:
+            if "no progress" not in str(stall):
+                raise
+            state = dict(state_of(compressor.scene), jammed=True, stalled=True)
+            if log:
+                log(f"phi {phi_u + dphi:.7f}: stalled, counted as jammed ({stall})")
+            if dphi < stall_stop:  # the closest jammed state stays the last converged one, if any
+                floor = dphi
+                if phi_j is None:
+                    phi_j, jammed_state = state["phi"], state
+                compressor.restore(unjammed)
+                break
         history.append(state)
         if log:
             log(f"phi {state['phi']:.7f} jammed {state['jammed']} E/N {state['energy_per_particle']:.3e} "
@@ -151,4 +170,9 @@ def find_jamming(compressor: Compressor, dphi: float = 1e-2, dphi_min: float = 1
     if phi_j is None:
         raise RuntimeError("the bisection never met a jammed state")
     return {"phi_unjammed": phi_u, "phi_jammed": phi_j, "phi_j": 0.5 * (phi_u + phi_j), "jammed_state": jammed_state,
-            "history": history}
+            "history": history, "floor": floor}
+
+
+def _compacta_errors():
+    from . import _compacta
+    return (_compacta.ConvergenceError,)
