@@ -122,18 +122,19 @@ class Compressor:
 
 
 def find_jamming(compressor: Compressor, dphi: float = 1e-2, dphi_min: float = 1e-6, phi_max: float = 0.9,
-                 stall_stop: float = 1e-3, log=None) -> dict:
+                 stall_stop: float = 1e-3, stall_residual: float = 1e-8, log=None) -> dict:
     """Bisection for the jamming point along compaction (O'Hern et al., PRE 68, 011306, section II): from an
     unjammed relaxed state, compress by dphi and relax; if the relaxed state is jammed (a force-carrying
     contact after the solver's force balance, i.e. not every overlap relaxed below force_threshold), go
     back to the last unjammed state and halve dphi; stop when dphi < dphi_min. The scene is left in the last
     unjammed state. Returns phi_unjammed, phi_jammed (the closest pair), the jammed state and the history.
 
-    A relaxation that stops with a ConvergenceError for lack of progress (energy flat, residual not halving)
-    counts as jammed: an unjammed state keeps losing energy. Close to phi_J this is the round-off floor of
-    the force balance (SPEC 3: about eps L / gamma) passing the solver's tol; a stall at dphi < stall_stop
-    ends the bisection there ("floor" in the result), keeping the last converged jammed state as the
-    closest one, since every finer step would stall too."""
+    A relaxation that ends with a ConvergenceError (no progress, or the iteration budget spent) at a residual
+    |r|_inf / f_mean <= stall_residual counts as jammed: its forces balance to within a few tol, so it carries
+    force-bearing contacts (an unjammed state would have met the criterion). Close to phi_J this is the
+    round-off floor of the force balance (SPEC 3: about eps L / gamma) passing the solver's tol; a stall at
+    dphi < stall_stop ends the bisection there ("floor" in the result), keeping the last converged jammed
+    state as the closest one, since every finer step would stall too."""
     scene = compressor.scene
     history = []
     unjammed = compressor.save()
@@ -145,7 +146,7 @@ def find_jamming(compressor: Compressor, dphi: float = 1e-2, dphi_min: float = 1
         try:
             state = compressor.to(phi_u + dphi)
         except _compacta_errors() as stall:
-            if "no progress" not in str(stall):
+            if not stall.residual <= stall_residual:
                 raise
             state = dict(state_of(compressor.scene), jammed=True, stalled=True)
             if log:
