@@ -157,9 +157,9 @@ def report(runs, args):
              "The scaling fits use Δφ = φ − φ_J(bisection) of each seed and only states with "
              f"Δφ ≥ {args.fit_from:g}, where the bracket's half-width is a small part of Δφ. As a cross-check, "
              "p = B (φ − φ_0)^b is also fitted with φ_0, B and b all free to each seed's jammed states.",
-             f"- Above the bracket: compression to φ_J(bisection) + Δφ, Δφ = {args.first_above:g} … {args.above:g} "
-             f"({args.points} geometric points), in increments of at most {args.max_increment:g} in φ, each state "
-             "relaxed from the last and measured (virial pressure, energy, Z).",
+             f"- Above the bracket: compression to φ_J(bisection) + Δφ, Δφ = {args.first_above:g} … "
+             f"{args.above:g} ({args.points} geometric points), in increments of at most {args.max_increment:g} "
+             "in φ, each state relaxed from the last and measured (virial pressure, energy, Z).",
              "- Z: pair contacts with positive overlap among the particles left after removing rattlers (fewer "
              "than 4 contacts) again and again (`compacta.periodic.coordination`).",
              "- Crystalline fraction: `compacta.stats.structure.summary(positions, radii, box=cell)` (ten Wolde "
@@ -168,7 +168,8 @@ def report(runs, args):
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
     lines += ["## Per seed", "",
               "| mixture | seed | φ_J bisection [unjammed, jammed] | φ_0 of a free fit of p (95 %) | its b | Z at "
-              "the closest jammed state | its φ − φ_J | rattlers there | crystalline at jamming / at φ_end | φ_end | CPU s |",
+              "the closest jammed state | its φ − φ_J | rattlers there | crystalline at jamming / at φ_end | "
+              "φ_end | CPU s |",
               "|---|---|---|---|---|---|---|---|---|---|---|"]
     summary = {}
     colours = {"monodisperse": "C0", "bidisperse": "C3"}
