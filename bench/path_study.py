@@ -438,7 +438,8 @@ def ensemble_figure(groups, bed, variant, m, solver, out, densities):
         label = f"{k[4]:g} ({len(ok)} seeds)"
         for ax, name in zip(axes[:2], ("crystalline_fraction_bulk", "layered_bond_fraction")):
             mu = [mean_sem([e["structure"].get(f"{r:g}", {}).get(name, np.nan) for e in ok]) for r in densities]
-            ax.errorbar(densities, [x[0] for x in mu], yerr=[x[1] for x in mu], marker="o", ms=3, capsize=2,
+            ax.errorbar(densities, [x[0] for x in mu], yerr=np.nan_to_num([x[1] for x in mu]), marker="o", ms=3,
+                        capsize=2,
                         label=label)
         grid = np.linspace(min(densities), max(densities), 40)
         for ax, name in zip(axes[2:], ("Z", "sigma")):

@@ -158,15 +158,8 @@ void FireRelaxation::run(Scene& scene) {
                          relativeResidual(ev), ev.forceContacts, ev.energy, dt / dt0, alpha, stats.colliderRebuilds);
     }
 
-    stats.converged = true;
-    stats.jammed = ev.forceContacts > 0;
-    stats.residual = relativeResidual(ev);
-    stats.meanForce = ev.meanForce * energy_.forceUnit();  // [N]
-    stats.maxOverlapRatio = ev.maxOverlapRatio;
     stats.linearIterations = 0;
-    evaluateContacts(scene);
-    stats.seconds = total.seconds();
-    scene.relaxation = stats;
+    finishSolve(scene, stats, ev, energy_.forceUnit(), total);
 }
 
 }  // namespace compacta

@@ -112,14 +112,7 @@ void GradientFlowRelaxation::run(Scene& scene) {
                          relativeResidual(ev), ev.forceContacts, ev.energy, h, stats.colliderRebuilds);
     }
 
-    stats.converged = true;
-    stats.jammed = ev.forceContacts > 0;
-    stats.residual = relativeResidual(ev);
-    stats.meanForce = ev.meanForce * energy_.forceUnit();  // [N]
-    stats.maxOverlapRatio = ev.maxOverlapRatio;
-    evaluateContacts(scene);
-    stats.seconds = total.seconds();
-    scene.relaxation = stats;
+    finishSolve(scene, stats, ev, energy_.forceUnit(), total);
 }
 
 }  // namespace compacta

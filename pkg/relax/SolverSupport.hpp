@@ -2,6 +2,7 @@
 #include "core/Collider.hpp"
 #include "core/Errors.hpp"
 #include "core/Scene.hpp"
+#include "pkg/contact/ContactEvaluation.hpp"
 #include "pkg/contact/ContactModel.hpp"
 #include "pkg/relax/Convergence.hpp"
 
@@ -128,6 +129,20 @@ inline bool matrixFreeSolveDone(long step, const EnergyModel::Evaluation& ev, do
                                    std::to_string(iterations) + " " + unit);
     }
     return false;
+}
+
+// The end of a converged matrix-free solve: the statistics of its last evaluation (forces back in newtons), the
+// contact lists of the final positions, and the stats stored in the scene.
+inline void finishSolve(Scene& scene, RelaxationStats& stats, const EnergyModel::Evaluation& ev, double forceUnit,
+                        const Stopwatch& total) {
+    stats.converged = true;
+    stats.jammed = ev.forceContacts > 0;
+    stats.residual = relativeResidual(ev);
+    stats.meanForce = ev.meanForce * forceUnit;  // [N]
+    stats.maxOverlapRatio = ev.maxOverlapRatio;
+    evaluateContacts(scene);
+    stats.seconds = total.seconds();
+    scene.relaxation = stats;
 }
 
 }  // namespace compacta

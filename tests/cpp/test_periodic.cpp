@@ -101,10 +101,11 @@ TEST(Periodic, PairAcrossTheFaceHasTheHertzForce) {
     energy.bind(s, contactModelOf(s));
     Eigen::VectorXd g;
     const auto ev = energy.evaluate(s, g);
+    const double unit = energy.forceUnit();  // the energy model's forces are in this unit [N]
     // The force on sphere 0 (-gradient) pushes it away from the image of 1 at its left: +x.
-    EXPECT_NEAR(-g[0], c.force, 1e-9 * c.force);
-    EXPECT_NEAR(-g[3], -c.force, 1e-9 * c.force);
-    EXPECT_NEAR(ev.energy, c.force * gamma / 2.5, 1e-9 * c.force * gamma);
+    EXPECT_NEAR(-g[0] * unit, c.force, 1e-9 * c.force);
+    EXPECT_NEAR(-g[3] * unit, -c.force, 1e-9 * c.force);
+    EXPECT_NEAR(ev.energy * unit, c.force * gamma / 2.5, 1e-9 * c.force * gamma);
 }
 
 TEST(Periodic, WrappedGridFindsEveryPairOfA27ImageBruteForce) {
@@ -208,7 +209,7 @@ TEST(Periodic, FccCompressedAffinelyHasTheClosedFormPressureAndZ12) {
         Scene t = s;
         t.cell->lengths *= scale;
         for (Sphere& sp : t.spheres) sp.position *= scale;
-        return std::make_pair(energy.energy(t), t.cell->volume());
+        return std::make_pair(energy.energy(t) * energy.forceUnit(), t.cell->volume());  // [J]
     };
     const auto [ep, vp] = energyAt(1.0 + 1e-6);
     const auto [em, vm] = energyAt(1.0 - 1e-6);

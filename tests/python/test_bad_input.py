@@ -719,7 +719,8 @@ def test_soft_law_recording_analyses_like_a_stiff_one(files, tmp_path):
         with warnings.catch_warnings():
             warnings.simplefilter("error", RuntimeWarning)
             out[kappa] = stats.analyze(str(path), states=[-1]).json["fabric"]["states"][0]
-    soft, stiff = out[1e-200], out[245e9]
+    # This small bed has no bulk at RHO: its contacts are the near-wall region's.
+    soft, stiff = out[1e-200]["near_wall"], out[245e9]["near_wall"]
     assert soft["all"]["force"]["n"] == stiff["all"]["force"]["n"] > 0
     for name in ("a20", "a40", "a60"):
         a, b = soft["all"]["force"]["projection"][name], stiff["all"]["force"]["projection"][name]
