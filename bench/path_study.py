@@ -291,7 +291,8 @@ def compare_same_state(results):
 
 
 def same_state_table(rows):
-    lines = ["| m | increment | ρ | solver | max Δx [R] | rms Δx [R] | same minimum | Δσ_up/σ_up | ΔZ | CPU [s] |",
+    lines = ["| m | increment | ρ | solver | max Δx [R] | rms Δx [R] | same minimum | Δσ_up/σ_up | ΔZ "
+             "| CPU [s] |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['m']:g} | {r['strain']:g} | {r['rho']:.2f} | {r['solver']} | {r['max_dev']:.1e} | "

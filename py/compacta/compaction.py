@@ -8,8 +8,8 @@ import time
 import _compacta
 
 from .bed import Bed
-from .engines import (FireRelaxation, GradientFlowRelaxation, Hdf5Recorder, LbfgsRelaxation, PunchController, QuasiStaticRelaxation,
-                      RegularTriangulationCollider, density)
+from .engines import (FireRelaxation, GradientFlowRelaxation, Hdf5Recorder, LbfgsRelaxation, PunchController,
+                      QuasiStaticRelaxation, RegularTriangulationCollider, density)
 from .scene import Scene
 
 CURVE_HEADER = (f"{'step':>5} {'rho':>7} {'sigma_up[Pa]':>12} {'sigma_low[Pa]':>13} {'die_p[Pa]':>10} "
