@@ -2,9 +2,8 @@
 
 MEASURED holds CPU seconds of one compaction to rho = 0.95 at the defaults of that time (tol 1e-9, 1.6e-2 per
 step, grid neighbours), one core each, from doc/performance.md:
-- "Where it stands (2026-12-16, sixth session)": the 6k table (FIRE and L-BFGS at m = 1, 5, 10, 17) and
-  "The large beds with L-BFGS" (20k m = 1, 10; 40k m = 10; FIRE columns of the same table);
-- "Where it stands (2026-12-16, seventh session)": 40k m = 1 with L-BFGS (2 142.0 s) and with FIRE (2 676.1 s).
+- "L-BFGS against FIRE, 6k bed to rho = 0.95": FIRE and L-BFGS at m = 1, 5, 10, 17;
+- "The large beds to rho = 0.95": 20k m = 1, 10 and 40k m = 1, 10 with L-BFGS (40k m = 1: 2 142.0 s) and FIRE.
 Newton has no measured row on these beds; it is estimated at 3x FIRE (its ratio on 1000 spheres, the same
 doc's remark on CompactionSettings.relaxation).
 
