@@ -598,14 +598,20 @@ WRITER = textwrap.dedent("""
     scene = build_scene(bed, law_from("storakers", m=5), CompactionSettings(strain=float(sys.argv[3]),
                         rho_max=float(sys.argv[4])), out=sys.argv[2])
     print("ready", flush=True)
-    run_compaction(scene, echo=None)
+    pause = float(sys.argv[5])
+    if pause > 0:  # a writer slow enough for a reader to poll it many times, on any machine
+        import time
+        while not scene["punch"].done and scene.advance():
+            time.sleep(pause)
+    else:
+        run_compaction(scene, echo=None)
 """)
 
 
-def _writer(files, tmp_path, out, strain, rho):
+def _writer(files, tmp_path, out, strain, rho, pause=0.0):
     script = tmp_path / "writer.py"
     script.write_text(WRITER)
-    return subprocess.Popen([sys.executable, str(script), files["bed"], str(out), str(strain), str(rho)],
+    return subprocess.Popen([sys.executable, str(script), files["bed"], str(out), str(strain), str(rho), str(pause)],
                             stdout=subprocess.PIPE, text=True)
 
 
@@ -626,7 +632,7 @@ def _snapshot(path):
 
 def test_polling_reader_never_sees_an_incomplete_record(files, tmp_path):
     out = tmp_path / "live.h5"
-    proc = _writer(files, tmp_path, out, 2e-3, 0.5)
+    proc = _writer(files, tmp_path, out, 2e-3, 0.5, pause=0.02)
     seen = {}
     polls = 0
     while proc.poll() is None:
