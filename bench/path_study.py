@@ -36,6 +36,7 @@ import compacta as cp
 from compacta import compaction
 from compacta.stats import coordination as coord
 from compacta.stats import jamming, structure
+from compacta.stats.curves import interpolate_curve
 from compacta.stats.lsq import FitError
 
 EPS_TOL = 5e-5       # SPEC 5: non-zero contact
@@ -117,9 +118,7 @@ def run_ensemble_one(bed, m, strain, solver, tol, rho_max, checkpoints, npz_path
     start_cpu, start = cpu_seconds(), time.perf_counter()
     status, message = "ok", ""
     try:
-        while not scene["punch"].done:
-            if not scene.advance():
-                break
+        for _ in compaction.punch_steps(scene):
             s = state_measures(scene, bed.radius)
             for k in ("rho", "sigma", "Z", "Z_nr"):
                 curve[k].append(s[k])
@@ -365,8 +364,9 @@ def curve_fits(curve):
 
 
 def interpolate(curve, key, rho):
-    r, v = np.asarray(curve["rho"], float), np.asarray(curve[key], float)
-    return float(np.interp(rho, r, v, left=np.nan, right=np.nan)) if r.size and rho <= r.max() + 1e-9 else np.nan
+    """The curve's `key` at density rho (nan beyond the recorded states; a run's last state is rho_max up to
+    the punch's rounding)."""
+    return interpolate_curve(curve["rho"], curve[key], rho, snap=1e-9)
 
 
 def mean_sem(values):

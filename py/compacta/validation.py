@@ -75,11 +75,7 @@ def output_path(path, what: str = "--out", inputs=()) -> str:
         raise ValueError(f"{what} {path}: folder {folder} does not exist")
     if os.path.exists(path) and not os.access(path, os.W_OK):
         raise ValueError(f"{what} {path} is not writable")
-    try:
-        with tempfile.NamedTemporaryFile(dir=folder, prefix=".compacta-probe-"):
-            pass
-    except OSError as err:
-        raise ValueError(f"{what} {path}: cannot write in folder {folder} ({err.strerror or err})") from None
+    _probe_writable(folder, f"{what} {path}: cannot write in folder {folder}")
     return path
 
 
@@ -91,12 +87,18 @@ def output_folder(path, what: str = "--plots") -> str:
     parent = path if os.path.isdir(path) else os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(parent):
         raise ValueError(f"{what} {path}: folder {parent} does not exist")
+    _probe_writable(parent, f"{what} {path}: cannot write in {parent}")
+    return path
+
+
+def _probe_writable(folder: str, message: str) -> None:
+    """ValueError(message + the reason) unless a file can be created in folder (permissions alone do not tell:
+    read-only mounts, /proc)."""
     try:
-        with tempfile.NamedTemporaryFile(dir=parent, prefix=".compacta-probe-"):
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".compacta-probe-"):
             pass
     except OSError as err:
-        raise ValueError(f"{what} {path}: cannot write in {parent} ({err.strerror or err})") from None
-    return path
+        raise ValueError(f"{message} ({err.strerror or err})") from None
 
 
 def input_file(path, what: str) -> str:

@@ -593,7 +593,7 @@ def test_interrupt_during_imports_is_one_line(tmp_path, delay):
 WRITER = textwrap.dedent("""
     import sys
     from compacta import presets
-    from compacta.compaction import CompactionSettings, build_scene, law_from, run_compaction
+    from compacta.compaction import CompactionSettings, build_scene, law_from, punch_steps, run_compaction
     bed = presets.bed_file_load(sys.argv[1])
     scene = build_scene(bed, law_from("storakers", m=5), CompactionSettings(strain=float(sys.argv[3]),
                         rho_max=float(sys.argv[4])), out=sys.argv[2])
@@ -601,7 +601,7 @@ WRITER = textwrap.dedent("""
     pause = float(sys.argv[5])
     if pause > 0:  # a writer slow enough for a reader to poll it many times, on any machine
         import time
-        while not scene["punch"].done and scene.advance():
+        for _ in punch_steps(scene):
             time.sleep(pause)
     else:
         run_compaction(scene, echo=None)
