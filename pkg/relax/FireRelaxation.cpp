@@ -41,11 +41,8 @@ void advance(const Eigen::VectorXd& g, double dt, double alpha, double maxStep, 
 }
 
 void checkParams(const FireRelaxation::Params& p) {
+    checkMatrixFreeParams(p, "FireRelaxation");
     auto fail = [](const char* what) { throw InputError(std::string("FireRelaxation: ") + what); };
-    if (!(p.tol > 0.0 && p.tol < 1.0)) fail("tol must lie in (0, 1)");
-    if (p.maxIterations && *p.maxIterations < 1) fail("max_iterations must be >= 1 (or unset: automatic)");
-    if (!(p.forceThreshold > 0.0 && p.forceThreshold < 0.1)) fail("force_threshold must lie in (0, 0.1)");
-    if (!(p.maxStep > 0.0 && p.maxStep <= 1.0)) fail("max_step must lie in (0, 1] (fraction of the radius)");
     if (p.nMin < 0) fail("n_min must be >= 0");
     if (!(p.fInc > 1.0 && p.fInc < 10.0)) fail("f_inc must lie in (1, 10)");
     if (!(p.fDec > 0.0 && p.fDec < 1.0)) fail("f_dec must lie in (0, 1)");
@@ -57,7 +54,6 @@ void checkParams(const FireRelaxation::Params& p) {
     if (!(p.dtMinFactor > 0.0 && p.dtMinFactor <= 1.0)) fail("dt_min_factor must lie in (0, 1]");
     if (p.initialDelay < 0) fail("initial_delay must be >= 0");
     if (p.stiffnessEvery < 1) fail("stiffness_every must be >= 1");
-    if (p.stallWindow && *p.stallWindow < 1) fail("stall_window must be >= 1 (or unset: automatic)");
 }
 }  // namespace
 

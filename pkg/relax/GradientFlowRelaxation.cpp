@@ -18,15 +18,11 @@ namespace compacta {
 
 namespace {
 void checkParams(const GradientFlowRelaxation::Params& p) {
+    checkMatrixFreeParams(p, "GradientFlowRelaxation");
     auto fail = [](const char* what) { throw InputError(std::string("GradientFlowRelaxation: ") + what); };
-    if (!(p.tol > 0.0 && p.tol < 1.0)) fail("tol must lie in (0, 1)");
-    if (p.maxIterations && *p.maxIterations < 1) fail("max_iterations must be >= 1 (or unset: automatic)");
-    if (!(p.forceThreshold > 0.0 && p.forceThreshold < 0.1)) fail("force_threshold must lie in (0, 0.1)");
-    if (!(p.maxStep > 0.0 && p.maxStep <= 1.0)) fail("max_step must lie in (0, 1] (fraction of the radius)");
     // dt k_max <= 1 keeps dt lambda_max <= 2: the edge of explicit Euler's stability (lambda_max <= 2 k_max).
     if (!(p.dtScale > 0.0 && p.dtScale <= 1.0)) fail("dt_scale must lie in (0, 1] (units of 1/k_max)");
     if (p.stiffnessEvery < 1) fail("stiffness_every must be >= 1");
-    if (p.stallWindow && *p.stallWindow < 1) fail("stall_window must be >= 1 (or unset: automatic)");
 }
 }  // namespace
 

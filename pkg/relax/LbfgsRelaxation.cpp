@@ -20,14 +20,10 @@ namespace compacta {
 
 namespace {
 void checkParams(const LbfgsRelaxation::Params& p) {
+    checkMatrixFreeParams(p, "LbfgsRelaxation");
     auto fail = [](const char* what) { throw InputError(std::string("LbfgsRelaxation: ") + what); };
-    if (!(p.tol > 0.0 && p.tol < 1.0)) fail("tol must lie in (0, 1)");
-    if (p.maxIterations && *p.maxIterations < 1) fail("max_iterations must be >= 1 (or unset: automatic)");
-    if (!(p.forceThreshold > 0.0 && p.forceThreshold < 0.1)) fail("force_threshold must lie in (0, 0.1)");
-    if (!(p.maxStep > 0.0 && p.maxStep <= 1.0)) fail("max_step must lie in (0, 1] (fraction of the radius)");
     if (p.memory < 1 || p.memory > 100) fail("memory must lie in [1, 100]");
     if (!(p.armijo > 0.0 && p.armijo < 0.5)) fail("armijo must lie in (0, 0.5)");
-    if (p.stallWindow && *p.stallWindow < 1) fail("stall_window must be >= 1 (or unset: automatic)");
 }
 
 void readPositions(const Scene& scene, Eigen::VectorXd& x) {
