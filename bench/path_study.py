@@ -411,6 +411,45 @@ def curve_fits(curve, fit_rho_max=None):
     return out
 
 
+ONSET_BAND = 0.005  # the unjammed states this close below the onset: where a fine path's iterations go
+
+
+def iteration_shares(curve, span=0.03):
+    """Where a run's relaxation iterations go, relative to its jamming onset: shares before the onset (and of
+    those, in the unjammed states within ONSET_BAND below it), within `span` above it, and after; and its
+    costliest step."""
+    rho, it = np.asarray(curve["rho"], float), np.asarray(curve["iterations"], float)
+    jammed = np.asarray(curve["jammed"], bool)
+    onset = jamming_onset(curve)
+    total = it.sum()
+    before = rho < onset - 1e-12
+    band = before & ~jammed & (rho > onset - ONSET_BAND)
+    within = ~before & (rho < onset + span)
+    return {"onset": onset, "iterations": int(total), "before": it[before].sum() / total,
+            "band": it[band].sum() / total, "band_steps": int(band.sum()), "span": it[within].sum() / total,
+            "after": it[~before & ~within].sum() / total, "worst": int(it.max()),
+            "worst_rho": float(rho[int(np.argmax(it))])}
+
+
+def cost_report(paths, span=0.03):
+    """A table row per finished run: CPU, steps, iterations and where they go (iteration_shares)."""
+    lines = ["| run | CPU [s] | steps | iterations | onset | before onset | of it unjammed within "
+             f"{ONSET_BAND:g} below (steps) | the other steps before it | within {span:g} above | after | "
+             "costliest step (ρ) |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for path in paths:
+        for key, entry in Results(path).entries.items():
+            if entry["cost"]["status"] != "ok" or not entry["curve"].get("jammed"):
+                continue
+            bed, seed, m, solver, strain = key[:5]
+            variant = key[7] if len(key) > 7 else "mono"
+            sh = iteration_shares(entry["curve"], span)
+            lines.append(f"| {bed} {variant} m = {m:g} {solver} {strain:g} seed {seed} | {entry['cost']['cpu']:.1f} | "
+                         f"{entry['cost']['steps']} | {sh['iterations']} | {sh['onset']:.4f} | {sh['before']:.0%} | "
+                         f"{sh['band']:.0%} ({sh['band_steps']}) | {sh['before'] - sh['band']:.0%} | {sh['span']:.0%} | {sh['after']:.0%} | "
+                         f"{sh['worst']} ({sh['worst_rho']:.4f}) |")
+    return "\n".join(lines)
+
+
 def interpolate(curve, key, rho):
     """The curve's `key` at density rho (nan beyond the recorded states; a run's last state is rho_max up to
     the punch's rounding)."""
@@ -602,6 +641,9 @@ def main(argv=None):
                         "over the same range)")
     q.add_argument("--figure", nargs=5, metavar=("BED", "VARIANT", "M", "SOLVER", "PNG"), action="append",
                    default=[], help="draw one setting's lines over the increments")
+    w = sub.add_parser("cost-report", help="where each finished run's iterations go, relative to its onset")
+    w.add_argument("results", nargs="+")
+    w.add_argument("--span", type=float, default=0.03, help="the density above the onset counted as its span")
     c = sub.add_parser("cell", help="uniaxial or isotropic compression of a periodic cell (no walls)")
     c.add_argument("--mode", choices=["uniaxial", "isotropic"], required=True)
     c.add_argument("--n", type=int, default=2000)
@@ -620,6 +662,8 @@ def main(argv=None):
         print(text)
         for bed, variant, m, solver, png in args.figure:
             ensemble_figure(groups, bed, variant, float(m), solver, png, args.densities)
+    if args.command == "cost-report":
+        print(cost_report(args.results, args.span))
     if args.command == "ensemble":
         ensemble(args)
     elif args.command == "same-state":
