@@ -63,7 +63,7 @@ FireRelaxation::FireRelaxation(Params p, std::string label)
 }
 
 long FireRelaxation::automaticBudget(std::size_t particles) {
-    return std::max(200000L, 25L * static_cast<long>(particles));
+    return std::max(1000000L, 25L * static_cast<long>(particles));
 }
 
 long FireRelaxation::automaticStallWindow(std::size_t particles) {

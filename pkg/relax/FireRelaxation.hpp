@@ -56,10 +56,12 @@ public:
         std::optional<int> stallWindow;  // FIRE steps without progress before ConvergenceError; none: automatic
     };
     explicit FireRelaxation(Params p, std::string label = "");
-    // The budget when Params::maxIterations is not set: max(200 000, 25 N) FIRE steps per scene step. The
-    // worst increment of a compaction is a jamming-onset one, and its length grows with the bed: the 6k bed
-    // needed up to 159 609 FIRE steps (24.5 N), the 40k bed 196 720, the 20k bed 218 089, so the old flat
-    // 200 000 would stop the study's 20k preset in its onset (doc/performance.md). LbfgsRelaxation uses the same.
+    // The budget when Params::maxIterations is not set: max(1 000 000, 25 N) FIRE steps per scene step. The
+    // worst increment of a compaction is a jamming-onset one: with 1.6e-2 per step the 6k bed needed up to
+    // 159 609 FIRE steps, the 20k bed 218 089, the 40k bed 448 088; the default jamming schedule's unjammed
+    // steps just below the onset take up to 191 076 L-BFGS iterations on the 6k bed, and at 5e-4 per step one
+    // ran out of a 200 000 budget three times (doc/performance.md). A solve that makes no progress ends at the
+    // stall window long before the budget. LbfgsRelaxation uses the same.
     static long automaticBudget(std::size_t particles);
     // The stall window when Params::stallWindow is not set: max(20 000, 2 N) FIRE steps without a new
     // energy low or a halved residual (ProgressWatch, pkg/relax/SolverSupport.hpp). A solve at its

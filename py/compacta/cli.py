@@ -82,7 +82,7 @@ def add_compact_parser(sub):
                    help="candidate pairs from a cell grid or CGAL's regular triangulation"
                         + _shown(settings.get("neighbours")))
     p.add_argument("--max-iterations", type=int, default=None,
-                   help="solver iterations per step before it fails (default: L-BFGS and FIRE max(200000, 25 N) "
+                   help="solver iterations per step before it fails (default: L-BFGS and FIRE max(1000000, 25 N) "
                         "for N spheres, Newton 1000)")
     p.add_argument("--double-ended", action="store_true", help="move both punches")
     p.add_argument("--die-curvature", action="store_true", help="concave die wall radius correction")

@@ -35,8 +35,8 @@ class CompactionSettings:
     double_ended: bool = False
     die_curvature: bool = False
     max_iterations: int | None = None  # solver iterations per step before ConvergenceError; None: the solver's
-                                       # default (FIRE and L-BFGS max(200 000, 25 N), Newton 1 000). Onset
-                                       # increments of the 20k and 40k beds take ~2e5 FIRE steps (doc/performance.md)
+                                       # default (FIRE and L-BFGS max(1 000 000, 25 N), Newton 1 000). Onset
+                                       # increments take up to ~2e5 iterations on 6k-40k beds (doc/performance.md)
     fields: tuple = tuple(_compacta.RECORDER_FIELDS)  # every field the recorder knows
     record_every: int = 1
 

@@ -158,7 +158,7 @@ class FireRelaxation(_compacta.FireRelaxation):
     Unit masses; dt0 = dt_scale / sqrt(k_max) with k_max the largest particle stiffness (sum of F' over its
     contacts) [s], dt_max = dt_max_factor * dt0, dt_min = dt_min_factor * dt0; at most max_step R of
     displacement per particle per FIRE step; n_min, f_inc, f_dec, alpha_start, f_alpha as in FIRE.
-    max_iterations: FIRE steps per scene step before ConvergenceError; None: max(200 000, 25 N) for a bed of
+    max_iterations: FIRE steps per scene step before ConvergenceError; None: max(1 000 000, 25 N) for a bed of
     N spheres (FireRelaxation.automatic_budget), since the jamming-onset increments lengthen with the bed.
     stall_window: FIRE steps without progress (no new energy low, residual not halved) before
     ConvergenceError; None: max(20 000, 2 N) (FireRelaxation.automatic_stall_window)."""
@@ -180,7 +180,7 @@ class LbfgsRelaxation(_compacta.LbfgsRelaxation):
 
     memory: curvature pairs kept; at most max_step R of displacement per particle per step; armijo: the
     sufficient-decrease constant.
-    max_iterations: iterations per scene step before ConvergenceError; None: max(200 000, 25 N) as FIRE.
+    max_iterations: iterations per scene step before ConvergenceError; None: max(1 000 000, 25 N) as FIRE.
     stall_window: iterations without progress before ConvergenceError; None: max(20 000, 2 N)."""
 
     def __init__(self, tol: float | None = None, *, label: str = "", **params):

@@ -240,20 +240,20 @@ TEST(Fire, RejectsBadParameters) {
     EXPECT_THROW(FireRelaxation(p, ""), InputError);
 }
 
-// An unset budget is max(200 000, 25 N) FIRE steps, and a run uses it: at a tolerance no arithmetic reaches
+// An unset budget is max(1 000 000, 25 N) FIRE steps, and a run uses it: at a tolerance no arithmetic reaches
 // (the residual of a squeezed column freezes at round-off), the error names the automatic budget.
 TEST(Fire, AnUnsetBudgetIsTheAutomaticOne) {
-    EXPECT_EQ(FireRelaxation::automaticBudget(0), 200000);
-    EXPECT_EQ(FireRelaxation::automaticBudget(8000), 200000);
-    EXPECT_EQ(FireRelaxation::automaticBudget(22180), 554500);
+    EXPECT_EQ(FireRelaxation::automaticBudget(0), 1000000);
+    EXPECT_EQ(FireRelaxation::automaticBudget(22180), 1000000);
     EXPECT_EQ(FireRelaxation::automaticBudget(40000), 1000000);
+    EXPECT_EQ(FireRelaxation::automaticBudget(50000), 1250000);
 
     FireRelaxation::Params p;
     p.tol = 1e-300;
-    p.stallWindow = 300000;  // past the budget: this test is about the budget (the next one about stalling)
+    p.stallWindow = 1100000;  // past the budget: this test is about the budget (the next one about stalling)
     ASSERT_FALSE(p.maxIterations.has_value());
     const std::string why = whyAHopelessSolveFails(std::make_shared<FireRelaxation>(p, "fire"));
-    EXPECT_NE(why.find("after 200000 FIRE steps"), std::string::npos) << why;
+    EXPECT_NE(why.find("after 1000000 FIRE steps"), std::string::npos) << why;
 }
 
 // A solve stuck at its round-off floor ends after the stall window, long before the budget, with an error
@@ -312,7 +312,7 @@ TEST(Lbfgs, ConvergenceErrorOnATinyBudget) { expectBudgetError(lbfgs(1e-9, 2), "
 // At a tolerance no arithmetic reaches, L-BFGS ends with a clear error, by its stall window or by its
 // line search finding nothing downhill at the round-off floor, never by running out the budget.
 TEST(Lbfgs, AHopelessToleranceEndsEarlyWithAClearError) {
-    EXPECT_EQ(LbfgsRelaxation::automaticBudget(22180), 554500);
+    EXPECT_EQ(LbfgsRelaxation::automaticBudget(50000), 1250000);
     EXPECT_EQ(LbfgsRelaxation::automaticStallWindow(6512), 20000);
     const std::string why = whyAHopelessSolveFails(lbfgs(1e-300, 200000));
     EXPECT_TRUE(why.find("no progress in the last 20000 L-BFGS iterations") != std::string::npos ||

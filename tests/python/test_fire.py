@@ -132,11 +132,11 @@ def test_fire_reports_like_newton(both):
 
 
 def test_fire_budget_is_automatic_unless_given():
-    """No max_iterations: the engine takes max(200 000, 25 N) FIRE steps for the bed it relaxes."""
+    """No max_iterations: the engine takes max(1 000 000, 25 N) FIRE steps for the bed it relaxes."""
     assert compacta.FireRelaxation().max_iterations is None
     assert compacta.FireRelaxation(max_iterations=7).max_iterations == 7
-    assert compacta.FireRelaxation.automatic_budget(1000) == 200000
-    assert compacta.FireRelaxation.automatic_budget(22180) == 554500
+    assert compacta.FireRelaxation.automatic_budget(1000) == 1000000
+    assert compacta.FireRelaxation.automatic_budget(50000) == 1250000
 
 
 def test_stall_windows_are_automatic_unless_given():
@@ -146,7 +146,7 @@ def test_stall_windows_are_automatic_unless_given():
     assert compacta.FireRelaxation.automatic_stall_window(1000) == 20000
     assert compacta.FireRelaxation.automatic_stall_window(39914) == 79828
     assert compacta.LbfgsRelaxation().max_iterations is None
-    assert compacta.LbfgsRelaxation.automatic_budget(22180) == 554500
+    assert compacta.LbfgsRelaxation.automatic_budget(50000) == 1250000
 
 
 def test_fire_convergence_error_on_a_tiny_budget(start):
