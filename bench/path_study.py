@@ -512,6 +512,31 @@ def ensemble_report(paths, densities, fit_rho_max=None):
     return "\n".join(lines), groups
 
 
+def summary_table(groups, rho):
+    """One row per setting: onset, the fits (as ensemble_report computed them), the bulk crystalline fraction, Z
+    and sigma_up at density rho, CPU per run; mean ± standard error over the seeds that finished."""
+    lines = [f"| bed | path | m | solver | seeds | onset | ρ_c | θ | β | crystalline bulk ({rho:g}) | Z ({rho:g}) "
+             f"| σ_up ({rho:g}) [Pa] | CPU per run [s] |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+
+    def cell(values, digits):
+        mu, se, _ = mean_sem(values)
+        return f"{mu:.{digits}f} ± {se:.{digits}f}"
+    for (bed, variant, m, solver, strain, rho_max), runs in sorted(groups.items()):
+        ok = [e for status, _, e in runs if status == "ok"]
+        if not ok:
+            continue
+        path = (f"schedule {variant.split('+jam')[1].split('/')[0]} → {strain:g}" if "+jam" in variant
+                else f"{strain:g}") + (f" ({variant.split('+')[0]})" if not variant.startswith("mono") else "")
+        fits = [cell([e["fits"].get(k, np.nan) for e in ok], d)
+                for k, d in (("onset", 4), ("rho_c", 4), ("theta", 2), ("beta", 2))]
+        crystal = cell([e["structure"].get(f"{rho:g}", {}).get("crystalline_fraction_bulk", np.nan) for e in ok], 3)
+        z = cell([interpolate(e["curve"], "Z", rho) for e in ok], 2)
+        mu, se, _ = mean_sem([interpolate(e["curve"], "sigma", rho) for e in ok])
+        lines.append(f"| {bed} | {path} | {m:g} | {solver} | {len(ok)} | " + " | ".join(fits)
+                     + f" | {crystal} | {z} | {mu:.3e} ± {se:.1e} | {np.mean([e['cost']['cpu'] for e in ok]):.0f} |")
+    return "\n".join(lines)
+
+
 def ensemble_figure(groups, bed, variant, m, solver, out, densities):
     """Crystalline fraction (bulk), layered-bond fraction, Z and sigma_up against rho, one line per increment
     (mean ± standard error over the seeds)."""
@@ -639,6 +664,9 @@ def main(argv=None):
     q.add_argument("--fit-rho-max", type=float, default=None,
                    help="fit the curves only up to this density (runs to different densities compare only "
                         "over the same range)")
+    q.add_argument("--summary-at", type=float, default=None,
+                   help="print only a summary table, one row per setting, with the structure, Z and sigma_up at "
+                        "this density")
     q.add_argument("--figure", nargs=5, metavar=("BED", "VARIANT", "M", "SOLVER", "PNG"), action="append",
                    default=[], help="draw one setting's lines over the increments")
     w = sub.add_parser("cost-report", help="where each finished run's iterations go, relative to its onset")
@@ -659,7 +687,7 @@ def main(argv=None):
         cell_control(args)
     if args.command == "ensemble-report":
         text, groups = ensemble_report(args.results, args.densities, args.fit_rho_max)
-        print(text)
+        print(text if args.summary_at is None else summary_table(groups, args.summary_at))
         for bed, variant, m, solver, png in args.figure:
             ensemble_figure(groups, bed, variant, float(m), solver, png, args.densities)
     if args.command == "cost-report":
