@@ -467,7 +467,7 @@ def ensemble_report(paths, densities, fit_rho_max=None):
     """Per setting (bed, m, solver, increment): mean ± standard error over the seeds of the structure, Z and
     sigma at each density, and of the fitted rho_c, theta, beta; the CPU per run."""
     groups = {}
-    for path in paths:
+    for path in dict.fromkeys(os.path.realpath(p) for p in paths):  # a file named twice counts once
         states_dir = os.path.splitext(path)[0] + "_states"
         cache_path = os.path.splitext(path)[0] + "_structure.json"
         cache = json.load(open(cache_path)) if os.path.exists(cache_path) else {}
