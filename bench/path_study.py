@@ -445,8 +445,8 @@ def cost_report(paths, span=0.03):
             sh = iteration_shares(entry["curve"], span)
             lines.append(f"| {bed} {variant} m = {m:g} {solver} {strain:g} seed {seed} | {entry['cost']['cpu']:.1f} | "
                          f"{entry['cost']['steps']} | {sh['iterations']} | {sh['onset']:.4f} | {sh['before']:.0%} | "
-                         f"{sh['band']:.0%} ({sh['band_steps']}) | {sh['before'] - sh['band']:.0%} | {sh['span']:.0%} | {sh['after']:.0%} | "
-                         f"{sh['worst']} ({sh['worst_rho']:.4f}) |")
+                         f"{sh['band']:.0%} ({sh['band_steps']}) | {sh['before'] - sh['band']:.0%} | "
+                         f"{sh['span']:.0%} | {sh['after']:.0%} | {sh['worst']} ({sh['worst_rho']:.4f}) |")
     return "\n".join(lines)
 
 
