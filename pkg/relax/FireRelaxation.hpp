@@ -60,7 +60,7 @@ public:
     // worst increment of a compaction is a jamming-onset one: with 1.6e-2 per step the 6k bed needed up to
     // 159 609 FIRE steps, the 20k bed 218 089, the 40k bed 448 088; the default jamming schedule's unjammed
     // steps just below the onset take up to 191 076 L-BFGS iterations on the 6k bed, and at 5e-4 per step one
-    // ran out of a 200 000 budget three times (doc/performance.md). A solve that makes no progress ends at the
+    // ran out of a 200 000 budget three times and others took up to 711 560 (doc/performance.md). A solve that makes no progress ends at the
     // stall window long before the budget. LbfgsRelaxation uses the same.
     static long automaticBudget(std::size_t particles);
     // The stall window when Params::stallWindow is not set: max(20 000, 2 N) FIRE steps without a new

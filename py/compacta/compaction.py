@@ -36,7 +36,7 @@ class CompactionSettings:
     die_curvature: bool = False
     max_iterations: int | None = None  # solver iterations per step before ConvergenceError; None: the solver's
                                        # default (FIRE and L-BFGS max(1 000 000, 25 N), Newton 1 000). Onset
-                                       # increments take up to ~2e5 iterations on 6k-40k beds (doc/performance.md)
+                                       # steps take up to ~7e5 iterations on the 6k bed (doc/performance.md)
     fields: tuple = tuple(_compacta.RECORDER_FIELDS)  # every field the recorder knows
     record_every: int = 1
 
