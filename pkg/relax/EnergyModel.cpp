@@ -13,6 +13,20 @@
 namespace compacta {
 
 namespace {
+// One UnloadingLaw per candidate from its committed gamma_max (gammaMaxOf(k)); `withHistory` lists the
+// candidates that have one. Pairs and walls alike.
+template <class GammaMaxOf>
+void bindUnloadingLaws(const std::vector<PowerLaw>& laws, double modulus, GammaMaxOf gammaMaxOf,
+                       std::vector<UnloadingLaw>& out, std::vector<int>& withHistory) {
+    out.resize(laws.size());
+    withHistory.clear();
+    for (std::size_t k = 0; k < laws.size(); ++k) {
+        const double gammaMax = gammaMaxOf(k);
+        out[k] = UnloadingLaw(laws[k], modulus, gammaMax);
+        if (gammaMax > 0.0) withHistory.push_back(static_cast<int>(k));
+    }
+}
+
 using Block = Eigen::Matrix3d;
 
 // Adds the 3x3 block b to a lower-triangular CSC matrix, given the value index where each of the block's
@@ -191,24 +205,14 @@ void EnergyModel::bind(const Scene& scene, const ContactModel& userModel) {
 void EnergyModel::bindHistory(const Scene& scene, const ContactModel& unitModel, double toUnit) {
     const ContactHistory& history = scene.contactHistory;
     const double modulus = unitModel.contactModulus() * toUnit;  // E* in the force unit of the laws
-    pairHistory_.resize(scene.candidates.size());
-    pairMaxOverlap_.resize(scene.candidates.size());
-    historyPairs_.clear();
-    for (std::size_t k = 0; k < scene.candidates.size(); ++k) {
-        const auto& c = scene.candidates[k];
-        const double gammaMax = history.pair(c.i, c.j);
-        pairHistory_[k] = UnloadingLaw(pairLaws_[k], modulus, gammaMax);
-        pairMaxOverlap_[k] = pairHistory_[k].maxOverlap();
-        if (gammaMax > 0.0) historyPairs_.push_back(static_cast<int>(k));
-    }
-    wallHistory_.resize(scene.wallCandidates.size());
-    historyWalls_.clear();
-    for (std::size_t k = 0; k < scene.wallCandidates.size(); ++k) {
-        const auto& c = scene.wallCandidates[k];
-        const double gammaMax = history.wall(c.particle, c.wall);
-        wallHistory_[k] = UnloadingLaw(wallLaws_[k], modulus, gammaMax);
-        if (gammaMax > 0.0) historyWalls_.push_back(static_cast<int>(k));
-    }
+    bindUnloadingLaws(pairLaws_, modulus, [&](std::size_t k) {
+        return history.pair(scene.candidates[k].i, scene.candidates[k].j);
+    }, pairHistory_, historyPairs_);
+    pairMaxOverlap_.resize(pairHistory_.size());
+    for (std::size_t k = 0; k < pairHistory_.size(); ++k) pairMaxOverlap_[k] = pairHistory_[k].maxOverlap();
+    bindUnloadingLaws(wallLaws_, modulus, [&](std::size_t k) {
+        return history.wall(scene.wallCandidates[k].particle, scene.wallCandidates[k].wall);
+    }, wallHistory_, historyWalls_);
     // A contact that separated beyond the candidates' reach keeps its dissipated work too, so a rebuild that
     // drops it leaves the energy unchanged. (Usually every history entry is a candidate: nothing to add.)
     detachedEnergy_ = 0.0;
