@@ -461,17 +461,26 @@ TEST(Unloading, RetriedStepSeesTheCommittedState) {
     EXPECT_LT(relErr(s.pairContacts[0].force, TwoSpheres::force(s, squeeze)), 1e-6);
 }
 
-// The history is keyed by the particle pair: a rebuild that lists the candidates in another order gives the
-// same energy and forces, and the unloaded contact stays on its branch.
-TEST(Unloading, StateSurvivesAColliderRebuild) {
+namespace {
+// An 18-sphere bed (seed) squeezed by 0.03 R, then unloaded to a squeeze of `unloadTo` R (Newton): many of its
+// contacts on their unloading branch.
+Scene loadedThenUnloaded(unsigned seed, double unloadTo) {
     double top = 0.0;
-    const std::vector<Sphere> bed = smallBed(18, 3, top);
+    const std::vector<Sphere> bed = smallBed(18, seed, top);
     Scene s = makeScene(unloading(), bed, {lowerPunch(), upperPunch(top), {"die", Cylinder{{0.0, 0.0}, 3.2 * R}}},
                         Solver::Newton);
     setUpperPunch(s, top - 0.03 * R);
     s.run(1);
-    setUpperPunch(s, top - 0.02 * R);  // unload
+    setUpperPunch(s, top - unloadTo * R);
     s.run(1);
+    return s;
+}
+}  // namespace
+
+// The history is keyed by the particle pair: a rebuild that lists the candidates in another order gives the
+// same energy and forces, and the unloaded contact stays on its branch.
+TEST(Unloading, StateSurvivesAColliderRebuild) {
+    Scene s = loadedThenUnloaded(3, 0.02);
     ASSERT_TRUE(s.relaxation.converged);
     int onBranch = 0;
     for (const PairContact& c : s.pairContacts) onBranch += c.overlap < c.maxOverlap;
@@ -525,14 +534,7 @@ TEST(Unloading, StateSurvivesAColliderRebuild) {
 // Energy, gradient and Hessian of a scene with unloaded contacts, by finite differences (the solvers minimise
 // this energy for the frozen history).
 TEST(Unloading, EnergyGradientHessianByFiniteDifferences) {
-    double top = 0.0;
-    const std::vector<Sphere> bed = smallBed(18, 5, top);
-    Scene s = makeScene(unloading(), bed, {lowerPunch(), upperPunch(top), {"die", Cylinder{{0.0, 0.0}, 3.2 * R}}},
-                        Solver::Newton);
-    setUpperPunch(s, top - 0.03 * R);
-    s.run(1);
-    setUpperPunch(s, top - 0.022 * R);
-    s.run(1);
+    Scene s = loadedThenUnloaded(5, 0.022);
     // Displace off equilibrium a little so that forces are not balanced.
     std::mt19937 rng(2);
     std::normal_distribution<double> n01;
