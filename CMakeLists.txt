@@ -48,6 +48,7 @@ add_library(compacta_pkg STATIC
   pkg/relax/VectorPow.cpp
   pkg/relax/LinearSolver.cpp
   pkg/relax/NewtonRelaxation.cpp
+  pkg/relax/MatrixFreeSolve.cpp
   pkg/relax/FireRelaxation.cpp
   pkg/relax/LbfgsKernels.cpp
   pkg/relax/LbfgsRelaxation.cpp

@@ -1,18 +1,16 @@
 #include "pkg/relax/FireRelaxation.hpp"
 
-#include "core/Collider.hpp"
 #include "core/Errors.hpp"
 #include "core/Scene.hpp"
 #include "pkg/contact/ContactEvaluation.hpp"
 #include "pkg/contact/ContactModel.hpp"
 #include "pkg/relax/Convergence.hpp"
+#include "pkg/relax/MatrixFreeSolve.hpp"
 #include "pkg/relax/SolverSupport.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <limits>
 
 namespace compacta {
@@ -71,25 +69,20 @@ long FireRelaxation::automaticStallWindow(std::size_t particles) {
 }
 
 void FireRelaxation::run(Scene& scene) {
-    const Stopwatch total;
-    RelaxationStats stats;
-    Collider* collider = &colliderOf(scene, "FireRelaxation");
-    bool rebuilt = false;
-    auto refresh = [&] {
-        if (refreshCandidates(scene, *collider, energy_, stats)) rebuilt = true;
-    };
-    refresh();
-
-    const long step = scene.step();
     const std::size_t n = scene.spheres.size();
+    MatrixFreeSolve solve(scene, energy_, "FireRelaxation",
+                          params_.maxIterations ? long(*params_.maxIterations) : automaticBudget(n),
+                          params_.stallWindow ? long(*params_.stallWindow) : automaticStallWindow(n), "FIRE steps",
+                          "raise max_iterations or use NewtonRelaxation");
+    RelaxationStats& stats = solve.stats;
+    bool rebuilt = false;  // since the last time-step update
+    auto refresh = [&] {
+        if (solve.refresh()) rebuilt = true;
+    };
     const double maxStep = params_.maxStep * meanRadiusOf(scene);
-    const long budget = params_.maxIterations ? long(*params_.maxIterations) : automaticBudget(n);
-    const bool debug = std::getenv("COMPACTA_DEBUG") != nullptr;  // trace on stderr
-    ProgressWatch progress(params_.stallWindow ? long(*params_.stallWindow) : automaticStallWindow(n));
 
     Eigen::VectorXd g, v = Eigen::VectorXd::Zero(3 * n), back(3 * n);
-    auto evaluate = [&] { return evaluateTimed(energy_, scene, g, stats); };
-    EnergyModel::Evaluation ev = evaluate();
+    EnergyModel::Evaluation ev = solve.evaluate(g);
 
     // Time-step bounds from the stiffest particle (see the header); k_max = 0 (nothing overlaps) leaves
     // dt unbounded, and the displacement cap governs.
@@ -112,12 +105,11 @@ void FireRelaxation::run(Scene& scene) {
     int positive = 0;  // consecutive steps with F.v > 0
 
     while (true) {
-        if (matrixFreeSolveDone(step, ev, params_.tol, params_.forceThreshold, stats.iterations, budget, progress,
-                                "FIRE steps", "raise max_iterations or use NewtonRelaxation"))
-            break;
+        if (solve.done(ev, params_.tol, params_.forceThreshold)) break;
         if (rebuilt || (stats.iterations > 0 && stats.iterations % params_.stiffnessEvery == 0)) updateTimeStep(dt);
         if (!std::isfinite(dt))  // nothing overlaps yet somehow not in equilibrium: cannot happen (0 <= threshold)
-            throw ConvergenceError(step, relativeResidual(ev), "no contact stiffness to choose a time step (bug)");
+            throw ConvergenceError(solve.step(), relativeResidual(ev),
+                                   "no contact stiffness to choose a time step (bug)");
 
         // F = -g. Power and the FIRE state machine.
         const double power = -g.dot(v);
@@ -147,14 +139,14 @@ void FireRelaxation::run(Scene& scene) {
             scene.spheres[i].position += d;
         }
         refresh();
-        ev = evaluate();
+        ev = solve.evaluate(g);
         ++stats.iterations;
-        if (debug && stats.iterations % 1000 == 0)
+        if (solve.debug() && stats.iterations % 1000 == 0)
             std::fprintf(stderr, "fire %d res %.3e nF %d E %.9e dt/dt0 %.3f alpha %.3e rebuilds %d\n", stats.iterations,
                          relativeResidual(ev), ev.forceContacts, ev.energy, dt / dt0, alpha, stats.colliderRebuilds);
     }
 
-    finishSolve(scene, stats, ev, energy_.forceUnit(), total);
+    solve.finish(ev);
 }
 
 }  // namespace compacta

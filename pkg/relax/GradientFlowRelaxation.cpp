@@ -1,17 +1,16 @@
 #include "pkg/relax/GradientFlowRelaxation.hpp"
 
-#include "core/Collider.hpp"
 #include "core/Errors.hpp"
 #include "core/Scene.hpp"
 #include "pkg/contact/ContactEvaluation.hpp"
 #include "pkg/contact/ContactModel.hpp"
 #include "pkg/relax/Convergence.hpp"
+#include "pkg/relax/MatrixFreeSolve.hpp"
 #include "pkg/relax/SolverSupport.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <limits>
 
 namespace compacta {
@@ -40,25 +39,21 @@ long GradientFlowRelaxation::automaticStallWindow(std::size_t particles) {
 }
 
 void GradientFlowRelaxation::run(Scene& scene) {
-    const Stopwatch total;
-    RelaxationStats stats;
-    Collider* collider = &colliderOf(scene, "GradientFlowRelaxation");
-    bool rebuilt = false;
-    auto refresh = [&] {
-        if (refreshCandidates(scene, *collider, energy_, stats)) rebuilt = true;
-    };
-    refresh();
-
-    const long step = scene.step();
     const std::size_t n = scene.spheres.size();
+    MatrixFreeSolve solve(scene, energy_, "GradientFlowRelaxation",
+                          params_.maxIterations ? *params_.maxIterations : automaticBudget(n),
+                          params_.stallWindow ? *params_.stallWindow : automaticStallWindow(n), "gradient-flow steps",
+                          "raise max_iterations");
+    RelaxationStats& stats = solve.stats;
+    bool rebuilt = false;  // since the last time-step update
+    auto refresh = [&] {
+        if (solve.refresh()) rebuilt = true;
+    };
     const double meanRadius = meanRadiusOf(scene);
     const double maxStep = params_.maxStep * meanRadius;
-    const long budget = params_.maxIterations ? *params_.maxIterations : automaticBudget(n);
-    const bool debug = std::getenv("COMPACTA_DEBUG") != nullptr;
-    ProgressWatch progress(params_.stallWindow ? *params_.stallWindow : automaticStallWindow(n));
 
     Eigen::VectorXd g, x0(3 * static_cast<Eigen::Index>(n));
-    auto evaluate = [&] { return evaluateTimed(energy_, scene, g, stats); };
+    auto evaluate = [&] { return solve.evaluate(g); };
     EnergyModel::Evaluation ev = evaluate();
 
     double dt = 0.0;  // [m/N] x unit mobility: the Euler step, from the stiffest particle
@@ -73,9 +68,7 @@ void GradientFlowRelaxation::run(Scene& scene) {
     long sinceUpdate = 0;
 
     while (true) {
-        if (matrixFreeSolveDone(step, ev, params_.tol, params_.forceThreshold, stats.iterations, budget, progress,
-                                "gradient-flow steps", "raise max_iterations"))
-            break;
+        if (solve.done(ev, params_.tol, params_.forceThreshold)) break;
         if (rebuilt || sinceUpdate >= params_.stiffnessEvery) {
             updateTimeStep();
             sinceUpdate = 0;
@@ -97,17 +90,18 @@ void GradientFlowRelaxation::run(Scene& scene) {
             ev = evaluate();
             dt = 0.5 * std::min(dt, h);
             if (!(dt * largestParticleStep(g) > 1e-300 * meanRadius))
-                throw ConvergenceError(step, relativeResidual(ev), "gradient flow: no downhill Euler step (bug?)");
+                throw ConvergenceError(solve.step(), relativeResidual(ev),
+                                       "gradient flow: no downhill Euler step (bug?)");
             continue;
         }
         ++stats.iterations;
         ++sinceUpdate;
-        if (debug && stats.iterations % 10000 == 0)
+        if (solve.debug() && stats.iterations % 10000 == 0)
             std::fprintf(stderr, "flow %d res %.3e nF %d E %.9e h %.3e rebuilds %d\n", stats.iterations,
                          relativeResidual(ev), ev.forceContacts, ev.energy, h, stats.colliderRebuilds);
     }
 
-    finishSolve(scene, stats, ev, energy_.forceUnit(), total);
+    solve.finish(ev);
 }
 
 }  // namespace compacta

@@ -1,6 +1,5 @@
 #include "pkg/relax/LbfgsRelaxation.hpp"
 
-#include "core/Collider.hpp"
 #include "core/Errors.hpp"
 #include "core/Scene.hpp"
 #include "pkg/contact/ContactEvaluation.hpp"
@@ -8,12 +7,12 @@
 #include "pkg/relax/Convergence.hpp"
 #include "pkg/relax/FireRelaxation.hpp"
 #include "pkg/relax/LbfgsKernels.hpp"
+#include "pkg/relax/MatrixFreeSolve.hpp"
 #include "pkg/relax/SolverSupport.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <limits>
 
 namespace compacta {
@@ -77,20 +76,16 @@ void LbfgsRelaxation::direction(const Eigen::VectorXd& g, double h0, Eigen::Vect
 }
 
 void LbfgsRelaxation::run(Scene& scene) {
-    const Stopwatch total;
-    RelaxationStats stats;
-    Collider* collider = &colliderOf(scene, "LbfgsRelaxation");
-    auto refresh = [&] { refreshCandidates(scene, *collider, energy_, stats); };
-    refresh();
-
-    const long step = scene.step();
     const std::size_t n = scene.spheres.size();
+    MatrixFreeSolve solve(scene, energy_, "LbfgsRelaxation",
+                          params_.maxIterations ? long(*params_.maxIterations) : automaticBudget(n),
+                          params_.stallWindow ? long(*params_.stallWindow) : automaticStallWindow(n),
+                          "L-BFGS iterations", "raise max_iterations or use FireRelaxation");
+    RelaxationStats& stats = solve.stats;
+    auto refresh = [&] { solve.refresh(); };
     const Eigen::Index dofs = 3 * static_cast<Eigen::Index>(n);
     const double meanRadius = meanRadiusOf(scene);
     const double maxStep = params_.maxStep * meanRadius;
-    const long budget = params_.maxIterations ? long(*params_.maxIterations) : automaticBudget(n);
-    const bool debug = std::getenv("COMPACTA_DEBUG") != nullptr;
-    ProgressWatch progress(params_.stallWindow ? long(*params_.stallWindow) : automaticStallWindow(n));
 
     const int m = params_.memory;
     if (static_cast<int>(s_.size()) != m || s_[0].size() != dofs) {  // memory >= 1 (checkParams)
@@ -103,13 +98,11 @@ void LbfgsRelaxation::run(Scene& scene) {
     clearHistory();
 
     Eigen::VectorXd g, gOld, d, x0(dofs);
-    auto evaluate = [&] { return evaluateTimed(energy_, scene, g, stats); };
+    auto evaluate = [&] { return solve.evaluate(g); };
     EnergyModel::Evaluation ev = evaluate();
 
     while (true) {
-        if (matrixFreeSolveDone(step, ev, params_.tol, params_.forceThreshold, stats.iterations, budget, progress,
-                                "L-BFGS iterations", "raise max_iterations or use FireRelaxation"))
-            break;
+        if (solve.done(ev, params_.tol, params_.forceThreshold)) break;
 
         // Initial inverse-Hessian scale: s.y / y.y of the newest pair, else the stiffest particle's 1/k.
         double h0;
@@ -160,7 +153,7 @@ void LbfgsRelaxation::run(Scene& scene) {
             refresh();
             ev = evaluate();
             if (stored_ == 0)  // steepest descent, and from this state it will fail again: give up
-                throw ConvergenceError(step, relativeResidual(ev),
+                throw ConvergenceError(solve.step(), relativeResidual(ev),
                                        "the L-BFGS line search found no downhill step from the steepest-descent "
                                        "direction (round-off floor above tol?)");
             clearHistory();
@@ -182,13 +175,13 @@ void LbfgsRelaxation::run(Scene& scene) {
             newest_ = next;
             stored_ = std::min(stored_ + 1, m);
         }
-        if (debug && stats.iterations % 1000 == 0)
+        if (solve.debug() && stats.iterations % 1000 == 0)
             std::fprintf(stderr, "lbfgs %d evals %ld res %.3e nF %d E %.9e t %.3e stored %d rebuilds %d\n",
                          stats.iterations, stats.energyEvaluations, relativeResidual(ev), ev.forceContacts, ev.energy,
                          t, stored_, stats.colliderRebuilds);
     }
 
-    finishSolve(scene, stats, ev, energy_.forceUnit(), total);
+    solve.finish(ev);
 }
 
 }  // namespace compacta

@@ -251,14 +251,7 @@ void NewtonRelaxation::run(Scene& scene) {
         ++stats.iterations;
     }
 
-    stats.converged = true;
-    stats.jammed = ev.forceContacts > 0;
-    stats.residual = residualOf(ev);
-    stats.meanForce = ev.meanForce * energy_.forceUnit();  // [N]
-    stats.maxOverlapRatio = ev.maxOverlapRatio;
-    evaluateContacts(scene);
-    stats.seconds = total.seconds();
-    scene.relaxation = stats;
+    finishSolve(scene, stats, ev, energy_.forceUnit(), total);
 }
 
 void NewtonRelaxation::finishWithFire(Scene& scene, const RelaxationStats& newton, double elapsed) {

@@ -119,33 +119,8 @@ inline bool refreshCandidates(Scene& scene, Collider& collider, EnergyModel& ene
     return rebuilt;
 }
 
-// The tests a matrix-free solver (FIRE, L-BFGS) makes before each iteration: true at equilibrium (SPEC 3);
-// a ConvergenceError when the state is not finite, the budget is spent or the solve has stalled. `unit`
-// names the iterations in the message ("FIRE steps"), `hint` what to try instead.
-inline bool matrixFreeSolveDone(long step, const EnergyModel::Evaluation& ev, double tol, double forceThreshold,
-                                long iterations, long budget, ProgressWatch& progress, const std::string& unit,
-                                const std::string& hint) {
-    if (!ev.finite)
-        throw ConvergenceError(step, std::numeric_limits<double>::quiet_NaN(),
-                               "energy or forces are not finite (check positions and parameters)");
-    if (isEquilibrium(ev, tol, forceThreshold)) return true;
-    if (iterations >= budget)
-        throw ConvergenceError(step, relativeResidual(ev),
-                               "no equilibrium after " + std::to_string(iterations) + " " + unit + " (" + hint + ")");
-    if (progress.stalled(iterations, ev.energy, relativeResidual(ev))) {
-        char lowest[32];
-        std::snprintf(lowest, sizeof lowest, "%.2g", progress.bestResidual());
-        throw ConvergenceError(step, relativeResidual(ev),
-                               "no progress in the last " + std::to_string(progress.window()) + " " + unit +
-                                   " (energy flat, residual not halving: is tol below the round-off floor? the "
-                                   "lowest |r|_inf/f_mean reached was " + lowest + "), stopped after " +
-                                   std::to_string(iterations) + " " + unit);
-    }
-    return false;
-}
-
-// The end of a converged matrix-free solve: the statistics of its last evaluation (forces back in newtons), the
-// contact lists of the final positions, and the stats stored in the scene.
+// The end of a converged solve (every static solver): the statistics of its last evaluation (forces back in
+// newtons), the contact lists of the final positions, and the stats stored in the scene.
 inline void finishSolve(Scene& scene, RelaxationStats& stats, const EnergyModel::Evaluation& ev, double forceUnit,
                         const Stopwatch& total) {
     stats.converged = true;
