@@ -49,12 +49,17 @@ def cpu_seconds():
 
 
 def solver_engine(name: str, tol: float):
-    """The static solvers compared: the three of compacta compact, L-BFGS with a short step cap, and the
-    gradient-flow reference followed by an L-BFGS finish (GradientFlowRelaxation ends at `flow_tol`)."""
+    """The static solvers compared: the three of compacta compact, L-BFGS with a short step cap or another force
+    threshold, and the gradient-flow reference followed by an L-BFGS finish (GradientFlowRelaxation ends at
+    `flow_tol`)."""
     if name == "lbfgs":
         return [cp.LbfgsRelaxation(tol=tol, label="relax")]
     if name == "lbfgs_cap005":
         return [cp.LbfgsRelaxation(tol=tol, max_step=0.005, label="relax")]
+    if name.startswith("lbfgs_thr"):
+        # lbfgs_thrX: L-BFGS counting only contacts with gamma/(2R) > X as force-carrying (default 1e-9); below
+        # that a state with no such contact is an unjammed equilibrium. X = 5e-05 is SPEC 5's eps_tol.
+        return [cp.LbfgsRelaxation(tol=tol, force_threshold=float(name[len("lbfgs_thr"):]), label="relax")]
     if name == "fire":
         return [cp.FireRelaxation(tol=tol, label="relax")]
     if name == "newton":
