@@ -18,7 +18,10 @@ same-state: from states along a compaction of a small bed, one punch increment s
     PYTHONPATH=build/python:py /usr/bin/python3 bench/path_study.py same-state --n 1000 --diameter 5.4e-3 \\
         --m 1 --strain 1.6e-2 --results bench/out/same_state_1k.jsonl
 
-report: the tables of both studies (markdown on stdout, figures into --figures).
+report: the tables of both studies (markdown on stdout, figures into --figures): ensemble-report (per setting,
+    mean and standard error over the seeds), cost-report (where each run's iterations go around its onset),
+    resample-fits (the fits of a fine path's curves at the densities the jamming schedule would have
+    visited: whether two paths differ in the curve or only in its sampling).
 """
 from __future__ import annotations
 
@@ -461,6 +464,47 @@ def interpolate(curve, key, rho):
     return interpolate_curve(curve["rho"], curve[key], rho, snap=1e-9)
 
 
+def resample_like_schedule(curve, fine=1e-3, span=0.03, nominal=1.6e-2):
+    """The states of a finer path that the jamming schedule would have visited: a state is kept once the density
+    has grown by the schedule's log strain since the last kept one (fine below onset + span, then doubling
+    each step up to nominal). The per-step lists of the curve come back shortened alike."""
+    rho = np.asarray(curve["rho"], float)
+    end = jamming_onset(curve) + span
+    keep, last, strain = [0], rho[0], fine
+    for k in range(1, rho.size):
+        if rho[k] * (1.0 - strain) >= last * (1.0 - 1e-9):  # rho grows by 1/(1 - strain) per schedule step
+            keep.append(k)
+            last = rho[k]
+            if rho[k] >= end:
+                strain = min(2.0 * strain, nominal)
+    return {key: [v[k] for k in keep] if isinstance(v, list) and len(v) == rho.size else v
+            for key, v in curve.items()}
+
+
+def resample_report(paths, fit_rho_max=None):
+    """theta, rho_c and beta of each finished run as it ran and resampled at the schedule's densities
+    (resample_like_schedule): whether a difference between paths is the fit's sampling of the same curve."""
+    rows = {}
+    for path in paths:
+        for key, entry in Results(path).entries.items():
+            if entry["cost"]["status"] != "ok" or not entry["curve"].get("jammed"):
+                continue
+            bed, seed, m, solver, strain = key[:5]
+            as_run = curve_fits(entry["curve"], fit_rho_max)
+            resampled = curve_fits(resample_like_schedule(entry["curve"]), fit_rho_max)
+            rows.setdefault((bed, m, solver, strain), []).append((as_run, resampled))
+    lines = ["| bed | m | path | seeds | θ as run | θ resampled | ρ_c as run | ρ_c resampled | β as run | "
+             "β resampled |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for (bed, m, solver, strain), runs in sorted(rows.items()):
+        cells = []
+        for k, d in (("theta", 2), ("rho_c", 4), ("beta", 2)):
+            for which in (0, 1):
+                mean, sem, _ = mean_sem([r[which].get(k, np.nan) for r in runs])
+                cells.append(f"{mean:.{d}f} ± {sem:.{d}f}")
+        lines.append(f"| {bed} | {m:g} | {solver} {strain:g} | {len(runs)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def mean_sem(values):
     v = np.asarray([x for x in values if np.isfinite(x)], float)
     if v.size == 0:
@@ -677,6 +721,10 @@ def main(argv=None):
     w = sub.add_parser("cost-report", help="where each finished run's iterations go, relative to its onset")
     w.add_argument("results", nargs="+")
     w.add_argument("--span", type=float, default=0.03, help="the density above the onset counted as its span")
+    v = sub.add_parser("resample-fits", help="the fits of each finished run as it ran and at the schedule's "
+                                             "densities (1e-3 through onset + 0.03, then doubling to 1.6e-2)")
+    v.add_argument("results", nargs="+")
+    v.add_argument("--fit-rho-max", type=float, default=None)
     c = sub.add_parser("cell", help="uniaxial or isotropic compression of a periodic cell (no walls)")
     c.add_argument("--mode", choices=["uniaxial", "isotropic"], required=True)
     c.add_argument("--n", type=int, default=2000)
@@ -697,6 +745,8 @@ def main(argv=None):
             ensemble_figure(groups, bed, variant, float(m), solver, png, args.densities)
     if args.command == "cost-report":
         print(cost_report(args.results, args.span))
+    if args.command == "resample-fits":
+        print(resample_report(args.results, args.fit_rho_max))
     if args.command == "ensemble":
         ensemble(args)
     elif args.command == "same-state":
