@@ -466,13 +466,15 @@ def interpolate(curve, key, rho):
 
 def resample_like_schedule(curve, fine=1e-3, span=0.03, nominal=1.6e-2):
     """The states of a finer path that the jamming schedule would have visited: a state is kept once the density
-    has grown by the schedule's log strain since the last kept one (fine below onset + span, then doubling
-    each step up to nominal). The per-step lists of the curve come back shortened alike."""
+    has grown by the schedule's log strain since the last kept one, to within a quarter of it (fine below
+    onset + span, then doubling each step up to nominal). The per-step lists of the curve come back shortened
+    alike."""
     rho = np.asarray(curve["rho"], float)
     end = jamming_onset(curve) + span
     keep, last, strain = [0], rho[0], fine
     for k in range(1, rho.size):
-        if rho[k] * (1.0 - strain) >= last * (1.0 - 1e-9):  # rho grows by 1/(1 - strain) per schedule step
+        # rho grows by 1/(1 - strain) per schedule step; two 5e-4 steps fall just short of one 1e-3 step
+        if np.log(rho[k] / last) >= -0.75 * np.log1p(-strain):
             keep.append(k)
             last = rho[k]
             if rho[k] >= end:
