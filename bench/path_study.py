@@ -439,22 +439,27 @@ def iteration_shares(curve, span=0.03):
             "worst_rho": float(rho[int(np.argmax(it))])}
 
 
+def finished_jammed_runs(paths):
+    """(key, entry) of every run in the result files that finished and recorded its jammed flags."""
+    for path in paths:
+        for key, entry in Results(path).entries.items():
+            if entry["cost"]["status"] == "ok" and entry["curve"].get("jammed"):
+                yield key, entry
+
+
 def cost_report(paths, span=0.03):
     """A table row per finished run: CPU, steps, iterations and where they go (iteration_shares)."""
     lines = ["| run | CPU [s] | steps | iterations | onset | before onset | of it unjammed within "
              f"{ONSET_BAND:g} below (steps) | the other steps before it | within {span:g} above | after | "
              "costliest step (ρ) |", "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for path in paths:
-        for key, entry in Results(path).entries.items():
-            if entry["cost"]["status"] != "ok" or not entry["curve"].get("jammed"):
-                continue
-            bed, seed, m, solver, strain = key[:5]
-            variant = key[7] if len(key) > 7 else "mono"
-            sh = iteration_shares(entry["curve"], span)
-            lines.append(f"| {bed} {variant} m = {m:g} {solver} {strain:g} seed {seed} | {entry['cost']['cpu']:.1f} | "
-                         f"{entry['cost']['steps']} | {sh['iterations']} | {sh['onset']:.4f} | {sh['before']:.0%} | "
-                         f"{sh['band']:.0%} ({sh['band_steps']}) | {sh['before'] - sh['band']:.0%} | "
-                         f"{sh['span']:.0%} | {sh['after']:.0%} | {sh['worst']} ({sh['worst_rho']:.4f}) |")
+    for key, entry in finished_jammed_runs(paths):
+        bed, seed, m, solver, strain = key[:5]
+        variant = key[7] if len(key) > 7 else "mono"
+        sh = iteration_shares(entry["curve"], span)
+        lines.append(f"| {bed} {variant} m = {m:g} {solver} {strain:g} seed {seed} | {entry['cost']['cpu']:.1f} | "
+                     f"{entry['cost']['steps']} | {sh['iterations']} | {sh['onset']:.4f} | {sh['before']:.0%} | "
+                     f"{sh['band']:.0%} ({sh['band_steps']}) | {sh['before'] - sh['band']:.0%} | "
+                     f"{sh['span']:.0%} | {sh['after']:.0%} | {sh['worst']} ({sh['worst_rho']:.4f}) |")
     return "\n".join(lines)
 
 
@@ -487,14 +492,11 @@ def resample_report(paths, fit_rho_max=None):
     """theta, rho_c and beta of each finished run as it ran and resampled at the schedule's densities
     (resample_like_schedule): whether a difference between paths is the fit's sampling of the same curve."""
     rows = {}
-    for path in paths:
-        for key, entry in Results(path).entries.items():
-            if entry["cost"]["status"] != "ok" or not entry["curve"].get("jammed"):
-                continue
-            bed, seed, m, solver, strain = key[:5]
-            as_run = curve_fits(entry["curve"], fit_rho_max)
-            resampled = curve_fits(resample_like_schedule(entry["curve"]), fit_rho_max)
-            rows.setdefault((bed, m, solver, strain), []).append((as_run, resampled))
+    for key, entry in finished_jammed_runs(paths):
+        bed, seed, m, solver, strain = key[:5]
+        as_run = curve_fits(entry["curve"], fit_rho_max)
+        resampled = curve_fits(resample_like_schedule(entry["curve"]), fit_rho_max)
+        rows.setdefault((bed, m, solver, strain), []).append((as_run, resampled))
     lines = ["| bed | m | path | seeds | θ as run | θ resampled | ρ_c as run | ρ_c resampled | β as run | "
              "β resampled |", "|---|---|---|---|---|---|---|---|---|---|"]
     for (bed, m, solver, strain), runs in sorted(rows.items()):
