@@ -61,6 +61,12 @@ bool Scene::advance() {
     return true;
 }
 
+void Scene::resumeAt(long step) {
+    if (step < 0) throw InputError("Scene.resume_at: the step must be >= 0, got " + std::to_string(step));
+    if (step_ != 0) throw InputError("Scene.resume_at: the scene has already run " + std::to_string(step_) + " steps");
+    step_ = step;
+}
+
 void Scene::run(long steps) {
     if (steps < 0) throw InputError("Scene.run: steps must be >= 0, got " + std::to_string(steps));
     for (long k = 0; k < steps; ++k)

@@ -51,6 +51,9 @@ public:
     std::function<void(Scene&)> commitContactHistory;
 
     long step() const { return step_; }
+    // A resumed run (py/compacta/resume.py) continues a recording's step numbering: the scene starts at
+    // `step` instead of 0. Only before the scene's first step.
+    void resumeAt(long step);
     // Runs `steps` passes of the engine list; stops early if an engine requests it.
     void run(long steps);
     // Runs steps until the predicate holds (checked before each step), an engine requests a stop, or

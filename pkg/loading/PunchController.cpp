@@ -17,6 +17,8 @@ Plane& planeOf(Scene& scene, int index) { return std::get<Plane>(scene.walls[ind
 constexpr double kTargetSlack = 1e-12;
 // Without a density target the punch stops here: past it the spheres' volume exceeds the die's.
 constexpr double kDensityLimit = 1.0;
+// The finest retry: 1/64 of the increment.
+constexpr double kFinestRefinement = 1.0 / 64.0;
 }  // namespace
 
 PunchController::PunchController(Params p, std::string label) : Engine(std::move(label)), params_(p) {
@@ -50,13 +52,38 @@ bool PunchController::targetReached(Scene& scene) const {
 
 bool PunchController::refine() {
     // 1/64 of the increment is the finest retry: past that the failure is not the increment's fault.
-    if (!params_.adaptive || refinement_ <= 1.0 / 64.0) return false;
+    if (!params_.adaptive || refinement_ <= kFinestRefinement) return false;
     refinement_ *= 0.5;
-    retrying_ = true;
+    stepBegun_ = true;
     return true;
 }
 
-void PunchController::advanceSchedule(const Scene& scene, double density) {
+void PunchController::beginStep(bool jammed, double density) {
+    refinement_ = std::min(1.0, 2.0 * refinement_);  // the last step succeeded: grow back
+    if (params_.jammingIncrement > 0.0) advanceSchedule(jammed, density);
+}
+
+void PunchController::replay(double initialDensity, const std::vector<double>& density,
+                             const std::vector<int>& jammed, const std::vector<int>& retries) {
+    if (density.size() != jammed.size() || density.size() != retries.size())
+        throw InputError("PunchController.replay: density, jammed and retries must have one entry per record");
+    if (stepBegun_ || refinement_ != 1.0 || jammedSince_ >= 0.0 || scheduleDone_ || done_)
+        throw InputError("PunchController.replay: the controller has already run; give the resumed scene a new one");
+    // The first step starts from the unloaded bed, which no solve has called jammed.
+    bool startJammed = false;
+    double startDensity = initialDensity;
+    for (std::size_t k = 0; k < density.size(); ++k) {
+        if (retries[k] < 0) throw InputError("PunchController.replay: a step's retries must be >= 0");
+        beginStep(startJammed, startDensity);
+        for (int r = 0; r < retries[k]; ++r) refinement_ = std::max(kFinestRefinement, 0.5 * refinement_);
+        startJammed = jammed[k] != 0;
+        startDensity = density[k];
+    }
+    beginStep(startJammed, startDensity);  // the next step's beginning: run() must not repeat it
+    stepBegun_ = true;
+}
+
+void PunchController::advanceSchedule(bool jammed, double density) {
     if (params_.jammingIncrement <= 0.0) return;
     if (beforeSchedule_) beforeSchedule_ = density < params_.jammingFrom;
     if (beforeSchedule_) return;  // a bed jammed below jammingFrom starts its span there
@@ -64,7 +91,7 @@ void PunchController::advanceSchedule(const Scene& scene, double density) {
         rampFactor_ = std::min(2.0 * rampFactor_, 1e6);  // increment() bounds it by the nominal increment
         return;
     }
-    if (!scene.relaxation.jammed) {
+    if (!jammed) {
         jammedSince_ = -1.0;
         return;
     }
@@ -98,11 +125,9 @@ void PunchController::run(Scene& scene) {
         throw InputError("PunchController: a density target needs a die wall (a cylinder named 'die')");
     if (params_.jammingIncrement > 0.0 && w.die < 0)
         throw InputError("PunchController: a jamming schedule needs a die wall (a cylinder named 'die')");
-    if (!retrying_) {
-        refinement_ = std::min(1.0, 2.0 * refinement_);  // the last step succeeded: grow back
-        if (params_.jammingIncrement > 0.0) advanceSchedule(scene, measureDie(scene).density);
-    }
-    retrying_ = false;
+    if (!stepBegun_)
+        beginStep(scene.relaxation.jammed, params_.jammingIncrement > 0.0 ? measureDie(scene).density : 0.0);
+    stepBegun_ = false;
     if (targetReached(scene)) {
         done_ = true;
         scene.requestStop();

@@ -1,6 +1,8 @@
 #pragma once
 #include "core/Engine.hpp"
 
+#include <vector>
+
 namespace compacta {
 
 class Scene;
@@ -46,15 +48,24 @@ public:
     const Params& params() const { return params_; }
     // Whether the scene's current state meets a target.
     bool targetReached(Scene& scene) const;
+    // Puts the controller where it was after the recorded steps of a run, so that a resumed run (from the last
+    // record, py/compacta/resume.py) takes the increments the uninterrupted run would have taken. Record k is
+    // the state after step k: its density, whether its solve was jammed, and how often the step was retried.
+    // initialDensity is the density the run started from. The controller replays the beginning of every
+    // step, the next one's included, so it must be new (no step run yet).
+    void replay(double initialDensity, const std::vector<double>& density, const std::vector<int>& jammed,
+                const std::vector<int>& retries);
 
 private:
     double increment(const Scene& scene, double gap) const;
-    // Follows the bed through jamming for the schedule, once per new step (not on a retry).
-    void advanceSchedule(const Scene& scene, double density);
+    // What a new step (not a retry) starts with: the increment grows back after a success, and the schedule
+    // follows the bed through jamming. jammed and density describe the state the step starts from.
+    void beginStep(bool jammed, double density);
+    void advanceSchedule(bool jammed, double density);
     Params params_;
     bool done_ = false;
     double refinement_ = 1.0;  // fraction of the nominal increment in use
-    bool retrying_ = false;
+    bool stepBegun_ = false;   // the next run() continues a step whose beginStep ran (a retry, or a replay)
     double jammedSince_ = -1.0;  // density at which the bed last became jammed (-1: unjammed)
     bool scheduleDone_ = false;  // the span is past: increments ramp back to the nominal one
     bool beforeSchedule_ = false;  // the density is still below jammingFrom: nominal increments

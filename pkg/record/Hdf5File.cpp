@@ -47,6 +47,38 @@ Hdf5File Hdf5File::create(const std::string& path) {
     return Hdf5File(id, path, building);
 }
 
+Hdf5File Hdf5File::openForAppend(const std::string& path) {
+    silenceHdf5();
+    const hid_t access = H5Pcreate(H5P_FILE_ACCESS);
+    H5Pset_libver_bounds(access, H5F_LIBVER_LATEST, H5F_LIBVER_LATEST);
+    const hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDWR, access);
+    H5Pclose(access);
+    if (id < 0)
+        throw CompactaError("cannot open HDF5 file '" + path + "' to append to it: it is missing, not writable, "
+                            "not HDF5, or still marked as open by a writer");
+    return Hdf5File(id, path, "", true);
+}
+
+bool Hdf5File::exists(const std::string& object) const {
+    // Every link on the way must exist before H5Lexists may look at the next one.
+    for (std::size_t slash = object.find('/', 1);; slash = object.find('/', slash + 1)) {
+        const std::string prefix = object.substr(0, slash);
+        if (H5Lexists(id_, prefix.c_str(), H5P_DEFAULT) <= 0) return false;
+        if (slash == std::string::npos) return true;
+    }
+}
+
+long Hdf5File::readLong(const std::string& object, const std::string& name) const {
+    const hid_t o = openObject(object);
+    const hid_t a = H5Aopen(o, name.c_str(), H5P_DEFAULT);
+    long long v = 0;
+    const herr_t status = a < 0 ? -1 : H5Aread(a, H5T_NATIVE_LLONG, &v);
+    if (a >= 0) H5Aclose(a);
+    H5Oclose(o);
+    check(status, "cannot read attribute " + object + "@" + name);
+    return static_cast<long>(v);
+}
+
 void Hdf5File::publish() {
     if (building_.empty()) return;
     if (std::rename(building_.c_str(), path_.c_str()) != 0)
@@ -55,7 +87,8 @@ void Hdf5File::publish() {
 }
 
 Hdf5File::Hdf5File(Hdf5File&& other) noexcept
-    : id_(other.id_), path_(std::move(other.path_)), building_(std::move(other.building_)) {
+    : id_(other.id_), path_(std::move(other.path_)), building_(std::move(other.building_)),
+      appending_(other.appending_) {
     other.id_ = -1;
     other.building_.clear();
 }
@@ -66,6 +99,7 @@ Hdf5File& Hdf5File::operator=(Hdf5File&& other) noexcept {
         id_ = other.id_;
         path_ = std::move(other.path_);
         building_ = std::move(other.building_);
+        appending_ = other.appending_;
         other.id_ = -1;
         other.building_.clear();
     }
@@ -86,6 +120,7 @@ void Hdf5File::check(long status, const std::string& what) const {
 }
 
 void Hdf5File::createGroup(const std::string& group) {
+    if (appending_ && exists(group)) return;
     const hid_t g = H5Gcreate2(id_, group.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     check(g, "cannot create group " + group);
     H5Gclose(g);

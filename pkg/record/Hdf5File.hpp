@@ -14,6 +14,13 @@ public:
     // needs. It is built under a temporary name in the same folder and appears at `path` (replacing what was
     // there) only on publish(), so nobody, not even after a kill, ever sees a half-made file at `path`.
     static Hdf5File create(const std::string& path);
+    // Opens an existing, cleanly closed file of the latest format for appending: createGroup keeps a group that
+    // exists, and Hdf5Series opens its dataset instead of creating it.
+    static Hdf5File openForAppend(const std::string& path);
+    bool appending() const { return appending_; }
+    bool exists(const std::string& object) const;
+    // A scalar integer attribute (what updateAttribute writes).
+    long readLong(const std::string& object, const std::string& name) const;
     void publish();
     Hdf5File(Hdf5File&& other) noexcept;
     Hdf5File& operator=(Hdf5File&& other) noexcept;
@@ -41,8 +48,8 @@ public:
     void check(long status, const std::string& what) const;
 
 private:
-    Hdf5File(hid_t id, std::string path, std::string building)
-        : id_(id), path_(std::move(path)), building_(std::move(building)) {}
+    Hdf5File(hid_t id, std::string path, std::string building, bool appending = false)
+        : id_(id), path_(std::move(path)), building_(std::move(building)), appending_(appending) {}
     hid_t openObject(const std::string& object) const;
     void release();
     void writeAttribute(const std::string& object, const std::string& name, hid_t type, hid_t space,
@@ -50,6 +57,7 @@ private:
     hid_t id_ = -1;
     std::string path_;
     std::string building_;  // the temporary name until publish(), then empty
+    bool appending_ = false;
 };
 
 }  // namespace compacta

@@ -142,9 +142,7 @@ Hdf5Series makeObservable(Hdf5File& f, const Observable& o, bool stepSeries) {
 }
 }  // namespace
 
-void Hdf5Recorder::open(const Scene& scene) {
-    auto out = std::make_unique<Output>(Hdf5File::create(params_.path));
-    Hdf5File& f = out->file;
+void Hdf5Recorder::writeHeader(Hdf5File& f, const Scene& scene) const {
     f.createGroup("/h5md");
     f.setAttribute("/h5md", "version", std::vector<long>{1, 1});
     f.createGroup("/h5md/creator");
@@ -176,6 +174,27 @@ void Hdf5Recorder::open(const Scene& scene) {
     std::vector<double> radii;
     for (const Sphere& s : scene.spheres) radii.push_back(s.radius);
     f.writeDoubles("/particles/all/radius", radii, "m");
+}
+
+long Hdf5Recorder::checkAppendable(Hdf5File& f, const Scene& scene) const {
+    // The header stays as the first run wrote it; the caller (py/compacta/resume.py) checks that it describes
+    // this scene. What the recorder relies on is checked here.
+    if (!f.exists("/compacta") || !f.exists("/parameters"))
+        throw InputError("Hdf5Recorder: '" + params_.path +
+                         "' is not a compacta recording, so it cannot be appended to");
+    const long n = f.readLong("/parameters", "n_particles");
+    if (n != static_cast<long>(scene.spheres.size()))
+        throw InputError("Hdf5Recorder: '" + params_.path + "' records " + std::to_string(n) +
+                         " particles, the scene has " + std::to_string(scene.spheres.size()));
+    return f.readLong("/compacta", "records");
+}
+
+void Hdf5Recorder::open(const Scene& scene) {
+    auto out = std::make_unique<Output>(params_.append ? Hdf5File::openForAppend(params_.path)
+                                                       : Hdf5File::create(params_.path));
+    Hdf5File& f = out->file;
+    const long records = params_.append ? checkAppendable(f, scene) : 0;
+    if (!params_.append) writeHeader(f, scene);
     out->particles = scene.spheres.size();
     if (wants("positions")) {
         f.createGroup("/particles/all/position");
@@ -217,12 +236,30 @@ void Hdf5Recorder::open(const Scene& scene) {
         f.createGroup("/contacts/wall");
         out->walls = std::make_unique<ContactSeries>(f, "/contacts/wall", true, history);
     }
+    if (params_.append) checkRows(*out, records);
     // Every object exists: switch to SWMR, so that a reader opening the file while this process writes
     // (or after it was killed) sees a consistent state of the last flush, never a half-written record.
     f.startSwmrWrite();
     f.publish();
     out_ = std::move(out);
-    records_ = 0;
+    records_ = records;
+}
+
+void Hdf5Recorder::checkRows(const Output& out, long records) const {
+    // Every per-record series must end where the records do, or the next record would not line up with its
+    // step; resume.py trims what a killed run left past its last complete record.
+    std::vector<const Hdf5Series*> series;
+    for (const auto* list : {&out.punchSteps, &out.punchValues, &out.solverSteps, &out.solverValues})
+        for (const Hdf5Series& s : *list) series.push_back(&s);
+    for (const auto* s : {out.positionStep.get(), out.positionValue.get(), out.boxStep.get(), out.boxValue.get()})
+        if (s) series.push_back(s);
+    for (const auto* c : {out.pairs.get(), out.walls.get()})
+        if (c) series.insert(series.end(), {&c->step, &c->start, &c->count});
+    for (const Hdf5Series* s : series)
+        if (s->rows() != static_cast<hsize_t>(records))
+            throw InputError("Hdf5Recorder: '" + params_.path + "' has " + std::to_string(s->rows()) + " rows in " +
+                             s->path() + " but " + std::to_string(records) +
+                             " complete records; continue a killed recording through compacta.resume");
 }
 
 void Hdf5Recorder::prepare(Scene& scene) {

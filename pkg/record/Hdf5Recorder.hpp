@@ -8,6 +8,7 @@
 
 namespace compacta {
 
+class Hdf5File;
 class Scene;
 
 // Writes the requested fields of every step it runs on to an HDF5 file in the layout of
@@ -24,6 +25,10 @@ public:
         std::vector<std::string> fields = knownFields();  // every field by default
         std::map<std::string, double> numbers;          // extra /parameters attributes from the script
         std::map<std::string, std::string> texts;
+        // Append to the existing recording at path (cleanly closed, each per-record dataset exactly
+        // /compacta@records rows long, as compacta.resume prepares it) instead of creating one: the header
+        // (parameters, radii) stays as it is and the records continue.
+        bool append = false;
     };
     static const std::vector<std::string>& knownFields();
     // The contact column of a law with history: each contact's largest overlap, this step included [m].
@@ -43,6 +48,10 @@ private:
     struct Output;
     bool wants(const std::string& field) const;
     void open(const Scene& scene);
+    void writeHeader(Hdf5File& f, const Scene& scene) const;
+    // The number of complete records of a file to append to, after checking it is one for this scene.
+    long checkAppendable(Hdf5File& f, const Scene& scene) const;
+    void checkRows(const Output& out, long records) const;
 
     Params params_;
     std::unique_ptr<Output> out_;

@@ -2,6 +2,8 @@
 
 #include "pkg/record/Hdf5File.hpp"
 
+#include <algorithm>
+
 namespace compacta {
 
 Hdf5Series::Hdf5Series(Hdf5File& file, const std::string& path, Type type, std::vector<hsize_t> rowShape,
@@ -12,6 +14,10 @@ Hdf5Series::Hdf5Series(Hdf5File& file, const std::string& path, Type type, std::
         case Type::Float64: fileType = H5T_IEEE_F64LE; memType_ = H5T_NATIVE_DOUBLE; break;
         case Type::Int64: fileType = H5T_STD_I64LE; memType_ = H5T_NATIVE_LLONG; break;
         default: fileType = H5T_STD_I32LE; memType_ = H5T_NATIVE_INT; break;
+    }
+    if (file.appending()) {
+        openExisting(file, fileType);
+        return;
     }
     std::vector<hsize_t> dims{0}, maxDims{H5S_UNLIMITED}, chunk{rowsPerChunk};
     for (hsize_t d : rowShape_) {
@@ -27,6 +33,23 @@ Hdf5Series::Hdf5Series(Hdf5File& file, const std::string& path, Type type, std::
     H5Sclose(space);
     file.check(id_, "cannot create dataset " + path);
     if (!unit.empty()) file.setAttribute(path, "unit", unit);
+}
+
+void Hdf5Series::openExisting(const Hdf5File& file, hid_t fileType) {
+    id_ = file.exists(path_) ? H5Dopen2(file.id(), path_.c_str(), H5P_DEFAULT) : -1;
+    file.check(id_, "the recording to append to has no dataset " + path_);
+    const hid_t space = H5Dget_space(id_), type = H5Dget_type(id_);
+    const int rank = H5Sget_simple_extent_ndims(space);
+    std::vector<hsize_t> dims(rank > 0 ? rank : 0);
+    if (rank > 0) H5Sget_simple_extent_dims(space, dims.data(), nullptr);
+    const bool sameType = H5Tequal(type, fileType) > 0;
+    H5Tclose(type);
+    H5Sclose(space);
+    const bool sameRows = rank == static_cast<int>(rowShape_.size()) + 1 &&
+                          std::equal(rowShape_.begin(), rowShape_.end(), dims.begin() + 1);
+    file.check(sameType && sameRows ? 0 : -1, "dataset " + path_ + " has another type or row shape than the "
+                                                 "recorder writes");
+    rows_ = dims[0];
 }
 
 Hdf5Series::Hdf5Series(Hdf5Series&& other) noexcept

@@ -128,6 +128,7 @@ void bind_core(py::module_& m) {
     py::class_<Scene, std::shared_ptr<Scene>>(m, "Scene")
         .def(py::init<>())
         .def_property_readonly("step", &Scene::step)
+        .def("resume_at", &Scene::resumeAt, py::arg("step"))
         .def_property_readonly("n_particles", [](const Scene& s) { return s.spheres.size(); })
         .def_property("positions", &positionsOf, &setPositions, "sphere centres, (N, 3) [m]")
         .def_property_readonly("radii",

@@ -17,7 +17,8 @@ void bind_record(py::module_& m) {
         .def_readwrite("path", &R::Params::path)
         .def_readwrite("fields", &R::Params::fields)
         .def_readwrite("numbers", &R::Params::numbers)
-        .def_readwrite("texts", &R::Params::texts);
+        .def_readwrite("texts", &R::Params::texts)
+        .def_readwrite("append", &R::Params::append);
     cls.def(py::init([](const R::Params& p, long every, std::string label) {
                 if (every < 1) throw InputError("Hdf5Recorder: every must be >= 1");
                 return std::make_shared<R>(p, std::move(label), Trigger::every(every));

@@ -176,8 +176,9 @@ def main(argv=None) -> int:
     run.add_argument("scene_args", nargs=argparse.REMAINDER, help="arguments passed to the script")
     run.set_defaults(func=_run)
     add_compact_parser(sub)
-    from . import analyze_cli, deposit_cli
+    from . import analyze_cli, deposit_cli, resume_cli
     from .campaign import cli as campaign_cli
+    resume_cli.add_parser(sub)
     deposit_cli.add_parser(sub)
     analyze_cli.add_parser(sub)
     from . import inspect_cli

@@ -86,8 +86,9 @@ def collider_engine(settings: CompactionSettings):
 
 
 def build_scene(bed: Bed, law, settings: CompactionSettings | None = None, out: str | None = None,
-                parameters: dict | None = None) -> Scene:
-    """The reference engine list: punch, collider, relaxation, recorder (if out is given)."""
+                parameters: dict | None = None, append: bool = False) -> Scene:
+    """The reference engine list: punch, collider, relaxation, recorder (if out is given; append: continue
+    the recording out, whose header stays as it is, as compacta.resume does)."""
     settings = settings or CompactionSettings()
     scene = Scene.die(bed, law, die_curvature=settings.die_curvature)
     engines = [
@@ -101,7 +102,10 @@ def build_scene(bed: Bed, law, settings: CompactionSettings | None = None, out: 
                  "rho_max": settings.rho_max, "tolerance": settings.tol,
                  "relaxation": settings.relaxation, "neighbours": settings.neighbours,
                  "linear_solver": settings.linear_solver, "double_ended": settings.double_ended,
-                 "radius": bed.radius, "die_diameter": bed.die_diameter, "bed_method": bed.method}
+                 "radius": bed.radius, "die_diameter": bed.die_diameter, "bed_method": bed.method,
+                 "initial_density": bed.relative_density()}  # compacta.resume replays the schedule from it
+        if settings.max_iterations is not None:
+            attrs["max_iterations"] = settings.max_iterations
         if bed.seed is not None:
             attrs["seed"] = bed.seed
         for key in ("radius_spread", "radius_distribution"):  # a polydisperse deposition
@@ -109,7 +113,7 @@ def build_scene(bed: Bed, law, settings: CompactionSettings | None = None, out: 
                 attrs[key] = bed.info[key]
         attrs.update(parameters or {})
         engines.append(Hdf5Recorder(out, list(settings.fields), every=settings.record_every, parameters=attrs,
-                                    label="recorder"))
+                                    append=append, label="recorder"))
     scene.engines = engines
     return scene
 

@@ -213,9 +213,11 @@ class GradientFlowRelaxation(_compacta.GradientFlowRelaxation):
 
 class Hdf5Recorder(_compacta.Hdf5Recorder):
     """Records the requested fields (default: every field it knows) every `every` steps to `path`; the
-    `parameters` given become /parameters attributes of the file (numbers as floats, the rest as text)."""
+    `parameters` given become /parameters attributes of the file (numbers as floats, the rest as text).
+    append: continue the existing recording at `path` (prepared by compacta.resume), keeping its header."""
 
-    def __init__(self, path, fields=None, *, every: int = 1, parameters: dict | None = None, label: str = ""):
+    def __init__(self, path, fields=None, *, every: int = 1, parameters: dict | None = None, append: bool = False,
+                 label: str = ""):
         import os
         from . import validation
         fields = list(_compacta.Hdf5Recorder.Params().fields if fields is None else fields)
@@ -239,7 +241,8 @@ class Hdf5Recorder(_compacta.Hdf5Recorder):
         if not isinstance(every, numbers.Integral) or every < 1:
             raise ValueError("Hdf5Recorder: every must be an integer >= 1")
         params = _params(_compacta.Hdf5Recorder,
-                         dict(path=os.fspath(path), fields=fields, numbers=numbers_, texts=texts))
+                         dict(path=os.fspath(path), fields=fields, numbers=numbers_, texts=texts,
+                              append=bool(append)))
         super().__init__(params, int(every), _label(label))
         import weakref
         self._closed = False

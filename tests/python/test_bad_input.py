@@ -29,6 +29,7 @@ import h5py  # noqa: E402
 from compacta import cli, packing, presets  # noqa: E402
 from compacta.bed import Bed  # noqa: E402
 from compacta.compaction import CompactionSettings, build_scene, run_compaction  # noqa: E402
+from run_support import launcher  # noqa: E402
 
 R = 220e-6
 D = 12 * R
@@ -547,18 +548,10 @@ def test_single_sphere_overlap_ratio_counts_walls(tmp_path):
 
 # ---- signals -----------------------------------------------------------------------------------------
 
-def _launcher():
-    build = os.environ.get("COMPACTA_BUILD")
-    path = os.path.join(build, "bin", "compacta") if build else None
-    if not path or not os.path.exists(path):
-        pytest.skip("the compacta launcher needs COMPACTA_BUILD (set by ctest)")
-    return path
-
-
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
 def test_signals_end_a_run_with_one_line(files, tmp_path, signum):
     out = tmp_path / "sig.h5"
-    proc = subprocess.Popen([_launcher(), "compact", "--bed", files["bed"], "--rho-max", "0.9", "--strain-increment",
+    proc = subprocess.Popen([launcher(), "compact", "--bed", files["bed"], "--rho-max", "0.9", "--strain-increment",
                              "1e-3", "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     for line in proc.stdout:  # the curve header: the run has started
         if line.startswith(" step"):
@@ -572,7 +565,7 @@ def test_signals_end_a_run_with_one_line(files, tmp_path, signum):
 
 def test_interrupted_analysis_claims_no_recording(files):
     """Ctrl-C in `analyze` (or while it starts) is one line that says nothing about a recording's steps."""
-    proc = subprocess.Popen([_launcher(), "analyze", files["rec"]], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    proc = subprocess.Popen([launcher(), "analyze", files["rec"]], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
     time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
@@ -586,7 +579,7 @@ def test_interrupted_analysis_claims_no_recording(files):
 
 @pytest.mark.parametrize("delay", [0.02, 0.1, 0.2, 0.35])
 def test_interrupt_during_imports_is_one_line(tmp_path, delay):
-    proc = subprocess.Popen([_launcher(), "analyze", "x.h5"], stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen([launcher(), "analyze", "x.h5"], stderr=subprocess.PIPE, text=True)
     time.sleep(delay)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=30)

@@ -38,15 +38,15 @@ def _local_init(start_queue) -> None:
     worker.single_thread_environment()
 
 
-def _local_task(spec_json, name, tmp_dir, versions, recording):
+def _local_task(spec_json, name, tmp_dir, versions, recording, partial):
     _START_QUEUE.put(name)
-    return worker.execute(spec_json, name, tmp_dir, versions, recording)
+    return worker.execute(spec_json, name, tmp_dir, versions, recording, partial)
 
 
-def _dask_task(spec_json, name, tmp_dir, versions, recording):
+def _dask_task(spec_json, name, tmp_dir, versions, recording, partial):
     from distributed import Pub
     Pub(START_TOPIC).put(name)
-    return worker.execute(spec_json, name, tmp_dir, versions, recording)
+    return worker.execute(spec_json, name, tmp_dir, versions, recording, partial)
 
 
 class LocalPool:
@@ -65,10 +65,12 @@ class LocalPool:
         self._executor = concurrent.futures.ProcessPoolExecutor(
             max_workers=self.workers, mp_context=context, initializer=_local_init, initargs=(self._starts,))
 
-    def submit(self, spec_json, name, tmp_dir, versions=None, recording=None):
-        """recording: the path of the run's existing recording, to analyse it without compacting."""
+    def submit(self, spec_json, name, tmp_dir, versions=None, recording=None, partial=None):
+        """recording: the path of the run's existing recording, to analyse it without compacting; partial:
+        the path of a killed compaction's recording, to resume it."""
         return self._executor.submit(_local_task, spec_json, name, tmp_dir, versions,
-                                     None if recording is None else str(recording))
+                                     None if recording is None else str(recording),
+                                     None if partial is None else str(partial))
 
     def wait(self, futures, timeout: float):
         done, _ = concurrent.futures.wait(futures, timeout=timeout, return_when=concurrent.futures.FIRST_COMPLETED)
@@ -111,13 +113,15 @@ class DaskCluster:
         self.workers = max(1, sum(w.get("nthreads", 1) for w in self._client.scheduler_info()["workers"].values()))
         self._sub = Sub(START_TOPIC, client=self._client)
 
-    def submit(self, spec_json, name, tmp_dir, versions=None, recording=None):
+    def submit(self, spec_json, name, tmp_dir, versions=None, recording=None, partial=None):
         """recording: the path of the run's existing recording; its bytes go to the worker unless the workers
-        see the campaign directory (workers_write)."""
+        see the campaign directory (workers_write). partial: a killed compaction's recording, resumed only by
+        workers that see the campaign directory (the others compact from the start)."""
         if recording is not None:
             recording = str(recording) if self.workers_write else Path(recording).read_bytes()
+        partial = str(partial) if partial is not None and self.workers_write else None
         return self._client.submit(_dask_task, spec_json, name, tmp_dir if self.workers_write else None, versions,
-                                   recording, key=f"compacta-run-{name}", pure=False)
+                                   recording, partial, key=f"compacta-run-{name}", pure=False)
 
     def wait(self, futures, timeout: float):
         # Polling future.done() rather than distributed.wait(timeout=...): a timed-out wait leaves an

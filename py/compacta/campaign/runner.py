@@ -97,10 +97,13 @@ def _execute(directory, backend, todo, reuse, echo) -> dict:
             while queue and len(pending) < in_flight:
                 p = queue.pop(0)
                 recording = directory.recording(p["name"]) if p["name"] in reuse else None
-                future = backend.submit(p["spec"], p["name"], tmp_dir, p["versions"], recording)
+                partial = directory.partial(p["name"]) if recording is None else None
+                partial = partial if partial is not None and partial.exists() else None
+                future = backend.submit(p["spec"], p["name"], tmp_dir, p["versions"], recording, partial)
                 futures[future] = p
                 pending.add(future)
-                directory.log("submitted", p["name"], analysis_only=recording is not None)
+                directory.log("submitted", p["name"], analysis_only=recording is not None,
+                              partial=partial is not None)
             done = backend.wait(pending, POLL_SECONDS)
             changed = _note_starts(backend, running, completed)
             for future in done:

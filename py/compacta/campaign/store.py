@@ -10,6 +10,8 @@
                                run done, so it is written last, atomically (temporary file + rename)
     DIR/runs/NAME.error.json   a failed run: exception type, message, traceback, where it stopped
     DIR/runs/NAME.curve.txt    the compaction curve as `compacta compact` prints it
+    DIR/runs/NAME.partial.h5   the complete records of a compaction whose client or worker was killed; the
+                               next `campaign run` resumes the run from its last record (compacta.resume)
     DIR/log.jsonl              one line per event (submitted, done, failed) with time, host and pid
     DIR/client.json            the running client: pid, host, the runs on workers now
     DIR/summary.json, DIR/summary.md, DIR/figures/   written by `campaign report` (and at the end of `run`)
@@ -24,6 +26,7 @@ import contextlib
 import fcntl
 import json
 import os
+import re
 import socket
 import tempfile
 import time
@@ -32,6 +35,8 @@ from pathlib import Path
 from .table import CampaignError
 
 PLAN_FORMAT = "compacta-campaign-plan"
+# The recording a worker writes while it compacts (worker.execute): .tmp-NAME-PID.h5.
+WORKER_RECORDING = re.compile(r"^\.tmp-(?P<name>.+)-(?P<pid>[0-9]+)\.h5$")
 PLAN_VERSION = 1
 
 
@@ -74,6 +79,9 @@ class CampaignDirectory:
 
     def curve(self, name: str) -> Path:
         return self.runs_dir / f"{name}.curve.txt"
+
+    def partial(self, name: str) -> Path:
+        return self.runs_dir / f"{name}.partial.h5"
 
     def compaction_record(self, name: str) -> Path:
         return self.runs_dir / f"{name}.compaction.json"
@@ -181,6 +189,8 @@ class CampaignDirectory:
                 write_atomic(self.recording(name), result["recording_bytes"])
             else:
                 os.replace(result["recording_path"], self.recording(name))
+            with contextlib.suppress(FileNotFoundError):
+                self.partial(name).unlink()      # the run resumed from it has finished its compaction
             write_atomic(self.curve(name), result.get("curve", ""))
             write_json(self.compaction_record(name), {
                 "run": name, "compaction_hash": run["compaction_hash"], "compaction": result["compaction"],
@@ -235,8 +245,15 @@ class CampaignDirectory:
             self.client_path.unlink()
 
     def remove_stale_temporaries(self) -> None:
-        """Temporary files of a killed client or its workers (only one client runs at a time)."""
+        """Temporary files of a killed client or its workers (only one client runs at a time). A worker's
+        recording that holds complete records becomes the run's partial recording (the one with the most
+        records, if a partial is there already), so that the run resumes where it stopped."""
         for path in self.runs_dir.glob(".tmp-*"):
+            match = WORKER_RECORDING.match(path.name)
+            if match and _records(path) > _records(self.partial(match["name"])):
+                with contextlib.suppress(OSError):
+                    os.replace(path, self.partial(match["name"]))
+                    continue
             with contextlib.suppress(OSError):
                 path.unlink()
 
@@ -254,6 +271,18 @@ class CampaignDirectory:
                 yield
             finally:
                 fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def _records(path: Path) -> int:
+    """The complete records of a recording; 0 if there is none, or it cannot be read."""
+    if not path.exists():
+        return 0
+    from ..recording import Recording, RecordingError
+    try:
+        with Recording(path) as rec:
+            return len(rec)
+    except (RecordingError, OSError):
+        return 0
 
 
 def _alive(pid: int) -> bool:

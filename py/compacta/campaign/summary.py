@@ -5,7 +5,8 @@ summary.json (format "compacta-campaign-summary", version 1):
   runs     one row per planned run, in plan order: name, bed, m, seed, state; for a done run rho_c, Z_c, Z_0,
            theta (jamming fit), K, beta, K_over_kappa (pressure fit), each {value, ci95} or null, final_rho,
            steps, and timing {seconds, compaction_seconds, analysis_seconds (wall), compaction_cpu_seconds,
-           analysis_cpu_seconds (null when the worker did not record them), host}; for a failed run
+           analysis_cpu_seconds (null when the worker did not record them), host, resumed_at_step (a
+           compaction resumed from a killed one's records: its times cover the steps after it)}; for a failed run
            error {type, message, stage, step, density}
   fits     per bed: beta and K, K_over_kappa across m (fits.py)
   states   per bed, per done run: the force and radius distribution parameters and the fabric coefficients
@@ -70,7 +71,8 @@ def _fitted(analysis: dict) -> dict:
     out["timing"] = {"seconds": campaign.get("seconds"), "compaction_seconds": compaction.get("seconds"),
                      "compaction_cpu_seconds": compaction.get("cpu_seconds"),
                      "analysis_seconds": campaign.get("analysis_seconds"),
-                     "analysis_cpu_seconds": campaign.get("analysis_cpu_seconds"), "host": campaign.get("host")}
+                     "analysis_cpu_seconds": campaign.get("analysis_cpu_seconds"), "host": campaign.get("host"),
+                     "resumed_at_step": compaction.get("resumed_at_step")}  # > 0: times cover the later steps
     return out
 
 

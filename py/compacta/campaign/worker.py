@@ -9,6 +9,8 @@ local pool process and on a dask worker:
 - tmp_dir None (a dask cluster, the default): the recording is written to the worker's own temporary
   directory and its bytes come back with the analysis; the client writes both. No shared filesystem needed.
 - recording given: the run's compaction exists; only the analysis runs (its settings changed, or it failed).
+- partial given: a killed compaction's complete records (DIR/runs/NAME.partial.h5); the compaction resumes
+  from the last one (compacta.resume) on the path the uninterrupted run takes, into the run's recording.
 
 The bed comes from compacta.presets' cache on the worker (~/.cache/compacta/beds or $COMPACTA_CACHE): a
 worker that lacks it deposits it (deterministic for a seed; 0.3 s for 6k) under the cache's file lock.
@@ -32,7 +34,7 @@ def single_thread_environment(env=os.environ) -> None:
 
 
 def execute(spec_json: dict, name: str, tmp_dir: str | None = None, versions: dict | None = None,
-            recording=None) -> dict:
+            recording=None, partial: str | None = None) -> dict:
     """Compact and analyse one run; returns a picklable dict (see the module docstring).
 
     versions: the client's identity.versions(); a worker whose code differs fails the run instead of computing
@@ -61,10 +63,10 @@ def execute(spec_json: dict, name: str, tmp_dir: str | None = None, versions: di
             raise RuntimeError(f"this worker runs {worker_versions()}, the campaign was planned with {versions}: "
                                "install the client's compacta on the worker")
         if recording is None:
-            stage = "bed"
-            bed = _bed(spec)
+            stage = "compaction" if partial else "bed"
+            scene = _resumed(partial, path) if partial else _scene(spec, _bed(spec), name, path)
             stage = "compaction"
-            result["compaction"], result["curve"] = _compact(spec, bed, name, path)
+            result["compaction"], result["curve"] = _compact(scene)
             # The finished recording goes back even if the analysis fails: the next attempt only analyses it.
             if tmp_dir is None:
                 with open(path, "rb") as handle:
@@ -98,16 +100,28 @@ def _bed(spec):
     return presets.cached_deposit(b["n"], b["die_diameter"], b["radius"], seed=b["seed"])
 
 
-def _compact(spec, bed, name, recording):
-    from ..compaction import CompactionSettings, build_scene, law_from, run_compaction
+def _scene(spec, bed, name, recording):
+    from ..compaction import CompactionSettings, build_scene, law_from
     values = dict(spec.compaction)
     values["fields"] = tuple(values["fields"])
     settings = CompactionSettings(**values)
     law = law_from(spec.law["name"], m=spec.law["m"], kappa=spec.law["kappa"])
-    scene = build_scene(bed, law, settings, out=recording,
-                        parameters={"preset": spec.bed["name"], "campaign_run": name})
+    return build_scene(bed, law, settings, out=recording,
+                       parameters={"preset": spec.bed["name"], "campaign_run": name})
+
+
+def _resumed(partial, recording):
+    """The scene that continues the partial recording into `recording`. Its settings are the run's: the
+    partial's name carries the run's compaction hash."""
+    from ..resume import resume_scene
+    return resume_scene(partial, out=recording)
+
+
+def _compact(scene):
+    from ..compaction import run_compaction
     curve = io.StringIO()
     cpu = time.process_time()
+    resumed_at = int(scene.step)
     try:
         summary = run_compaction(scene, echo=curve)
     except Exception as err:
@@ -117,6 +131,9 @@ def _compact(spec, bed, name, recording):
         raise
     finally:
         scene["recorder"].close()
-    summary = {"steps": summary["steps"], "seconds": summary["seconds"], "cpu_seconds": time.process_time() - cpu,
-               "final": {k: float(v) for k, v in summary["final"].items()}}
+    # steps counts the whole compaction; the seconds of a resumed one are those after resumed_at_step (the
+    # earlier steps ran in the killed process).
+    summary = {"steps": resumed_at + summary["steps"], "seconds": summary["seconds"],
+               "cpu_seconds": time.process_time() - cpu,
+               "resumed_at_step": resumed_at, "final": {k: float(v) for k, v in summary["final"].items()}}
     return summary, curve.getvalue()

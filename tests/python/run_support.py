@@ -1,0 +1,27 @@
+"""Shared by the tests that run compacta end to end: the launcher ctest built, and a recording's records as
+comparable values (a path reproduced bit for bit)."""
+import os
+
+import pytest
+
+import compacta
+
+
+def launcher() -> str:
+    """build/bin/compacta of the build under test (COMPACTA_BUILD, set by ctest); skips the test without it."""
+    build = os.environ.get("COMPACTA_BUILD")
+    path = os.path.join(build, "bin", "compacta") if build else None
+    if not path or not os.path.exists(path):
+        pytest.skip("the compacta launcher needs COMPACTA_BUILD (set by ctest)")
+    return path
+
+
+def comparable_records(path) -> list:
+    """Every record: its step, positions, pair and wall forces (as bytes), and every observable but the
+    timings and the collider's rebuilds (a collider that started elsewhere builds its list at other steps,
+    for the same touching pairs)."""
+    with compacta.open(path) as rec:
+        names = sorted(n for n in rec.observables if not n.endswith("_seconds") and n != "collider_rebuilds")
+        return [(int(rec.steps[k]), rec.positions(k).tobytes(), rec.pair_contacts(k)["force"].tobytes(),
+                 rec.wall_contacts(k)["force"].tobytes(), tuple(float(rec.observable(n)[k]) for n in names))
+                for k in range(len(rec))]

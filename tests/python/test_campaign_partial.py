@@ -1,0 +1,64 @@
+"""A campaign whose client and worker are killed in the middle of a compaction resumes that compaction from its
+last complete record (runs/NAME.partial.h5) instead of starting it again, and its recording equals the one an
+uninterrupted campaign writes, bit for bit."""
+import json
+import os
+import signal
+import subprocess
+import time
+
+from campaign_support import PYTHON, compacta_cli, environment, tiny_table
+from run_support import comparable_records
+import compacta
+
+# One run, long enough (the default schedule's fine steps to rho = 0.80, a few hundred records) to be killed in.
+TABLE = tiny_table((1,), rho_max=0.80, name="partial")
+
+
+def _worker_recording(runs):
+    """The records of the worker's temporary recording so far (0 while there is none)."""
+    for path in runs.glob(".tmp-*.h5"):
+        try:
+            with compacta.open(path) as rec:
+                return len(rec)
+        except compacta.RecordingError:
+            return 0
+    return 0
+
+
+def test_killed_compaction_resumes_from_its_last_record(tmp_path):
+    table = tmp_path / "partial.toml"
+    table.write_text(TABLE)
+    env = environment(tmp_path)
+    reference = tmp_path / "reference"
+    result = compacta_cli(["campaign", "run", str(table), "--out", str(reference), "--workers", "1", "--no-report"],
+                          env, timeout=600)
+    assert result.returncode == 0, result.stderr
+    (name,) = [r["name"] for r in compacta.campaign.status(reference)["runs"]]
+    full = comparable_records(reference / "runs" / f"{name}.h5")
+
+    out = tmp_path / "out"
+    client = subprocess.Popen([PYTHON, "-m", "compacta", "campaign", "run", str(table), "--out", str(out),
+                               "--workers", "1", "--no-report"], env=env, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.PIPE, start_new_session=True)
+    try:
+        deadline = time.time() + 300
+        while _worker_recording(out / "runs") < len(full) // 4:  # a quarter of the records are on disk
+            assert client.poll() is None, f"the campaign ended before it was killed: {client.stderr.read()[-2000:]}"
+            assert time.time() < deadline, "the compaction did not get going in time"
+            time.sleep(0.02)
+    finally:
+        os.killpg(client.pid, signal.SIGKILL)
+        client.wait(timeout=30)
+
+    result = compacta_cli(["campaign", "run", str(table), "--out", str(out), "--workers", "1", "--no-report"],
+                          env, timeout=600)
+    assert result.returncode == 0, result.stderr
+    assert comparable_records(out / "runs" / f"{name}.h5") == full
+    assert not (out / "runs" / f"{name}.partial.h5").exists() and not list((out / "runs").glob(".tmp-*"))
+    submitted = [json.loads(line) for line in (out / "log.jsonl").read_text().splitlines()]
+    submitted = [e for e in submitted if e["event"] == "submitted"]
+    assert [e["partial"] for e in submitted] == [False, True]
+    record = json.loads((out / "runs" / f"{name}.compaction.json").read_text())["compaction"]
+    assert len(full) // 4 <= record["resumed_at_step"] < len(full)
+    assert record["steps"] == len(full)
