@@ -2,9 +2,11 @@
 runs. A killed run keeps every record it completed (doc/file-format.md); this takes the last one's positions
 and punch heights, puts the punch controller where the uninterrupted run would have had it (its jamming
 schedule and retry refinement, replayed from the recorded densities, jammed flags and retries), and appends
-the new records to a copy of the recording. The resumed path is the uninterrupted one bit for bit
-(tests/python/test_resume.py), because nothing else carries over between steps: every solve starts from rest
-with an empty history, and the collider's touching pairs are in (i, j) order whenever its list was built."""
+the new records to a copy of the recording. With L-BFGS (the default; tests/python/test_resume.py), FIRE or
+gradient flow the resumed path is the uninterrupted one bit for bit, because nothing else carries over between
+steps: every solve starts from rest with an empty history, and the collider's touching pairs are in (i, j)
+order whenever its list was built. Newton carries its Levenberg-Marquardt shift from step to step, which a
+resumed Newton run starts afresh: the same equilibrium criterion, possibly another path."""
 from __future__ import annotations
 
 import os

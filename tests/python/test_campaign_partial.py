@@ -1,15 +1,19 @@
 """A campaign whose client and worker are killed in the middle of a compaction resumes that compaction from its
 last complete record (runs/NAME.partial.h5) instead of starting it again, and its recording equals the one an
-uninterrupted campaign writes, bit for bit."""
+uninterrupted campaign writes, bit for bit. A partial recording that cannot be resumed is compacted again."""
 import json
 import os
 import signal
 import subprocess
+import shutil
 import time
+
+import pytest
 
 from campaign_support import PYTHON, compacta_cli, environment, tiny_table
 from run_support import comparable_records
 import compacta
+from compacta import campaign
 
 # One run, long enough (the default schedule's fine steps to rho = 0.80, a few hundred records) to be killed in.
 TABLE = tiny_table((1,), rho_max=0.80, name="partial")
@@ -26,16 +30,23 @@ def _worker_recording(runs):
     return 0
 
 
-def test_killed_compaction_resumes_from_its_last_record(tmp_path):
-    table = tmp_path / "partial.toml"
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The table, the subprocess environment, and the uninterrupted campaign's run name and records."""
+    folder = tmp_path_factory.mktemp("partial")
+    table = folder / "partial.toml"
     table.write_text(TABLE)
-    env = environment(tmp_path)
-    reference = tmp_path / "reference"
-    result = compacta_cli(["campaign", "run", str(table), "--out", str(reference), "--workers", "1", "--no-report"],
+    env = environment(folder)
+    out = folder / "reference"
+    result = compacta_cli(["campaign", "run", str(table), "--out", str(out), "--workers", "1", "--no-report"],
                           env, timeout=600)
     assert result.returncode == 0, result.stderr
-    (name,) = [r["name"] for r in compacta.campaign.status(reference)["runs"]]
-    full = comparable_records(reference / "runs" / f"{name}.h5")
+    (name,) = [r["name"] for r in campaign.status(out)["runs"]]
+    return table, env, out, name, comparable_records(out / "runs" / f"{name}.h5")
+
+
+def test_killed_compaction_resumes_from_its_last_record(reference, tmp_path):
+    table, env, _, name, full = reference
 
     out = tmp_path / "out"
     client = subprocess.Popen([PYTHON, "-m", "compacta", "campaign", "run", str(table), "--out", str(out),
@@ -62,3 +73,21 @@ def test_killed_compaction_resumes_from_its_last_record(tmp_path):
     record = json.loads((out / "runs" / f"{name}.compaction.json").read_text())["compaction"]
     assert len(full) // 4 <= record["resumed_at_step"] < len(full)
     assert record["steps"] == len(full)
+
+
+def test_a_partial_that_cannot_be_resumed_is_compacted_again(reference, tmp_path):
+    """A partial recording already at rho_max (its client killed after the last record, before the rename) is
+    refused by resume; the run then compacts from the start and says why."""
+    table, env, finished, name, full = reference
+    out = tmp_path / "out"
+    shutil.copytree(finished, out)
+    for suffix in (".json", ".compaction.json", ".curve.txt"):
+        (out / "runs" / f"{name}{suffix}").unlink()
+    (out / "runs" / f"{name}.h5").rename(out / "runs" / f"{name}.partial.h5")
+    result = compacta_cli(["campaign", "run", str(table), "--out", str(out), "--workers", "1", "--no-report"],
+                          env, timeout=600)
+    assert result.returncode == 0, result.stderr
+    record = json.loads((out / "runs" / f"{name}.compaction.json").read_text())["compaction"]
+    assert "already at rho_max" in record["partial_refused"] and record["resumed_at_step"] == 0
+    assert comparable_records(out / "runs" / f"{name}.h5") == full
+    assert not (out / "runs" / f"{name}.partial.h5").exists()

@@ -97,8 +97,8 @@ def _execute(directory, backend, todo, reuse, echo) -> dict:
             while queue and len(pending) < in_flight:
                 p = queue.pop(0)
                 recording = directory.recording(p["name"]) if p["name"] in reuse else None
-                partial = directory.partial(p["name"]) if recording is None else None
-                partial = partial if partial is not None and partial.exists() else None
+                partial = directory.partial(p["name"])
+                partial = partial if recording is None and partial.exists() else None
                 future = backend.submit(p["spec"], p["name"], tmp_dir, p["versions"], recording, partial)
                 futures[future] = p
                 pending.add(future)

@@ -35,9 +35,9 @@ from pathlib import Path
 from .table import CampaignError
 
 PLAN_FORMAT = "compacta-campaign-plan"
+PLAN_VERSION = 1
 # The recording a worker writes while it compacts (worker.execute): .tmp-NAME-PID.h5.
 WORKER_RECORDING = re.compile(r"^\.tmp-(?P<name>.+)-(?P<pid>[0-9]+)\.h5$")
-PLAN_VERSION = 1
 
 
 def write_atomic(path: Path, data: bytes | str) -> None:

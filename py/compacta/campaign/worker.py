@@ -63,10 +63,15 @@ def execute(spec_json: dict, name: str, tmp_dir: str | None = None, versions: di
             raise RuntimeError(f"this worker runs {worker_versions()}, the campaign was planned with {versions}: "
                                "install the client's compacta on the worker")
         if recording is None:
-            stage = "compaction" if partial else "bed"
-            scene = _resumed(partial, path) if partial else _scene(spec, _bed(spec), name, path)
             stage = "compaction"
+            scene = _resumed(partial, path, result) if partial else None
+            if scene is None:
+                stage = "bed"
+                scene = _scene(spec, _bed(spec), name, path)
+                stage = "compaction"
             result["compaction"], result["curve"] = _compact(scene)
+            if "partial_refused" in result:
+                result["compaction"]["partial_refused"] = result.pop("partial_refused")
             # The finished recording goes back even if the analysis fails: the next attempt only analyses it.
             if tmp_dir is None:
                 with open(path, "rb") as handle:
@@ -110,11 +115,17 @@ def _scene(spec, bed, name, recording):
                        parameters={"preset": spec.bed["name"], "campaign_run": name})
 
 
-def _resumed(partial, recording):
-    """The scene that continues the partial recording into `recording`. Its settings are the run's: the
-    partial's name carries the run's compaction hash."""
+def _resumed(partial, recording, result):
+    """The scene that continues the partial recording into `recording` (its settings are the run's: the
+    partial's name carries the run's compaction hash), or None when it cannot be resumed (say, it reached
+    rho_max before its client was killed): the run then compacts from the start, and the result says why."""
+    from ..recording import RecordingError
     from ..resume import resume_scene
-    return resume_scene(partial, out=recording)
+    try:
+        return resume_scene(partial, out=recording)
+    except (RecordingError, ValueError) as err:
+        result["partial_refused"] = str(err)
+        return None
 
 
 def _compact(scene):
