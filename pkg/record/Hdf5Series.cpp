@@ -47,8 +47,11 @@ void Hdf5Series::openExisting(const Hdf5File& file, hid_t fileType) {
     H5Sclose(space);
     const bool sameRows = rank == static_cast<int>(rowShape_.size()) + 1 &&
                           std::equal(rowShape_.begin(), rowShape_.end(), dims.begin() + 1);
-    file.check(sameType && sameRows ? 0 : -1, "dataset " + path_ + " has another type or row shape than the "
-                                                 "recorder writes");
+    if (!sameType || !sameRows) {
+        H5Dclose(id_);  // the constructor throws: no destructor will close it
+        id_ = -1;
+        file.check(-1, "dataset " + path_ + " has another type or row shape than the recorder writes");
+    }
     rows_ = dims[0];
 }
 
