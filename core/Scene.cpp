@@ -14,6 +14,10 @@ void Scene::runEngines() {
 }
 
 bool Scene::advance() {
+    if (interrupted_)
+        throw InputError("Scene: an interrupt stopped step " + std::to_string(step_ + 1) +
+                         " before it finished, so the scene is not at an equilibrium any more; build it again "
+                         "(or continue its recording with `compacta resume`)");
     for (const auto& e : engines) {
         if (e->owner && e->owner != this)
             throw InputError(std::string("Scene: the engine ") + e->typeName() +
@@ -59,6 +63,19 @@ bool Scene::advance() {
     if (stopRequested_) return false;
     ++step_;
     return true;
+}
+
+void Scene::pollInterrupt() {
+    if (!interruptPoll) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - lastPoll_ < std::chrono::milliseconds(50)) return;
+    lastPoll_ = now;
+    try {
+        interruptPoll();
+    } catch (...) {
+        interrupted_ = true;
+        throw;
+    }
 }
 
 void Scene::resumeAt(long step) {

@@ -8,6 +8,7 @@
 #include "core/Wall.hpp"
 
 #include <any>
+#include <chrono>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -50,6 +51,15 @@ public:
     ContactHistory contactHistory;
     std::function<void(Scene&)> commitContactHistory;
 
+    // Polled by the solvers between iterations (pollInterrupt), so that Ctrl-C reaches a run whose single step
+    // lasts minutes. The Python binding sets it, for calls from the interpreter's main thread, to run the
+    // interpreter's signal handlers; a handler that raises makes it throw. The step it stops is left
+    // unfinished, so the scene refuses to advance again (its recorder keeps every completed step).
+    std::function<void()> interruptPoll;
+    // Calls interruptPoll at most every 50 ms of wall time; rethrows what it throws.
+    void pollInterrupt();
+    bool interrupted() const { return interrupted_; }
+
     long step() const { return step_; }
     // A resumed run (py/compacta/resume.py) continues a recording's step numbering: the scene starts at
     // `step` instead of 0. Only before the scene's first step.
@@ -76,6 +86,8 @@ private:
     void runEngines();
     long step_ = 0;
     bool stopRequested_ = false;
+    bool interrupted_ = false;
+    std::chrono::steady_clock::time_point lastPoll_{};
 };
 
 }  // namespace compacta

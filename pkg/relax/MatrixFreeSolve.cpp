@@ -31,6 +31,7 @@ bool MatrixFreeSolve::done(const EnergyModel::Evaluation& ev, double tol, double
         throw ConvergenceError(step_, std::numeric_limits<double>::quiet_NaN(),
                                "energy or forces are not finite (check positions and parameters)");
     if (isEquilibrium(ev, tol, forceThreshold)) return true;
+    scene_.pollInterrupt();  // a step at the jamming point of a large bed can run for hours
     const long iterations = stats.iterations;
     if (iterations >= budget_)
         throw ConvergenceError(step_, relativeResidual(ev), "no equilibrium after " + std::to_string(iterations) +

@@ -97,6 +97,7 @@ void NewtonRelaxation::run(Scene& scene) {
             throw ConvergenceError(step, std::numeric_limits<double>::quiet_NaN(),
                                    "energy or forces are not finite (check positions and parameters)");
         if (converged(ev)) break;
+        scene.pollInterrupt();  // a factorization of a large bed takes seconds
         if (params_.fireAfter > 0 && stats.iterations >= params_.fireAfter)
             return finishWithFire(scene, stats, total.seconds());
         if (stats.iterations >= params_.maxIterations)

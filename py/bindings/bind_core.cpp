@@ -92,6 +92,27 @@ py::dict relaxationDict(const RelaxationStats& s) {
     return d;
 }
 
+// While a scene runs for a call from the interpreter's main thread, its solvers poll the interpreter's signal
+// handlers (Scene::pollInterrupt), so Ctrl-C and the launcher's SIGTERM handler stop a step that runs for
+// minutes instead of waiting for it to end. Other threads cannot receive Python signals: no poll there.
+class InterruptScope {
+public:
+    explicit InterruptScope(Scene& scene) : scene_(scene) {
+        const auto main = py::module_::import("threading").attr("main_thread")().attr("ident");
+        if (main.is_none() || PyThread_get_thread_ident() != main.cast<unsigned long>()) return;
+        scene_.interruptPoll = [] {
+            py::gil_scoped_acquire gil;
+            if (PyErr_CheckSignals() != 0) throw py::error_already_set();  // KeyboardInterrupt, usually
+        };
+    }
+    ~InterruptScope() { scene_.interruptPoll = nullptr; }
+    InterruptScope(const InterruptScope&) = delete;
+    InterruptScope& operator=(const InterruptScope&) = delete;
+
+private:
+    Scene& scene_;
+};
+
 py::dict wallDict(const Wall& w) {
     py::dict d;
     d["name"] = w.name;
@@ -196,15 +217,31 @@ void bind_core(py::module_& m) {
             },
             "triply periodic cell lengths (Lx, Ly, Lz) [m], or None (a walled scene)")
         .def_readwrite("_engines", &Scene::engines)
-        .def("advance", &Scene::advance, "run one pass of the engine list; False if an engine stopped the run")
-        .def("run", &Scene::run, py::arg("steps"), py::call_guard<py::gil_scoped_release>())
+        .def(
+            "advance",
+            [](Scene& s) {
+                InterruptScope interrupts(s);
+                return s.advance();
+            },
+            "run one pass of the engine list; False if an engine stopped the run")
+        .def(
+            "run",
+            [](Scene& s, long steps) {
+                InterruptScope interrupts(s);
+                py::gil_scoped_release release;
+                s.run(steps);
+            },
+            py::arg("steps"))
         .def(
             "run_until",
             [](Scene& s, const std::function<bool(const Scene&)>& predicate, long maxSteps) {
+                InterruptScope interrupts(s);
                 return s.runUntil(predicate, maxSteps);
             },
             py::arg("predicate"), py::arg("max_steps") = 1000000)
         .def_property_readonly("stop_requested", &Scene::stopRequested)
+        .def_property_readonly("interrupted", &Scene::interrupted,
+                               "True once an interrupt (Ctrl-C) stopped a step before it finished")
         .def_property_readonly("candidate_images",
                                [](const Scene& s) {
                                    const auto n = static_cast<py::ssize_t>(s.candidateImages.size());

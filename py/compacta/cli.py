@@ -169,6 +169,15 @@ def _compact(args) -> int:
 
 
 def main(argv=None) -> int:
+    stop_on_signals()
+    try:  # building the parser imports most of compacta: an interrupt can land here too
+        args = _parser().parse_args(argv)
+    except KeyboardInterrupt as stop:
+        return _interrupted("compacta", stop)
+    return _guarded(args)
+
+
+def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="compacta", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run a Python scene script")
@@ -184,8 +193,7 @@ def main(argv=None) -> int:
     from . import inspect_cli
     inspect_cli.add_parsers(sub)
     campaign_cli.add_parser(sub)
-    args = parser.parse_args(argv)
-    return _guarded(args)
+    return parser
 
 
 def stop_on_signals():
@@ -201,16 +209,11 @@ def stop_on_signals():
 
 def _guarded(args) -> int:
     """Runs the command; every failure a user can cause ends in one line on stderr and a non-zero exit."""
-    stop_on_signals()
     command = f"compacta {args.command}"
     try:
         return args.func(args) or 0
     except KeyboardInterrupt as stop:
-        import signal
-        signum = stop.args[0] if stop.args and isinstance(stop.args[0], int) else signal.SIGINT
-        name = signal.Signals(signum).name
-        print(f"{command}: interrupted by {name}{getattr(args, 'interrupt_note', '')}", file=sys.stderr)
-        return 128 + int(signum)
+        return _interrupted(command, stop, getattr(args, "interrupt_note", ""))
     except ScriptError as err:
         print(f"{command}: error: {err}", file=sys.stderr)
         return 1
@@ -226,6 +229,14 @@ def _guarded(args) -> int:
             hint = f"; the recording {args.out} keeps the completed steps"
         print(f"{command}: error: {_one_line(err)}{hint}", file=sys.stderr)
         return 1
+
+
+def _interrupted(command: str, stop: KeyboardInterrupt, note: str = "") -> int:
+    """One line for an interrupt (KeyboardInterrupt(signal number) from stop_on_signals, or Ctrl-C)."""
+    import signal
+    signum = stop.args[0] if stop.args and isinstance(stop.args[0], int) else signal.SIGINT
+    print(f"{command}: interrupted by {signal.Signals(signum).name}{note}", file=sys.stderr)
+    return 128 + int(signum)
 
 
 def _one_line(err) -> str:

@@ -1,6 +1,7 @@
 """Read a compacta recording (doc/file-format.md) back as numpy arrays."""
 from __future__ import annotations
 
+import io
 import os
 
 import h5py
@@ -38,15 +39,28 @@ def _open_hdf5(path):
     # retries every metadata read that fails its checksum, for seconds, which a damaged file would pay.
     # When this process itself holds the file open (a recorder not yet closed), HDF5 insists on that handle's
     # locking flags.
+    # A live writer can also be caught extending the file: HDF5 then finds the file shorter than the end its
+    # superblock records, and says "truncated" before it looks at the mark, so that case reads the mark itself.
     try:
         return h5py.File(path, "r", locking=False)
     except OSError as err:
         text = str(err)
-        if "already open for write" in text:
+        if "already open for write" in text or ("truncated file" in text and _marked_open_for_write(path)):
             return h5py.File(path, "r", locking=False, swmr=True)
         if "locking flag" in text:
             return h5py.File(path, "r", swmr=True)
         raise
+
+
+def _marked_open_for_write(path) -> bool:
+    """HDF5's "open for writing" mark: bit 0 of the file consistency flags, byte 11 of a version 2 or 3
+    superblock (the recorder's libver="latest" files; HDF5 File Format Specification, section II.A)."""
+    try:
+        with io.open(path, "rb") as f:  # this module defines its own open()
+            head = f.read(12)
+    except OSError:
+        return False
+    return len(head) == 12 and head[:8] == b"\x89HDF\r\n\x1a\n" and head[8] in (2, 3) and bool(head[11] & 1)
 
 
 # What h5py raises on a damaged file (truncated, bit-flipped, a dataset of the wrong type or shape).

@@ -444,6 +444,39 @@ TEST(Relaxation, ConvergenceErrorNamesTheStep) {
     EXPECT_EQ(rig.scene.step(), 3);
 }
 
+TEST(Relaxation, AnInterruptStopsTheSolveAndTheSceneRefusesToGoOn) {
+    // The Python binding's poll raises KeyboardInterrupt; here a poll that throws stands in for it.
+    Rig rig = squeezedCrystal({}, 2e-2);
+    int polls = 0;
+    rig.scene.interruptPoll = [&] {
+        ++polls;
+        throw std::runtime_error("interrupted");
+    };
+    EXPECT_THROW(rig.scene.run(1), std::runtime_error);
+    EXPECT_EQ(polls, 1);
+    EXPECT_TRUE(rig.scene.interrupted());
+    EXPECT_EQ(rig.scene.step(), 0);
+    EXPECT_FALSE(rig.scene.relaxation.converged);
+    rig.scene.interruptPoll = nullptr;
+    try {
+        rig.scene.run(1);
+        FAIL() << "an interrupted scene ran another step";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("interrupt stopped step 1"), std::string::npos) << e.what();
+    }
+    // A poll that does not throw changes nothing.
+    Rig quiet = squeezedCrystal({}, 2e-2);
+    Rig reference = squeezedCrystal({}, 2e-2);
+    polls = 0;
+    quiet.scene.interruptPoll = [&] { ++polls; };
+    quiet.scene.run(1);
+    reference.scene.run(1);
+    EXPECT_GE(polls, 1);
+    ASSERT_TRUE(quiet.scene.relaxation.converged);
+    for (std::size_t i = 0; i < quiet.scene.spheres.size(); ++i)
+        EXPECT_EQ(quiet.scene.spheres[i].position, reference.scene.spheres[i].position);
+}
+
 TEST(Relaxation, InputErrors) {
     // No collider in the list.
     {

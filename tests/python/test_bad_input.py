@@ -650,6 +650,25 @@ def test_polling_reader_never_sees_an_incomplete_record(files, tmp_path):
     assert any(len(r) for r in seen.values())
 
 
+def test_open_for_write_mark_is_read_from_the_superblock(files, tmp_path):
+    """A reader that finds a live file "truncated" (its writer extending it) checks HDF5's open-for-write mark."""
+    from compacta.recording import _marked_open_for_write
+    assert not _marked_open_for_write(files["rec"])  # closed by its recorder
+    assert not _marked_open_for_write(files["text"]) and not _marked_open_for_write(tmp_path / "missing.h5")
+    out = tmp_path / "live.h5"
+    proc = _writer(files, tmp_path, out, 2e-3, 0.5, pause=0.02)
+    try:
+        while not (out.exists() and _snapshot(out)) and proc.poll() is None:
+            time.sleep(0.01)
+        assert proc.poll() is None, "the writer finished before its file could be read live"
+        assert _marked_open_for_write(out)
+    finally:
+        proc.kill()
+        proc.wait()
+    assert _marked_open_for_write(out)  # a killed writer leaves the mark
+    assert len(_snapshot(out)) >= 1
+
+
 def test_sigkill_keeps_every_complete_record(files, tmp_path):
     """20 kills at random times of a run on the small bed, one before the first record among them: every
     complete record reads back bit-identical to the uninterrupted run."""

@@ -121,6 +121,17 @@ def test_cost_estimate_reproduces_the_measured_rows_and_scales():
     assert cost.estimate(six, workers=2)["wall_seconds"] == pytest.approx(86.0)   # runs are not split
 
 
+def test_cost_estimate_calls_the_schedule_on_large_beds_a_lower_bound():
+    # The schedule was run to the end on the 6k bed only: a 40k run on it has no measured cost.
+    both = BASE.replace('beds = ["6k"]', 'beds = ["6k", "40k"]')
+    scheduled = parse(both + "[compaction]\nrho_max = 0.95\n").runs
+    assert [cost.schedule_unmeasured(r) for r in scheduled] == [False, False, True, True]
+    text = cost.describe(cost.estimate(scheduled, workers=2))
+    assert "a lower bound: 2 run(s)" in text and "jamming_increment = 0" in text
+    uniform = parse(both + "[compaction]\nrho_max = 0.95\njamming_increment = 0.0\n").runs
+    assert "lower bound" not in cost.describe(cost.estimate(uniform, workers=2))
+
+
 def _rows(m_values, values, rel_sigma, key):
     rows = []
     for k, (m, v) in enumerate(zip(m_values, values)):

@@ -188,6 +188,56 @@ def test_killed_run_keeps_its_records(tmp_path, delay):
             rec.wall_contacts(k)
 
 
+LONG_STEP = textwrap.dedent("""
+    import signal
+    import compacta
+    from compacta import packing
+
+    # Python keeps SIGINT ignored when its parent ignored it (a test run started in the background):
+    # give this script the interactive interpreter's Ctrl-C.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+
+    R = 220e-6
+    bed = packing.deposit(1000, 20 * R, R, seed=3)
+    scene = compacta.Scene.die(bed, law=compacta.StorakersPlastic(kappa=245e9, m=1))
+    # One increment of 30 % relaxed by gradient flow: ~2e5 iterations, many seconds on any machine.
+    scene.engines = [compacta.PunchController(strain_increment=0.3, until=compacta.density(0.9)),
+                     compacta.NeighbourCollider(),
+                     compacta.GradientFlowRelaxation(tol=1e-9, max_iterations=10**9)]
+    print("start", flush=True)
+    try:
+        scene.run(1)
+        print("finished", flush=True)
+    except KeyboardInterrupt:
+        print("interrupted", scene.interrupted, scene.step, flush=True)
+        try:
+            scene.run(1)
+        except compacta.InputError as err:
+            print("refused", err, flush=True)
+""")
+
+
+def test_ctrl_c_stops_a_long_step(tmp_path):
+    """SIGINT reaches the solver inside one long step; the half-done scene then refuses to run on."""
+    script = tmp_path / "long_step.py"
+    script.write_text(LONG_STEP)
+    child = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True, env=dict(os.environ))
+    try:
+        assert child.stdout.readline().strip() == "start"
+        time.sleep(1.0)
+        sent = time.monotonic()
+        child.send_signal(signal.SIGINT)
+        out, _ = child.communicate(timeout=120)
+        waited = time.monotonic() - sent
+    finally:
+        child.kill()
+        child.wait(timeout=30)
+    lines = out.splitlines()
+    assert lines[0] == "interrupted True 0", out
+    assert lines[1].startswith("refused Scene: an interrupt stopped step 1 before it finished"), out
+    assert waited < 10.0, f"the interrupt took {waited:.1f} s to stop the step"
+
+
 def test_scene_without_walls_computes_no_wall_contacts():
     scene = compacta.Scene()
     scene.set_law(compacta.StorakersPlastic(kappa=245e9, m=5))

@@ -19,7 +19,9 @@ The estimate is crude, and says how:
 - the jamming schedule (jamming_increment > 0, the default): MEASURED predates it, so its extra CPU is added,
   measured on the 6k bed to rho = 0.85 (SCHEDULE_EXTRA_6K: the schedule's mean minus the uniform path's mean,
   doc/physics_validation.md section 3.1), scaled by (N / 6512)^p like the bed and by 1e-3 / jamming_increment
-  (the fine steps' number); the 20k and 40k beds were not measured with it, so theirs is an extrapolation;
+  (the fine steps' number); the 20k and 40k beds were not measured with it, so theirs is an extrapolation, and
+  a low one: the 40k bed had not got through its jamming point on the schedule after hours of CPU
+  (doc/performance.md), so describe() calls the estimate of such runs a lower bound;
 - the analysis is not included (doc/campaign.md gives its measured share on the 6k campaign).
 """
 from __future__ import annotations
@@ -39,6 +41,7 @@ MEASURED = {   # preset -> solver -> {m: CPU seconds to rho 0.95}
     "40k": {"lbfgs": {1: 2142.0, 10: 2945.6}, "fire": {1: 2676.1, 10: 3988.9}},
 }
 PRESET_N = {"6k": 6512, "20k": 22180, "40k": 39914}
+SCHEDULE_MEASURED_N = PRESET_N["6k"]  # the largest bed run to the end on the jamming schedule
 
 
 def _at_m(points: dict, m: float) -> float:
@@ -81,19 +84,30 @@ def run_seconds(spec) -> float:
     return seconds
 
 
+def schedule_unmeasured(spec) -> bool:
+    """Whether a run takes the jamming schedule on a bed larger than any the schedule was measured on."""
+    return float(spec.compaction.get("jamming_increment", 0.0)) > 0 and spec.bed["n"] > SCHEDULE_MEASURED_N
+
+
 def estimate(specs, workers: int) -> dict:
     per_run = [run_seconds(s) for s in specs]
     total = float(sum(per_run))
     # Runs are whole: the wall time is at least the longest run, and at least the total spread over the workers.
     wall = max(total / max(workers, 1), max(per_run, default=0.0))
     return {"runs": len(per_run), "cpu_seconds": total, "workers": workers, "wall_seconds": wall,
-            "per_run": per_run}
+            "per_run": per_run, "unmeasured": sum(schedule_unmeasured(s) for s in specs)}
 
 
 def describe(est: dict) -> str:
-    return (f"estimated cost: {est['runs']} run(s), {_hms(est['cpu_seconds'])} CPU, ~{_hms(est['wall_seconds'])} "
+    text = (f"estimated cost: {est['runs']} run(s), {_hms(est['cpu_seconds'])} CPU, ~{_hms(est['wall_seconds'])} "
             f"wall on {est['workers']} worker(s) (compaction only, from doc/performance.md; crude, see "
             f"compacta/campaign/cost.py)")
+    if est.get("unmeasured"):
+        text += (f"; a lower bound: {est['unmeasured']} run(s) take the jamming schedule on a bed larger than "
+                 f"{SCHEDULE_MEASURED_N} spheres, where its cost is not known (on the 40k bed one step at the "
+                 f"jamming point had not converged after 533 000 L-BFGS iterations; doc/performance.md). "
+                 f"jamming_increment = 0 gives the uniform path, whose cost is measured")
+    return text
 
 
 def _hms(seconds: float) -> str:
