@@ -48,7 +48,7 @@ bool Scene::advance() {
                     if (stepRetries == 0) throw;
                     throw ConvergenceError(failure.step(), failure.residual(),
                                            failure.why() + "; also after " + std::to_string(stepRetries) +
-                                               " retries with the punch increment halved each time");
+                                               " retries with a refined punch increment");
                 }
                 ++stepRetries;
                 spheres = spheresBefore;

@@ -19,6 +19,8 @@ constexpr double kTargetSlack = 1e-12;
 constexpr double kDensityLimit = 1.0;
 // The finest retry: 1/64 of the increment.
 constexpr double kFinestRefinement = 1.0 / 64.0;
+// A ramp factor that makes the fine increment exceed any nominal one, which increment() then takes.
+constexpr double kNominalRamp = 1e6;
 }  // namespace
 
 PunchController::PunchController(Params p, std::string label) : Engine(std::move(label)), params_(p) {
@@ -51,15 +53,35 @@ bool PunchController::targetReached(Scene& scene) const {
 }
 
 bool PunchController::refine() {
-    // 1/64 of the increment is the finest retry: past that the failure is not the increment's fault.
-    if (!params_.adaptive || refinement_ <= kFinestRefinement) return false;
-    refinement_ *= 0.5;
+    // 1/64 of the increment is the finest retry: past that the failure is not the increment's fault. (A retry
+    // that ends the schedule takes the nominal increment, whatever the refinement.)
+    if (!params_.adaptive || (!retryEndsSchedule() && refinement_ <= kFinestRefinement)) return false;
+    retry();
     stepBegun_ = true;
     return true;
 }
 
+void PunchController::retry() {
+    // A fine step that fails at half its increment too is the jamming point in critical slowing down, which no
+    // finer step resolves: on the 40k bed the 1e-3 step failed its 1 000 000 L-BFGS iterations, the 5e-4 one had
+    // not converged after 250 000, and one nominal step from the same state landed past the point, jammed, in
+    // 95 396 (doc/performance.md). So the schedule hands over to the nominal increment there, the uniform path's
+    // jump. No default-schedule run on the 2 000, 6k and 20k beds failed twice in one step, so theirs is unchanged.
+    if (retryEndsSchedule()) {
+        scheduleDone_ = true;
+        rampFactor_ = kNominalRamp;
+        refinement_ = 1.0;
+        scheduleCutAt_ = stepStartDensity_;
+    } else {
+        refinement_ = std::max(kFinestRefinement, 0.5 * refinement_);
+    }
+    ++failuresThisStep_;
+}
+
 void PunchController::beginStep(bool jammed, double density) {
     refinement_ = std::min(1.0, 2.0 * refinement_);  // the last step succeeded: grow back
+    failuresThisStep_ = 0;
+    stepStartDensity_ = density;
     if (params_.jammingIncrement > 0.0) advanceSchedule(jammed, density);
 }
 
@@ -75,7 +97,7 @@ void PunchController::replay(double initialDensity, const std::vector<double>& d
     for (std::size_t k = 0; k < density.size(); ++k) {
         if (retries[k] < 0) throw InputError("PunchController.replay: a step's retries must be >= 0");
         beginStep(startJammed, startDensity);
-        for (int r = 0; r < retries[k]; ++r) refinement_ = std::max(kFinestRefinement, 0.5 * refinement_);
+        for (int r = 0; r < retries[k]; ++r) retry();
         startJammed = jammed[k] != 0;
         startDensity = density[k];
     }
@@ -88,7 +110,7 @@ void PunchController::advanceSchedule(bool jammed, double density) {
     if (beforeSchedule_) beforeSchedule_ = density < params_.jammingFrom;
     if (beforeSchedule_) return;  // a bed jammed below jammingFrom starts its span there
     if (scheduleDone_) {
-        rampFactor_ = std::min(2.0 * rampFactor_, 1e6);  // increment() bounds it by the nominal increment
+        rampFactor_ = std::min(2.0 * rampFactor_, kNominalRamp);
         return;
     }
     if (!jammed) {

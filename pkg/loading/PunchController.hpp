@@ -19,7 +19,9 @@ class Scene;
 // than at 1e-3, and at 1.6e-2 the curve has one state per 0.01 of density there, too few for theta; past it
 // sigma(rho), Z(rho) and the structure do not depend on the increment within the seed noise
 // (doc/physics_validation.md). "Jammed" is the relaxation's verdict on the previous step
-// (Scene::relaxation.jammed: some contact carries force); an unjammed state restarts the span.
+// (Scene::relaxation.jammed: some contact carries force); an unjammed state restarts the span. A fine step that
+// fails at its increment and again at half of it ends the schedule: it is retried at the nominal increment, which
+// jumps over a jamming point the fine steps cannot resolve (scheduleCutAt()).
 class PunchController final : public Engine {
 public:
     struct Params {
@@ -40,9 +42,12 @@ public:
     const char* typeName() const override { return "PunchController"; }
     bool done() const { return done_; }
     bool canRefine() const override { return params_.adaptive; }
-    // Halves the increment of the step being retried; the increment grows back (x2 per step) afterwards.
+    // Halves the increment of the step being retried (the schedule's second failure in one step: the nominal
+    // increment instead, and the schedule ends); the increment grows back (x2 per step) afterwards.
     bool refine() override;
     double refinement() const { return refinement_; }
+    // The density of the state from which the schedule's fine steps gave way to the nominal increment (0: never).
+    double scheduleCutAt() const { return scheduleCutAt_; }
     // Whether the next increment is still the schedule's fine one (always false without a schedule).
     bool inJammingSchedule() const { return params_.jammingIncrement > 0.0 && !scheduleDone_ && !beforeSchedule_; }
     const Params& params() const { return params_; }
@@ -62,6 +67,10 @@ private:
     // follows the bed through jamming. jammed and density describe the state the step starts from.
     void beginStep(bool jammed, double density);
     void advanceSchedule(bool jammed, double density);
+    // What a failed step is retried with (refine(), and replay() of the recorded retries).
+    void retry();
+    // Whether the next retry is a fine step's second one, which takes the nominal increment and ends the schedule.
+    bool retryEndsSchedule() const { return inJammingSchedule() && failuresThisStep_ == 1; }
     Params params_;
     bool done_ = false;
     double refinement_ = 1.0;  // fraction of the nominal increment in use
@@ -70,6 +79,9 @@ private:
     bool scheduleDone_ = false;  // the span is past: increments ramp back to the nominal one
     bool beforeSchedule_ = false;  // the density is still below jammingFrom: nominal increments
     double rampFactor_ = 1.0;    // multiplies the fine increment; doubles each step once the span is past
+    int failuresThisStep_ = 0;   // retries of the step being run so far
+    double stepStartDensity_ = 0.0;  // the density the step started from (with a schedule; else 0)
+    double scheduleCutAt_ = 0.0;     // see scheduleCutAt()
 };
 
 }  // namespace compacta

@@ -35,6 +35,7 @@ void bind_loading(py::module_& m) {
     cls.def_property_readonly("done", &P::done)
         .def_property_readonly("refinement", &P::refinement)
         .def_property_readonly("in_jamming_schedule", &P::inJammingSchedule)
+        .def_property_readonly("schedule_cut_at", &P::scheduleCutAt)
         .def("replay", &P::replay, py::arg("initial_density"), py::arg("density"), py::arg("jammed"),
              py::arg("retries"))
         .def_property_readonly("step", [](const P& p) { return p.params().step; })

@@ -45,6 +45,26 @@ PunchController::Params byStep(double step) {
     return p;
 }
 
+// The default schedule: 1e-3 per step through jamming, 1.6e-2 nominal.
+PunchController::Params fineSchedule() {
+    PunchController::Params p;
+    p.strainIncrement = 0.016;
+    p.jammingIncrement = 0.001;
+    return p;
+}
+
+// A solver stand-in that fails its first `failures` solves, as a step at the jamming point does.
+class FailsFirst final : public Engine {
+public:
+    explicit FailsFirst(int failures) : Engine("fails"), failures_(failures) {}
+    void run(Scene& scene) override {
+        if (failures_-- > 0) throw ConvergenceError(scene.step(), 1.0, "not converged (stand-in)");
+    }
+    const char* typeName() const override { return "FailsFirst"; }
+private:
+    int failures_;
+};
+
 class Counter final : public Engine {
 public:
     using Engine::Engine;
@@ -197,6 +217,63 @@ TEST(PunchController, JammingScheduleKeepsTheFineIncrementThroughTheSpanThenDoub
         EXPECT_NEAR(strainOfStep(), expected, 1e-12);
         EXPECT_FALSE(punch.inJammingSchedule());
     }
+}
+
+TEST(PunchController, AFineStepThatFailsTwiceIsRetriedAtTheNominalIncrementAndEndsTheSchedule) {
+    Scene scene = dieScene(fewSpheres());
+    const PunchController::Params p = fineSchedule();
+    PunchController punch(p);
+    const std::vector<Wall> wallsBefore = scene.walls;
+    const std::vector<Sphere> spheresBefore = scene.spheres;
+    // One attempt of the step from the same start, as Scene::advance retries it: the strain it took.
+    auto attempt = [&] {
+        scene.walls = wallsBefore;
+        scene.spheres = spheresBefore;
+        punch.run(scene);
+        return 1.0 - (upperZ(scene) - lowerZ(scene)) / H0;
+    };
+    const double startDensity = measureDie(scene).density;
+    EXPECT_NEAR(attempt(), 0.001, 1e-12);
+    ASSERT_TRUE(punch.refine());  // the first failure: half the fine increment, still the schedule
+    EXPECT_TRUE(punch.inJammingSchedule());
+    EXPECT_NEAR(attempt(), 0.0005, 1e-12);
+    EXPECT_EQ(punch.scheduleCutAt(), 0.0);
+    ASSERT_TRUE(punch.refine());  // the second: the nominal increment, and the schedule is over
+    EXPECT_FALSE(punch.inJammingSchedule());
+    EXPECT_EQ(punch.refinement(), 1.0);
+    EXPECT_DOUBLE_EQ(punch.scheduleCutAt(), startDensity);
+    EXPECT_NEAR(attempt(), 0.016, 1e-12);
+    ASSERT_TRUE(punch.refine());  // past it the ladder halves the nominal increment
+    EXPECT_NEAR(attempt(), 0.008, 1e-12);
+    // The next step starts from the nominal increment: the schedule does not come back.
+    const double before = upperZ(scene) - lowerZ(scene);
+    punch.run(scene);
+    EXPECT_NEAR(1.0 - (upperZ(scene) - lowerZ(scene)) / before, 0.016, 1e-12);
+    EXPECT_FALSE(punch.inJammingSchedule());
+}
+
+TEST(PunchController, TheSceneTakesTheNominalStepAfterTwoFailedFineOnes) {
+    Scene scene = dieScene(fewSpheres());
+    const PunchController::Params p = fineSchedule();
+    auto punch = std::make_shared<PunchController>(p);
+    scene.engines = {punch, std::make_shared<FailsFirst>(2)};
+    ASSERT_TRUE(scene.advance());
+    EXPECT_EQ(scene.stepRetries, 2);
+    EXPECT_NEAR(upperZ(scene) - lowerZ(scene), H0 * (1.0 - 0.016), 1e-14 * H0);
+    EXPECT_FALSE(punch->inJammingSchedule());
+    EXPECT_GT(punch->scheduleCutAt(), 0.0);
+}
+
+TEST(PunchController, ReplayedRetriesCutTheScheduleWhereTheRunDid) {
+    const PunchController::Params p = fineSchedule();
+    PunchController once(p);
+    once.replay(0.55, {0.5505, 0.551}, {0, 0}, {1, 0});  // one retry: half, then the schedule goes on
+    EXPECT_TRUE(once.inJammingSchedule());
+    PunchController twice(p);
+    twice.replay(0.55, {0.5505, 0.56}, {0, 1}, {0, 2});  // two retries in step 2, which started at 0.5505
+    EXPECT_FALSE(twice.inJammingSchedule());
+    EXPECT_DOUBLE_EQ(twice.scheduleCutAt(), 0.5505);
+    EXPECT_EQ(twice.refinement(), 1.0);
 }
 
 TEST(PunchController, AJammingScheduleFromADensityTakesNominalStepsBelowIt) {

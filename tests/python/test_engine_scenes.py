@@ -427,7 +427,7 @@ def test_a_failed_step_is_retried_with_half_the_increment():
     probe = scene["probe"]
     assert any(r > 0 for r in retries), "no step needed a retry: the test lost its point"
     assert all(r["converged"] and r["residual"] <= TOL for r in probe.relaxation if r["jammed"])
-    assert err is not None and "retries with the punch increment halved" in str(err)
+    assert err is not None and "retries with a refined punch increment" in str(err)
 
 
 def test_without_adaptive_increments_the_first_failure_stops_the_run():

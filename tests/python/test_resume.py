@@ -106,6 +106,13 @@ def test_replay_restores_the_retry_refinement():
         punch.replay(0.55, [0.56], [0], [0])
 
 
+def test_replay_of_two_retries_in_a_fine_step_ends_the_schedule():
+    """The schedule's second failure in one step takes the nominal increment: a replay ends the schedule there."""
+    punch = compacta.PunchController(strain_increment=1.6e-2, jamming_increment=1e-3, until=compacta.density(0.9))
+    punch.replay(0.55, [0.5505, 0.56], [0, 1], [0, 2])
+    assert not punch.in_jamming_schedule and punch.schedule_cut_at == 0.5505 and punch.refinement == 1.0
+
+
 def test_recordings_that_cannot_be_resumed_are_refused(reference, tmp_path):
     path, _ = reference
     no_solver = tmp_path / "no_solver.h5"

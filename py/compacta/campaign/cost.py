@@ -19,9 +19,10 @@ The estimate is crude, and says how:
 - the jamming schedule (jamming_increment > 0, the default): MEASURED predates it, so its extra CPU is added,
   measured on the 6k bed to rho = 0.85 (SCHEDULE_EXTRA_6K: the schedule's mean minus the uniform path's mean,
   doc/physics_validation.md section 3.1), scaled by (N / 6512)^p like the bed and by 1e-3 / jamming_increment
-  (the fine steps' number); the 20k and 40k beds were not measured with it, so theirs is an extrapolation, and
-  a low one: the 40k bed had not got through its jamming point on the schedule after hours of CPU
-  (doc/performance.md), so describe() calls the estimate of such runs a lower bound;
+  (the fine steps' number); on the 20k and 40k beds theirs is an extrapolation, and a low one: it gives
+  6 928 s for the 20k bed at m = 1, which took about 10 000 s, and the 40k bed's fine step at its jamming point
+  fails its budget of 1 000 000 iterations before the schedule hands over to the nominal increment
+  (doc/performance.md), so describe() calls the estimate of runs above the 6k a lower bound;
 - the analysis is not included (doc/campaign.md gives its measured share on the 6k campaign).
 """
 from __future__ import annotations
@@ -41,7 +42,7 @@ MEASURED = {   # preset -> solver -> {m: CPU seconds to rho 0.95}
     "40k": {"lbfgs": {1: 2142.0, 10: 2945.6}, "fire": {1: 2676.1, 10: 3988.9}},
 }
 PRESET_N = {"6k": 6512, "20k": 22180, "40k": 39914}
-SCHEDULE_MEASURED_N = PRESET_N["6k"]  # the largest bed run to the end on the jamming schedule
+SCHEDULE_MEASURED_N = PRESET_N["6k"]  # the largest bed whose schedule cost the extrapolation reproduces
 
 
 def _at_m(points: dict, m: float) -> float:
@@ -104,8 +105,9 @@ def describe(est: dict) -> str:
             f"compacta/campaign/cost.py)")
     if est.get("unmeasured"):
         text += (f"; a lower bound: {est['unmeasured']} run(s) take the jamming schedule on a bed larger than "
-                 f"{SCHEDULE_MEASURED_N} spheres, where its cost is not known (on the 40k bed one step at the "
-                 f"jamming point had not converged after 533 000 L-BFGS iterations; doc/performance.md). "
+                 f"{SCHEDULE_MEASURED_N} spheres, where it costs more than estimated (the 20k bed took about "
+                 f"1.4x the estimate; on the 40k bed the fine step at the jamming point fails 1 000 000 L-BFGS "
+                 f"iterations before the schedule gives way to the nominal increment; doc/performance.md). "
                  f"jamming_increment = 0 gives the uniform path, whose cost is measured")
     return text
 
