@@ -160,7 +160,8 @@ def run_compaction(scene: Scene, *, echo=sys.stdout, max_steps: int = 1_000_000)
         print(CURVE_HEADER, file=echo, flush=True)
     steps = 0
     work = SolverWork()
-    cut_reported = scene["punch"].schedule_cut_at > 0
+    punch = scene["punch"]
+    cut_reported = punch.schedule_cut_at > 0  # a resumed run reported its cut before
     for _ in punch_steps(scene, max_steps=max_steps):
         steps += 1
         work.add(scene.relaxation)
@@ -169,10 +170,10 @@ def run_compaction(scene: Scene, *, echo=sys.stdout, max_steps: int = 1_000_000)
             print(f"{scene.step:5d} {m['density']:7.4f} {m['sigma_upper']:12.4e} {m['sigma_lower']:13.4e} "
                   f"{m['die_pressure']:10.3e} {r['iterations']:4d} {r['residual']:9.2e} {r['seconds']:8.3f}",
                   file=echo, flush=True)
-            if not cut_reported and scene["punch"].schedule_cut_at > 0:
+            if not cut_reported and punch.schedule_cut_at > 0:
                 cut_reported = True
                 print(f"note: step {scene.step} failed at the jamming schedule's fine increment and at half of "
-                      f"it, so it took the nominal increment from rho = {scene['punch'].schedule_cut_at:.4f}: "
+                      f"it, so it took the nominal increment from rho = {punch.schedule_cut_at:.4f}: "
                       f"the schedule ends there, and this run's jamming onset and theta are the uniform path's "
                       f"(doc/accuracy.md)", file=echo, flush=True)
     return {"steps": steps, "seconds": time.perf_counter() - start, "final": scene.measure(),

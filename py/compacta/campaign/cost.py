@@ -86,7 +86,8 @@ def run_seconds(spec) -> float:
 
 
 def schedule_unmeasured(spec) -> bool:
-    """Whether a run takes the jamming schedule on a bed larger than any the schedule was measured on."""
+    """Whether a run takes the jamming schedule on a bed larger than SCHEDULE_MEASURED_N, where the schedule's
+    extrapolated cost is low (doc/performance.md): its estimate is a lower bound."""
     return float(spec.compaction.get("jamming_increment", 0.0)) > 0 and spec.bed["n"] > SCHEDULE_MEASURED_N
 
 
