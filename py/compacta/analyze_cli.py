@@ -123,6 +123,10 @@ def _summary(j, seconds, n_figures) -> str:
         lines.append(f"  jamming fit: {jam['error']}")
     else:
         lines.append("  jamming: " + ", ".join(f"{n} = {_fmt(jam[n])}" for n in ("rho_c", "Z_c", "Z_0", "theta")))
+    onset = jam.get("onset", {})
+    if onset.get("width") is not None:
+        lines.append(f"  onset: between rho = {onset['last_unjammed_rho']:.4f} (last unjammed) and "
+                     f"{onset['first_loaded_rho']:.4f} (first loaded), a bracket of {onset['width']:.2g}")
     if "error" in pr:
         lines.append(f"  pressure fit: {pr['error']}")
     else:

@@ -98,6 +98,9 @@ def test_failed_run_is_recorded_and_the_others_complete(local_campaign):
     for m in M_VALUES:
         assert rows[m]["state"] == "done" and rows[m]["final_rho"] == pytest.approx(0.70, abs=2e-3)
         assert rows[m]["beta"]["value"] > 0 and rows[m]["K"]["value"] > 0
+        onset = rows[m]["onset"]    # the analysis's bracket of the jamming point, carried into the table
+        assert onset["last_unjammed_rho"] < onset["first_loaded_rho"] <= rows[m]["final_rho"]
+        assert f"{onset['last_unjammed_rho']:.4f}–{onset['first_loaded_rho']:.4f}" in (out / "summary.md").read_text()
     beta_fit = summary["fits"]["tiny"]["beta"]
     assert "beta_inf" in beta_fit or "error" in beta_fit        # three m values: a fit, unless an interval is open
     assert (out / "figures" / "vs_m.png").stat().st_size > 10_000

@@ -54,6 +54,15 @@ def test_per_step_quantities(result):
     assert np.all(np.array(steps["Z_non_rattlers"], dtype=float)[loaded] >= z[loaded] - 1e-9)
 
 
+def test_onset_bracket_is_the_last_unjammed_and_first_loaded_state(result):
+    steps, onset = result.json["steps"], result.json["jamming"]["onset"]
+    rho = np.array(steps["rho"])
+    # the synthetic run's first two states are unjammed, the rest loaded
+    assert onset["last_unjammed_rho"] == rho[1] and onset["first_loaded_rho"] == rho[2]
+    assert onset["width"] == pytest.approx(rho[2] - rho[1])
+    assert onset["last_unjammed_rho"] <= result.json["jamming"]["rho_c"]["value"] <= onset["first_loaded_rho"]
+
+
 def test_fits_are_near_the_synthetic_truth(result):
     t = sr.TRUTH
     j = result.json
@@ -138,6 +147,9 @@ def test_cli_writes_json_and_plots(recording, tmp_path, capsys):
                      "parameters_vs_density.png", "pressure.png", "structure.png"]
     printed = capsys.readouterr().out
     assert "jamming: rho_c" in printed
+    onset = j["jamming"]["onset"]
+    assert (f"onset: between rho = {onset['last_unjammed_rho']:.4f} (last unjammed) and "
+            f"{onset['first_loaded_rho']:.4f} (first loaded)") in printed
     assert "crystalline bulk / near-wall" in printed and "layered bonds" in printed
 
 
@@ -204,6 +216,7 @@ def test_unloaded_recording_reports_fit_errors_not_crashes(tmp_path):
     sr.write_recording(path, radii, records, {"law": "hertz", "die_radius": 10.0})
     j = analyze(path).json
     assert "error" in j["jamming"] and "error" in j["pressure"]
+    assert j["jamming"]["onset"]["first_loaded_rho"] is None and j["jamming"]["onset"]["width"] is None
     assert j["settings"]["states"] == [] and j["forces"]["states"] == []
 
 

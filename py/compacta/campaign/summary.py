@@ -3,7 +3,8 @@
 summary.json (format "compacta-campaign-summary", version 1):
   campaign, counts {done, failed, running, pending}
   runs     one row per planned run, in plan order: name, bed, m, seed, state; for a done run rho_c, Z_c, Z_0,
-           theta (jamming fit), K, beta, K_over_kappa (pressure fit), each {value, ci95} or null, final_rho,
+           theta (jamming fit), K, beta, K_over_kappa (pressure fit), each {value, ci95} or null, onset
+           {last_unjammed_rho, first_loaded_rho, width} (the analysis's bracket of the jamming point), final_rho,
            steps, and timing {seconds, compaction_seconds, analysis_seconds (wall), compaction_cpu_seconds,
            analysis_cpu_seconds (null when the worker did not record them), host, resumed_at_step (a
            compaction resumed from a killed one's records: its times cover the steps after it)}; for a failed run
@@ -60,6 +61,7 @@ def summarize(directory: CampaignDirectory) -> dict:
 def _fitted(analysis: dict) -> dict:
     jam, pr = analysis.get("jamming", {}), analysis.get("pressure", {})
     out = {key: _estimate(jam.get(key)) for key in JAMMING_KEYS}
+    out["onset"] = jam.get("onset")  # the densities that bracket the jamming point (stats/analysis.py)
     out.update({key: _estimate(pr.get(key)) for key in PRESSURE_KEYS})
     fit_errors = {name: part["error"] for name, part in (("jamming", jam), ("pressure", pr)) if "error" in part}
     if fit_errors:
@@ -117,11 +119,19 @@ def _cell(entry, digits=4) -> str:
     return f"{show(entry['value'])} [{show(low)}, {show(high)}]"
 
 
+def _bracket(onset) -> str:
+    """The onset's bracket as 'low–high': a width near a nominal increment's ~0.01 means the path jumped over
+    the jamming point, and theta is not resolved (doc/campaign.md)."""
+    if not onset or onset.get("width") is None:
+        return "–"
+    return f"{onset['last_unjammed_rho']:.4f}–{onset['first_loaded_rho']:.4f}"
+
+
 def markdown_table(summary: dict) -> str:
     """The runs as a Markdown table (value [95 % interval]), then the fits across m."""
-    lines = ["| bed | m | seed | state | ρ_c | Z̄_c | θ | β | K/κ | final ρ | steps | compaction wall [s] | "
-             "analysis wall [s] | compaction CPU [s] | analysis CPU [s] |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| bed | m | seed | state | ρ_c | Z̄_c | θ | β | K/κ | onset bracket | final ρ | steps | "
+             "compaction wall [s] | analysis wall [s] | compaction CPU [s] | analysis CPU [s] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in summary["runs"]:
         timing = row.get("timing", {})
         seconds = [timing.get(k) for k in ("compaction_seconds", "analysis_seconds", "compaction_cpu_seconds",
@@ -130,6 +140,7 @@ def markdown_table(summary: dict) -> str:
         final = row.get("final_rho")
         lines.append(f"| {row['bed']} | {row['m']:g} | {row['seed']} | {state} | "
                      + " | ".join(_cell(row.get(k)) for k in ("rho_c", "Z_c", "theta", "beta", "K_over_kappa"))
+                     + f" | {_bracket(row.get('onset'))}"
                      + f" | {'–' if final is None else f'{final:.4f}'} | {row.get('steps', '–') or '–'} | "
                      + " | ".join("–" if v is None else f"{v:.1f}" for v in seconds) + " |")
     lines.append("")

@@ -199,6 +199,7 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
     except FitError as err:
         jam = None
         jamming_json = {"error": str(err)}
+    jamming_json["onset"] = _onset_json(curves["rho"], loaded, rho_floor)
 
     # ---- pressure fit
     sigma = curves[PRESSURES[pressure]]
@@ -290,6 +291,16 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
                    "fits_seconds": t_fits, "states_seconds": t_states, "structure_seconds": t_structure},
     }
     return result
+
+
+def _onset_json(rho, loaded, rho_floor) -> dict:
+    """Where the recording brackets the jamming point: between the densest state seen unjammed below every
+    loaded one and the first loaded state. rho_c lies in that bracket, and theta is decided by the states within
+    ~0.01 of it (doc/physics_validation.md), so a bracket as wide as a nominal increment (~0.01 of density at
+    1.6e-2 per step) says the path jumped over the onset and the fit cannot resolve it."""
+    first = float(rho[loaded].min()) if loaded.any() else None
+    width = None if first is None or rho_floor is None else first - rho_floor
+    return {"last_unjammed_rho": rho_floor, "first_loaded_rho": first, "width": width}
 
 
 def _state_statistics(rec, k, radii, eps_tol, m, bins, walls, gap) -> StateSamples:

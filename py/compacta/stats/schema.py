@@ -11,7 +11,8 @@ Version 2, top level:
   steps                      per record arrays: record, step, rho, sigma_upper, sigma_lower, die_pressure,
                              Z, Z_non_rattlers, n_bulk, n_bulk_non_rattlers, n_rattlers, n_pp_nonzero,
                              n_pw_nonzero, loaded
-  jamming                    {rho_c, Z_c, Z_0, theta, fit} or {error}
+  jamming                    {rho_c, Z_c, Z_0, theta, fit} or {error}; both with onset {last_unjammed_rho,
+                             first_loaded_rho, width}
   pressure                   {rho_c, K, beta, [K_over_kappa], fit, sigma, rho_c_mode} or {error}
   regions                    what bulk, pp, pp_near_wall and pw mean
   forces                     {regions, states: [{record, step, rho, pp, pp_near_wall, pw}]}; each fit has
