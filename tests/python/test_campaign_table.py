@@ -102,6 +102,9 @@ def test_study_table_is_the_study():
     assert len(study.runs) == 45
     assert sorted({r.m for r in study.runs}) == [1, 1.5, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 13, 15, 17]
     assert {r.compaction["rho_max"] for r in study.runs} == {0.95}
+    # The 40k rows take the uniform path, the others the default schedule (the table's override).
+    uniform = {r.bed["name"] for r in study.runs if r.compaction.get("jamming_increment", 1e-3) == 0.0}
+    assert uniform == {"40k"}
 
 
 def test_cost_estimate_reproduces_the_measured_rows_and_scales():

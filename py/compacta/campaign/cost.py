@@ -108,7 +108,8 @@ def describe(est: dict) -> str:
         text += (f"; a lower bound: {est['unmeasured']} run(s) take the jamming schedule on a bed larger than "
                  f"{SCHEDULE_MEASURED_N} spheres, where it costs more than estimated (the 20k bed took about "
                  f"1.4x the estimate; on the 40k bed the fine step at the jamming point fails 1 000 000 L-BFGS "
-                 f"iterations before the schedule gives way to the nominal increment; doc/performance.md). "
+                 f"iterations at its increment and at half of it, about 10 000 s, before the schedule gives way "
+                 f"to the nominal increment; doc/performance.md). "
                  f"jamming_increment = 0 gives the uniform path, whose cost is measured")
     return text
 
