@@ -80,7 +80,7 @@ private:
     bool beforeSchedule_ = false;  // the density is still below jammingFrom: nominal increments
     double rampFactor_ = 1.0;    // multiplies the fine increment; doubles each step once the span is past
     int failuresThisStep_ = 0;   // retries of the step being run so far
-    double stepStartDensity_ = 0.0;  // the density the step started from (with a schedule; else 0)
+    double stepStartDensity_ = 0.0;  // the density the step being run started from
     double scheduleCutAt_ = 0.0;     // see scheduleCutAt()
 };
 

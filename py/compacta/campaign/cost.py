@@ -21,7 +21,8 @@ The estimate is crude, and says how:
   doc/physics_validation.md section 3.1), scaled by (N / 6512)^p like the bed and by 1e-3 / jamming_increment
   (the fine steps' number); on the 20k and 40k beds theirs is an extrapolation, and a low one: it gives
   6 928 s for the 20k bed at m = 1, which took about 10 000 s, and the 40k bed's fine step at its jamming point
-  fails its budget of 1 000 000 iterations before the schedule hands over to the nominal increment
+  fails its budget of 1 000 000 iterations at its increment and at half of it before the schedule hands over
+  to the nominal increment
   (doc/performance.md), so describe() calls the estimate of runs above the 6k a lower bound;
 - the analysis is not included (doc/campaign.md gives its measured share on the 6k campaign).
 """
