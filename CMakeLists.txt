@@ -19,6 +19,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(CGAL REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(GTest REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)  # the threaded energy evaluation (pkg/relax/Threads.hpp)
 find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
 find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
 find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig REQUIRED)
@@ -45,6 +46,8 @@ add_library(compacta_pkg STATIC
   pkg/topology/GridNeighbours.cpp
   pkg/topology/PeriodicNeighbours.cpp
   pkg/relax/EnergyModel.cpp
+  pkg/relax/ParticlePairIndex.cpp
+  pkg/relax/Threads.cpp
   pkg/relax/VectorPow.cpp
   pkg/relax/LinearSolver.cpp
   pkg/relax/NewtonRelaxation.cpp
@@ -74,7 +77,7 @@ set_source_files_properties(pkg/relax/EnergyModel.cpp PROPERTIES COMPILE_OPTIONS
 set_source_files_properties(pkg/relax/VectorPow.cpp PROPERTIES COMPILE_OPTIONS "-ffast-math;-fno-rounding-math;-fopenmp-simd")
 # Reassociated sums, so the L-BFGS sweeps vectorize (pkg/relax/LbfgsKernels.hpp); no other math relaxed.
 set_source_files_properties(pkg/relax/LbfgsKernels.cpp PROPERTIES COMPILE_OPTIONS "-fassociative-math;-fno-signed-zeros;-fno-trapping-math")
-target_link_libraries(compacta_pkg PUBLIC compacta_core
+target_link_libraries(compacta_pkg PUBLIC compacta_core OpenMP::OpenMP_CXX
   PRIVATE CGAL::CGAL ${HDF5_C_LIBRARIES} ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY} mvec)
 target_include_directories(compacta_pkg SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS} ${CHOLMOD_INCLUDE_DIR})
 

@@ -136,13 +136,13 @@ def variant_scene(bed, m, settings, variant):
     return scene
 
 
-def run_ensemble_one(bed, m, strain, solver, tol, rho_max, checkpoints, npz_path, variant="mono",
-                     schedule=(0.0, 0.03, 0.0)):
+def run_ensemble_one(bed, m, strain, solver, tol, rho_max, checkpoints, npz_path, variant="mono", schedule=None):
     """One compaction; returns its per-step curve and cost, and writes the checkpoint states to npz_path.
-    schedule: the punch's (jamming_increment, jamming_span, jamming_from); 0 increment: no schedule."""
+    schedule: CompactionSettings fields of the punch's jamming schedule and unjammed test (jamming_increment,
+    jamming_span, jamming_ramp, jamming_restart, jamming_from, unjammed_fraction); None: no schedule, and
+    CompactionSettings' unjammed test."""
     settings = compaction.CompactionSettings(strain_increment=strain, rho_max=rho_max, tol=tol,
-                                             jamming_increment=schedule[0], jamming_span=schedule[1],
-                                             jamming_from=schedule[2])
+                                             **(schedule or {"jamming_increment": 0.0}))
     scene = variant_scene(bed, m, settings, variant)
     scene.engines = scene.engines[:2] + solver_engine(solver, tol)
     curve = {k: [] for k in ("rho", "sigma", "Z", "Z_nr", "iterations", "jammed")}
@@ -197,6 +197,16 @@ class Results:
             fh.write(json.dumps(entry) + "\n")
 
 
+DEFAULTS = compaction.CompactionSettings()
+
+
+def schedule_of(args):
+    """The CompactionSettings fields of an ensemble's schedule and unjammed test."""
+    return {"jamming_increment": args.jamming_increment, "jamming_span": args.jamming_span,
+            "jamming_ramp": args.jamming_ramp, "jamming_restart": args.jamming_restart,
+            "jamming_from": args.jamming_from, "unjammed_fraction": args.unjammed_fraction}
+
+
 def ensemble(args):
     os.makedirs(os.path.dirname(os.path.abspath(args.results)), exist_ok=True)
     store = Results(args.results)
@@ -216,6 +226,11 @@ def ensemble(args):
                         variant += f"+jam{args.jamming_increment:g}/{args.jamming_span:g}"
                         if args.jamming_from > 0:
                             variant += f"/from{args.jamming_from:g}"
+                        ramp = (args.jamming_ramp, args.jamming_restart)
+                        if ramp != (DEFAULTS.jamming_ramp, DEFAULTS.jamming_restart):
+                            variant += f"/ramp{args.jamming_ramp:g}{'' if args.jamming_restart else '-norestart'}"
+                    if args.unjammed_fraction != DEFAULTS.unjammed_fraction:
+                        variant += f"+unjammed{args.unjammed_fraction:g}"
                     if variant != "mono":
                         key += (variant,)
                     if key in store.entries:
@@ -227,7 +242,7 @@ def ensemble(args):
                     print(f"run {key}", flush=True)
                     cost, curve = run_ensemble_one(bed, m, strain, solver, args.tol, rho_max, args.checkpoints, npz,
                                                    args.variant,
-                                                   (args.jamming_increment, args.jamming_span, args.jamming_from))
+                                                   schedule_of(args))
                     print(f"  {cost['status']} {cost['cpu']:.1f} s CPU, {cost['steps']} steps, "
                           f"{cost['iterations']} iterations {cost['message']}", flush=True)
                     store.add(key, {"cost": cost, "curve": curve, "states": os.path.relpath(npz, states_dir),
@@ -691,7 +706,14 @@ def main(argv=None):
     e.add_argument("--jamming-increment", type=float, default=0.0,
                    help="the punch's jamming schedule: this increment until the bed has stayed jammed over "
                         "--jamming-span of density (0: none)")
-    e.add_argument("--jamming-span", type=float, default=0.03)
+    e.add_argument("--jamming-span", type=float, default=DEFAULTS.jamming_span)
+    e.add_argument("--jamming-ramp", type=float, default=DEFAULTS.jamming_ramp,
+                   help="growth of the increment per jammed step past the span (2 and --no-jamming-restart "
+                        "--jamming-span 0.03 --unjammed-fraction 0: the default before studies/solver_onset.md)")
+    e.add_argument("--no-jamming-restart", dest="jamming_restart", action="store_false",
+                   help="an unjammed state past the span does not return to the fine increment")
+    e.add_argument("--unjammed-fraction", type=float, default=DEFAULTS.unjammed_fraction,
+                   help="the unjammed test: no overlap above this fraction of the step's strain (0: 1e-9)")
     e.add_argument("--jamming-from", type=float, default=0.0,
                    help="the schedule's fine steps start at this density (0: at the first step)")
     e.add_argument("--checkpoints", nargs="+", type=float, default=[0.62, 0.65, 0.70, 0.75, 0.80, 0.85, 0.90, 0.95])

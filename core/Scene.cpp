@@ -5,6 +5,7 @@
 namespace compacta {
 
 void Scene::runEngines() {
+    contactResolution = 0.0;  // a loading engine sets its step's; a pass without one uses the solvers' own
     for (const auto& e : engines) {
         if (!e->when(step_)) continue;
         e->run(*this);

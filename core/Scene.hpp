@@ -41,6 +41,11 @@ public:
     long contactsStep = -1;  // the step whose positions the contact lists describe; -1: never evaluated
 
     RelaxationStats relaxation;
+    // gamma/(2R) up to which the current step's contacts count as touching without load: 0 at the start of
+    // every pass of the engine list, then set by a loading engine from its increment
+    // (PunchController::Params::unjammedFraction). A state with no loaded overlap above the larger of it and
+    // the solver's force threshold is unjammed (EnergyModel::Evaluation::unjammed).
+    double contactResolution = 0.0;
     int stepRetries = 0;      // times the last step was retried with a refined engine (smaller increment)
     int maxStepRetries = 6;   // then the ConvergenceError reaches the caller
 

@@ -38,9 +38,13 @@ PunchController::PunchController(Params p, std::string label) : Engine(std::move
         throw InputError("PunchController: jamming_increment must lie in [0, 0.5) (0: no jamming schedule)");
     if (!(p.jammingSpan >= 0.0) || !std::isfinite(p.jammingSpan))
         throw InputError("PunchController: jamming_span must be a finite density span >= 0");
+    if (!(p.jammingRamp >= 1.0 && p.jammingRamp <= 16.0))
+        throw InputError("PunchController: jamming_ramp must lie in [1, 16] (the increment's growth per jammed step)");
     if (!(p.jammingFrom >= 0.0 && p.jammingFrom < 2.0))
         throw InputError("PunchController: jamming_from must be a density in [0, 2) "
                          "(0: the schedule starts at once)");
+    if (!(p.unjammedFraction >= 0.0 && p.unjammedFraction <= 0.5))
+        throw InputError("PunchController: unjammed_fraction must lie in [0, 0.5] (0: the solvers' force threshold)");
     beforeSchedule_ = p.jammingIncrement > 0.0 && p.jammingFrom > 0.0;
 }
 
@@ -109,18 +113,25 @@ void PunchController::advanceSchedule(bool jammed, double density) {
     if (params_.jammingIncrement <= 0.0) return;
     if (beforeSchedule_) beforeSchedule_ = density < params_.jammingFrom;
     if (beforeSchedule_) return;  // a bed jammed below jammingFrom starts its span there
-    if (scheduleDone_) {
-        rampFactor_ = std::min(2.0 * rampFactor_, kNominalRamp);
+    if (scheduleCutAt_ > 0.0) return;  // a retry cut the schedule: nominal increments to the end
+    if (scheduleDone_ && !params_.jammingRestart) {
+        rampFactor_ = std::min(params_.jammingRamp * rampFactor_, kNominalRamp);
         return;
     }
-    if (!jammed) {
+    if (!jammed) {  // at or below the jamming point again: fine increments, and the span starts anew
         jammedSince_ = -1.0;
+        scheduleDone_ = false;
+        rampFactor_ = 1.0;
+        return;
+    }
+    if (scheduleDone_) {
+        rampFactor_ = std::min(params_.jammingRamp * rampFactor_, kNominalRamp);
         return;
     }
     if (jammedSince_ < 0.0) jammedSince_ = density;
     if (density >= jammedSince_ + params_.jammingSpan) {
         scheduleDone_ = true;
-        rampFactor_ = 2.0;  // this step already takes twice the fine increment
+        rampFactor_ = params_.jammingRamp;  // this step already takes the grown increment
     }
 }
 
@@ -163,6 +174,9 @@ void PunchController::run(Scene& scene) {
     const double gap = upper.point.z() - lower.point.z();
     const double dh = increment(scene, gap);
     if (!(dh < gap)) throw InputError("PunchController: the increment would close the die completely");
+    // An axial contact gains gamma/(2R) of about the log strain dh/gap from this step's move: overlaps far
+    // below that are below what the step resolves (the onset is resolved to one increment).
+    scene.contactResolution = params_.unjammedFraction * std::log(gap / (gap - dh));
 
     const double lowerOld = lower.point.z();
     if (params_.doubleEnded) {

@@ -14,7 +14,9 @@ class Scene;
 //
 // Jamming schedule (jammingIncrement > 0): from the first step (or from the first state at or past the density
 // jammingFrom) until the bed has stayed jammed over a density span of jammingSpan, every increment is
-// jammingIncrement x H (log strain); then the increment doubles each step back to the nominal one. The jamming
+// jammingIncrement x H; then the increment grows by jammingRamp each step back to the nominal one,
+// so the states past the onset are spaced evenly in log(rho - rho_c), as the power laws of the fits are, and a
+// state that is unjammed again takes the fine increment once more (until a retry cut the schedule). The jamming
 // transition is where the path depends on the increment: at 4e-3 per step the bed jams ~0.009 lower in density
 // than at 1e-3, and at 1.6e-2 the curve has one state per 0.01 of density there, too few for theta; past it
 // sigma(rho), Z(rho) and the structure do not depend on the increment within the seed noise
@@ -32,10 +34,17 @@ public:
         double targetPressure = 0.0;   // [Pa] stop when the upper punch pressure reaches this (0: none)
         bool affinePredictor = true;   // map axial coordinates with the gap before the solve
         bool adaptive = true;          // retry a step that failed to converge with half the increment
-        double jammingIncrement = 0.0; // log strain per step until the bed has stayed jammed over jammingSpan
+        double jammingIncrement = 0.0; // fraction of the gap per step until the bed has stayed jammed over jammingSpan
                                        // (0: no schedule, every step is the nominal increment)
-        double jammingSpan = 0.03;     // density span past the jamming onset kept at jammingIncrement
+        double jammingSpan = 0.0;      // density span past the jamming onset kept at jammingIncrement
+        double jammingRamp = 1.2589254117941673;  // then the increment grows by this per jammed step, up to the
+                                       // nominal one: 10^(1/10), ten states per decade of rho - rho_c
+        bool jammingRestart = true;    // an unjammed state past the span takes the fine increment again (false:
+                                       // the ramp goes on, as recordings made before the setting did)
         double jammingFrom = 0.0;      // below this density the schedule takes the nominal increment
+        double unjammedFraction = 0.05;  // a step's state is unjammed when no overlap gamma/(2R) exceeds this
+                                         // fraction of its log-strain increment (Scene::contactResolution);
+                                         // 0: the solvers' own force threshold (doc/physics.md)
     };
     explicit PunchController(Params p, std::string label = "");
     void run(Scene& scene) override;
@@ -78,7 +87,7 @@ private:
     double jammedSince_ = -1.0;  // density at which the bed last became jammed (-1: unjammed)
     bool scheduleDone_ = false;  // the span is past: increments ramp back to the nominal one
     bool beforeSchedule_ = false;  // the density is still below jammingFrom: nominal increments
-    double rampFactor_ = 1.0;    // multiplies the fine increment; doubles each step once the span is past
+    double rampFactor_ = 1.0;    // multiplies the fine increment; grows by jammingRamp per step past the span
     int failuresThisStep_ = 0;   // retries of the step being run so far
     double stepStartDensity_ = 0.0;  // the density the step being run started from
     double scheduleCutAt_ = 0.0;     // see scheduleCutAt()

@@ -11,17 +11,17 @@ inline constexpr double kDefaultTolerance = 1e-9;
 // The equilibrium criterion of SPEC 3, shared by every static solver (NewtonRelaxation, FireRelaxation,
 // LbfgsRelaxation) so that a tolerance means the same thing whichever method reached it.
 
-// |r|_inf / f_mean when some contact carries force (gamma/(2R) above the EnergyModel's force threshold),
-// else the largest gamma/(2R): the number a ConvergenceError and RelaxationStats::residual report. For a law
-// with history, gamma counts above the residual overlap gamma_r (the overlap that carries force).
+// |r|_inf / f_mean of a jammed state, the largest loaded gamma/(2R) of an unjammed one (Evaluation::unjammed):
+// the number a ConvergenceError and RelaxationStats::residual report. For a law with history, gamma counts above
+// the residual overlap gamma_r (the overlap that carries force).
 inline double relativeResidual(const EnergyModel::Evaluation& ev) {
-    return ev.forceContacts > 0 ? ev.maxResidual / ev.meanForce : ev.maxLoadedOverlap;
+    return ev.unjammed ? ev.maxLoadedOverlap : ev.maxResidual / ev.meanForce;
 }
 
-// Jammed: |r|_inf <= tol f_mean. Unjammed (no force-carrying contact): no loaded overlap exceeds forceThreshold.
-inline bool isEquilibrium(const EnergyModel::Evaluation& ev, double tol, double forceThreshold) {
-    if (ev.forceContacts > 0) return ev.maxResidual <= tol * ev.meanForce;
-    return ev.maxLoadedOverlap <= forceThreshold;
+// Unjammed (no loaded overlap above the force threshold or the step's contact resolution), or jammed with
+// |r|_inf <= tol f_mean, f_mean over the contacts above the force threshold.
+inline bool isEquilibrium(const EnergyModel::Evaluation& ev, double tol) {
+    return ev.unjammed || ev.maxResidual <= tol * ev.meanForce;
 }
 
 }  // namespace compacta

@@ -3,6 +3,7 @@
 #include "core/Errors.hpp"
 #include "core/Scene.hpp"
 #include "pkg/contact/ContactModel.hpp"
+#include "pkg/relax/Threads.hpp"
 #include "pkg/relax/VectorPow.hpp"
 
 #include <algorithm>
@@ -196,6 +197,8 @@ void EnergyModel::bind(const Scene& scene, const ContactModel& userModel) {
     uniformLaw_ = uniform && !pairLaws_.empty();
     // A rebind for a new history keeps the candidates, and so the Hessian pattern (and its factorization).
     if (boundBuild_ != scene.colliderBuilds || boundParticles_ != s.size()) patternStale_ = true;
+    if (boundBuild_ != scene.colliderBuilds || boundParticles_ != s.size())
+        particlePairs_.build(scene.candidates, static_cast<int>(s.size()));
     boundBuild_ = scene.colliderBuilds;
     boundParticles_ = s.size();
     history_ = model.hasHistory();
@@ -300,7 +303,8 @@ int EnergyModel::entryIndex(int row, int col) const {
 EnergyModel::Evaluation EnergyModel::evaluate(const Scene& scene, Eigen::VectorXd& gradient) const {
     return withCellKind(scene, [&](auto periodic) {
         constexpr bool P = decltype(periodic)::value;
-        return history_ ? evaluateIn<P, true>(scene, gradient) : evaluateIn<P, false>(scene, gradient);
+        if (history_) return evaluateIn<P, true>(scene, gradient);
+        return threads() > 1 ? evaluateThreaded<P>(scene, gradient) : evaluateIn<P, false>(scene, gradient);
     });
 }
 
@@ -342,6 +346,23 @@ EnergyModel::Evaluation EnergyModel::evaluateIn(const Scene& scene, Eigen::Vecto
             ++ev.forceContacts;
         }
     }
+    touchingWallsWithHistory = addWallContacts<History>(scene, gradient, ev, forceSum);
+    if constexpr (History) {
+        // Only when some contact with history does not touch does the dissipated work need a pass of its own.
+        ev.energy += separatedEnergy<Periodic>(scene, touchingPairsWithHistory < historyPairs_.size(),
+                                               touchingWallsWithHistory < historyWalls_.size());
+    } else {
+        ev.maxLoadedOverlap = ev.maxRelativeOverlap;  // every overlap carries force
+    }
+    finishEvaluation(gradient, forceSum, ev);
+    return ev;
+}
+
+template <bool History>
+std::size_t EnergyModel::addWallContacts(const Scene& scene, Eigen::VectorXd& gradient, Evaluation& ev,
+                                         double& forceSum) const {
+    const auto& s = scene.spheres;
+    std::size_t touchingWallsWithHistory = 0;
     ev.maxOverlapRatio = 2.0 * ev.maxRelativeOverlap;  // gamma/R of the pairs; the walls' gamma_w/R next
     withLaws([&](auto, auto wallLaw) {
         forEachWallContact(scene, [&](std::size_t k, int particle, const WallGap& g, double delta) {
@@ -366,19 +387,123 @@ EnergyModel::Evaluation EnergyModel::evaluateIn(const Scene& scene, Eigen::Vecto
             }
         });
     });
-    if constexpr (History) {
-        // Only when some contact with history does not touch does the dissipated work need a pass of its own.
-        ev.energy += separatedEnergy<Periodic>(scene, touchingPairsWithHistory < historyPairs_.size(),
-                                               touchingWallsWithHistory < historyWalls_.size());
-    } else {
-        ev.maxLoadedOverlap = ev.maxRelativeOverlap;  // every overlap carries force
+    return touchingWallsWithHistory;
+}
+
+template <bool Periodic>
+EnergyModel::Evaluation EnergyModel::evaluateThreaded(const Scene& scene, Eigen::VectorXd& gradient) const {
+    const int n = static_cast<int>(scene.spheres.size());
+    gradient.resize(3 * n);
+    Evaluation ev;
+    double forceSum = 0.0;
+    const std::size_t touching = gatherTouchingPairsThreaded<Periodic>(scene);
+    pairForcesThreaded(touching);
+    PairScratch& p = scratch_;
+    p.terms.resize(3 * touching);
+    const long count = static_cast<long>(touching);
+#pragma omp parallel for schedule(static, 1024)
+    for (long t = 0; t < count; ++t) {  // the gradient term of each pair, as the serial scatter forms it
+        Eigen::Vector3d d = separation<Periodic>(scene, p.pair[t]);
+        double scale = p.scale[t];
+        if (!(p.distance2[t] > 0.0)) {  // coincident centres: push apart along z
+            d = Eigen::Vector3d::UnitZ();
+            p.relative[t] = 1.0;
+            scale = p.force[t];
+        }
+        Eigen::Map<Eigen::Vector3d>(&p.terms[3 * t]) = scale * d;
     }
+    particlePairs_.accumulate(p.touchIndex, p.terms, gradient);
+    for (std::size_t t = 0; t < touching; ++t) {  // the serial sums, in pair order
+        ev.energy += p.energy[t];
+        ev.maxRelativeOverlap = std::max(ev.maxRelativeOverlap, p.relative[t]);
+        if (p.relative[t] > forceThreshold_) {
+            forceSum += p.force[t];
+            ++ev.forceContacts;
+        }
+    }
+    addWallContacts<false>(scene, gradient, ev, forceSum);
+    ev.maxLoadedOverlap = ev.maxRelativeOverlap;
+    finishEvaluation(gradient, forceSum, ev);
+    return ev;
+}
+
+void EnergyModel::finishEvaluation(const Eigen::VectorXd& gradient, double forceSum, Evaluation& ev) const {
     ev.meanForce = ev.forceContacts > 0 ? forceSum / ev.forceContacts : 0.0;
+    ev.unjammed = ev.maxLoadedOverlap <= std::max(forceThreshold_, contactResolution_);
+    const long n = gradient.size() / 3;
     double worst2 = 0.0;
-    for (int p = 0; p < n; ++p) worst2 = std::max(worst2, gradient.segment<3>(3 * p).squaredNorm());
+#pragma omp parallel for reduction(max : worst2) schedule(static, 1024) if (threads() > 1)
+    for (long p = 0; p < n; ++p) worst2 = std::max(worst2, gradient.segment<3>(3 * p).squaredNorm());
     ev.maxResidual = std::sqrt(worst2);
     ev.finite = std::isfinite(ev.energy) && std::isfinite(ev.maxResidual);
-    return ev;
+}
+
+template <bool Periodic>
+std::size_t EnergyModel::gatherTouchingPairsThreaded(const Scene& scene) const {
+    // Two passes over fixed blocks of candidates: count and mark the touching ones, then, from each block's
+    // first index (a prefix sum), write them in candidate order, as the serial gather does.
+    constexpr long kBlock = 4096;
+    const auto& s = scene.spheres;
+    const long candidates = static_cast<long>(scene.candidates.size());
+    const long blocks = (candidates + kBlock - 1) / kBlock;
+    PairScratch& p = scratch_;
+    p.resize(candidates);
+    p.touchIndex.resize(candidates);
+    p.candidateDistance2.resize(candidates);
+    p.blockStart.assign(blocks + 1, 0);
+#pragma omp parallel for schedule(static)
+    for (long b = 0; b < blocks; ++b) {
+        int local = 0;
+        for (long k = b * kBlock; k < std::min(candidates, (b + 1) * kBlock); ++k) {
+            const auto& c = scene.candidates[k];
+            const double reach = s[c.i].radius + s[c.j].radius;
+            const double dist2 = separation<Periodic>(scene, k).squaredNorm();
+            p.candidateDistance2[k] = dist2;
+            p.touchIndex[k] = dist2 < reach * reach ? local++ : -1;
+        }
+        p.blockStart[b + 1] = local;
+    }
+    for (long b = 0; b < blocks; ++b) p.blockStart[b + 1] += p.blockStart[b];
+#pragma omp parallel for schedule(static)
+    for (long b = 0; b < blocks; ++b) {
+        for (long k = b * kBlock; k < std::min(candidates, (b + 1) * kBlock); ++k) {
+            if (p.touchIndex[k] < 0) continue;
+            const int t = p.blockStart[b] + p.touchIndex[k];
+            const auto& c = scene.candidates[k];
+            p.touchIndex[k] = t;
+            p.pair[t] = static_cast<int>(k);
+            p.distance2[t] = p.candidateDistance2[k];
+            p.reach[t] = s[c.i].radius + s[c.j].radius;
+        }
+    }
+    return static_cast<std::size_t>(p.blockStart[blocks]);
+}
+
+void EnergyModel::pairForcesThreaded(std::size_t touching) const {
+    // The serial passes over blocks whose length is a multiple of any vector width: every pair goes through
+    // the same (vector or scalar) arithmetic as in one pass over all of them.
+    constexpr long kBlock = 4096;
+    PairScratch& p = scratch_;
+    const long count = static_cast<long>(touching), blocks = (count + kBlock - 1) / kBlock;
+#pragma omp parallel for schedule(static)
+    for (long b = 0; b < blocks; ++b) {
+        const std::size_t first = static_cast<std::size_t>(b * kBlock);
+        const std::size_t length = static_cast<std::size_t>(std::min(count, (b + 1) * kBlock) - b * kBlock);
+        touchingPairGeometry(length, &p.distance2[first], &p.reach[first], &p.overlap[first], &p.scale[first],
+                             &p.relative[first]);
+        if (uniformLaw_) {
+            uniformLawForces(length, pairLaws_.front(), &p.overlap[first], &p.power[first], &p.force[first],
+                             &p.energy[first], &p.scale[first]);
+            continue;
+        }
+        for (std::size_t t = first; t < first + length; ++t) {
+            double f, w;
+            pairLaws_[p.pair[t]].forceAndEnergy(p.overlap[t], f, w);
+            p.force[t] = f;
+            p.energy[t] = w;
+            p.scale[t] *= f;
+        }
+    }
 }
 
 template <bool Periodic>

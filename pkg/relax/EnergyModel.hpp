@@ -1,5 +1,6 @@
 #pragma once
 #include "pkg/contact/PowerLaw.hpp"
+#include "pkg/relax/ParticlePairIndex.hpp"
 #include "pkg/contact/UnloadingLaw.hpp"
 
 #include <Eigen/Core>
@@ -36,11 +37,18 @@ public:
         double maxRelativeOverlap = 0.0;  // max gamma/(2R), walls with gamma_w = 2 delta
         double maxLoadedOverlap = 0.0;  // the same over the overlap that carries force, gamma - gamma_r (history)
         double maxOverlapRatio = 0.0;   // max gamma/R over pair and wall contacts (gamma_w = 2 delta)
+        // No loaded overlap above the force threshold or the step's contact resolution, whichever is larger:
+        // the state is unjammed to what the step resolves (doc/physics.md, "The unjammed test and its threshold").
+        bool unjammed = true;
         bool finite = true;
     };
 
     // A contact carries force (counts in f_mean, makes the bed jammed) when gamma/(2R) exceeds this.
     explicit EnergyModel(double forceThreshold) : forceThreshold_(forceThreshold) {}
+    // gamma/(2R) below which a state counts as unjammed even if some contact exceeds the force threshold: each
+    // solve sets its step's (Scene::contactResolution). It decides the unjammed test only; f_mean and the
+    // force-carrying contacts stay those above the force threshold.
+    void setContactResolution(double resolution) { contactResolution_ = resolution; }
 
     // Resolves laws for the scene's current candidate lists (and a law with history for the committed
     // history). The Hessian pattern follows on the next assembleHessian if the candidates changed: FIRE
@@ -73,11 +81,24 @@ private:
         std::vector<int> pair;  // candidate index
         std::vector<double> distance2, reach, overlap, power, scale, force, energy, relative;
         void resize(std::size_t candidates);
+        // The threaded evaluation only: per candidate its touching index (-1: apart) and squared distance,
+        // per touching pair its gradient term (3 values), per block of candidates its first touching index.
+        std::vector<int> touchIndex, blockStart;
+        std::vector<double> candidateDistance2, terms;
     };
     // Periodic: separations through the collider's lattice images (Scene::candidateImages); a die scene
     // runs the instantiation without them.
     template <bool Periodic, bool History> Evaluation evaluateIn(const Scene& scene, Eigen::VectorXd& gradient) const;
     template <bool Periodic> std::size_t gatherTouchingPairs(const Scene& scene) const;
+    // More than one thread: the same numbers (the same additions in the same order), computed in parallel.
+    template <bool Periodic> Evaluation evaluateThreaded(const Scene& scene, Eigen::VectorXd& gradient) const;
+    template <bool Periodic> std::size_t gatherTouchingPairsThreaded(const Scene& scene) const;
+    void pairForcesThreaded(std::size_t touching) const;
+    void finishEvaluation(const Eigen::VectorXd& gradient, double forceSum, Evaluation& ev) const;
+    // The wall contacts' energy, gradient and statistics (after the pairs'); returns how many touching wall
+    // contacts have history.
+    template <bool History>
+    std::size_t addWallContacts(const Scene& scene, Eigen::VectorXd& gradient, Evaluation& ev, double& forceSum) const;
     void pairForces(std::size_t touching) const;
     // History: the unloaded pairs' branch over the plastic values of pairForces (returns how many touching
     // pairs have history), and the energy of contacts with history that do not touch (the candidates' only
@@ -94,6 +115,7 @@ private:
     int entryIndex(int row, int col) const;
 
     double forceThreshold_;
+    double contactResolution_ = 0.0;
     double forceUnit_ = 1.0;
     std::vector<PowerLaw> pairLaws_;
     std::vector<PowerLaw> wallLaws_;
@@ -107,6 +129,7 @@ private:
     double detachedEnergy_ = 0.0;   // floors of the history entries that are no candidate (walls halved)
     long boundHistory_ = -1;        // ContactHistory::version() of the bound history
     mutable PairScratch scratch_;   // scratch of the const evaluate(); an EnergyModel serves one solver
+    ParticlePairIndex particlePairs_;  // for the threaded scatter, rebuilt on bind()
     std::vector<int> pairOffset_;  // per pair, per column k of block (j, i): value index of row 3j
     std::vector<int> diagonal_;
     Eigen::SparseMatrix<double> hessian_;

@@ -105,7 +105,7 @@ void FireRelaxation::run(Scene& scene) {
     int positive = 0;  // consecutive steps with F.v > 0
 
     while (true) {
-        if (solve.done(ev, params_.tol, params_.forceThreshold)) break;
+        if (solve.done(ev, params_.tol)) break;
         if (rebuilt || (stats.iterations > 0 && stats.iterations % params_.stiffnessEvery == 0)) updateTimeStep(dt);
         if (!std::isfinite(dt))  // nothing overlaps yet somehow not in equilibrium: cannot happen (0 <= threshold)
             throw ConvergenceError(solve.step(), relativeResidual(ev),

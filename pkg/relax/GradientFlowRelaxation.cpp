@@ -68,7 +68,7 @@ void GradientFlowRelaxation::run(Scene& scene) {
     long sinceUpdate = 0;
 
     while (true) {
-        if (solve.done(ev, params_.tol, params_.forceThreshold)) break;
+        if (solve.done(ev, params_.tol)) break;
         if (rebuilt || sinceUpdate >= params_.stiffnessEvery) {
             updateTimeStep();
             sinceUpdate = 0;

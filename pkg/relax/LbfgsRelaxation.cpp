@@ -102,7 +102,7 @@ void LbfgsRelaxation::run(Scene& scene) {
     EnergyModel::Evaluation ev = evaluate();
 
     while (true) {
-        if (solve.done(ev, params_.tol, params_.forceThreshold)) break;
+        if (solve.done(ev, params_.tol)) break;
 
         // Initial inverse-Hessian scale: s.y / y.y of the newest pair, else the stiffest particle's 1/k.
         double h0;

@@ -17,6 +17,7 @@ MatrixFreeSolve::MatrixFreeSolve(Scene& scene, EnergyModel& energy, const char* 
     : scene_(scene), energy_(energy), collider_(colliderOf(scene, solver)), step_(scene.step()), budget_(budget),
       progress_(stallWindow), unit_(std::move(unit)), hint_(std::move(hint)),
       debug_(std::getenv("COMPACTA_DEBUG") != nullptr) {
+    energy_.setContactResolution(scene.contactResolution);
     refresh();
 }
 
@@ -26,11 +27,15 @@ EnergyModel::Evaluation MatrixFreeSolve::evaluate(Eigen::VectorXd& gradient) {
     return evaluateTimed(energy_, scene_, gradient, stats);
 }
 
-bool MatrixFreeSolve::done(const EnergyModel::Evaluation& ev, double tol, double forceThreshold) {
+bool MatrixFreeSolve::done(const EnergyModel::Evaluation& ev, double tol) {
     if (!ev.finite)
         throw ConvergenceError(step_, std::numeric_limits<double>::quiet_NaN(),
                                "energy or forces are not finite (check positions and parameters)");
-    if (isEquilibrium(ev, tol, forceThreshold)) return true;
+    if (debug_ && stats.iterations % 200 == 0)  // what the unjammed test and the residual test see
+        std::fprintf(stderr, "trace %ld E %.6e rmax %.6e fmean %.6e nF %d gmax %.6e gload %.6e\n",
+                     long(stats.iterations), ev.energy, ev.maxResidual, ev.meanForce, ev.forceContacts,
+                     ev.maxRelativeOverlap, ev.maxLoadedOverlap);
+    if (isEquilibrium(ev, tol)) return true;
     scene_.pollInterrupt();  // a step at the jamming point of a large bed can run for hours
     const long iterations = stats.iterations;
     if (iterations >= budget_)

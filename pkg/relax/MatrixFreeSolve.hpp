@@ -20,6 +20,7 @@ class MatrixFreeSolve {
 public:
     // `solver` names the engine in an InputError (no collider), `unit` the iterations and `hint` what to try
     // instead in a ConvergenceError; `budget` and `stallWindow` are the solver's resolved iteration limits.
+    // The energy takes the scene's contact resolution for the step's unjammed test.
     MatrixFreeSolve(Scene& scene, EnergyModel& energy, const char* solver, long budget, long stallWindow,
                     std::string unit, std::string hint);
 
@@ -30,7 +31,7 @@ public:
     EnergyModel::Evaluation evaluate(Eigen::VectorXd& gradient);
     // True at equilibrium; a ConvergenceError when the state is not finite, the budget is spent or the solve
     // has stalled (ProgressWatch). Called before each iteration, with the iterations so far in stats.
-    bool done(const EnergyModel::Evaluation& ev, double tol, double forceThreshold);
+    bool done(const EnergyModel::Evaluation& ev, double tol);
     // The end of a converged solve: stats of the last evaluation and the contact lists stored in the scene.
     void finish(const EnergyModel::Evaluation& ev);
 

@@ -68,13 +68,14 @@ NewtonRelaxation::NewtonRelaxation(Params p, std::string label)
 double NewtonRelaxation::residualOf(const EnergyModel::Evaluation& ev) const { return relativeResidual(ev); }
 
 bool NewtonRelaxation::converged(const EnergyModel::Evaluation& ev) const {
-    return isEquilibrium(ev, params_.tol, params_.forceThreshold);
+    return isEquilibrium(ev, params_.tol);
 }
 
 void NewtonRelaxation::run(Scene& scene) {
     const Stopwatch total;
     RelaxationStats stats;
     Collider* collider = &colliderOf(scene, "NewtonRelaxation");
+    energy_.setContactResolution(scene.contactResolution);
     auto refresh = [&] { refreshCandidates(scene, *collider, energy_, stats); };
     refresh();
 

@@ -124,7 +124,7 @@ inline bool refreshCandidates(Scene& scene, Collider& collider, EnergyModel& ene
 inline void finishSolve(Scene& scene, RelaxationStats& stats, const EnergyModel::Evaluation& ev, double forceUnit,
                         const Stopwatch& total) {
     stats.converged = true;
-    stats.jammed = ev.forceContacts > 0;
+    stats.jammed = !ev.unjammed;
     stats.residual = relativeResidual(ev);
     stats.meanForce = ev.meanForce * forceUnit;  // [N]
     stats.maxOverlapRatio = ev.maxOverlapRatio;

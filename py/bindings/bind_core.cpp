@@ -265,6 +265,8 @@ void bind_core(py::module_& m) {
                                })
         .def_property_readonly("relaxation", [](const Scene& s) { return relaxationDict(s.relaxation); })
         .def_property_readonly("step_retries", [](const Scene& s) { return s.stepRetries; })
+        .def_property_readonly("contact_resolution", [](const Scene& s) { return s.contactResolution; },
+                               "gamma/(2R) below which this step's state counts as unjammed (set by the punch)")
         .def_property(
             "max_step_retries", [](const Scene& s) { return s.maxStepRetries; },
             [](Scene& s, int n) {

@@ -30,7 +30,10 @@ void bind_loading(py::module_& m) {
         .def_readwrite("adaptive", &P::Params::adaptive)
         .def_readwrite("jamming_increment", &P::Params::jammingIncrement)
         .def_readwrite("jamming_span", &P::Params::jammingSpan)
-        .def_readwrite("jamming_from", &P::Params::jammingFrom);
+        .def_readwrite("jamming_ramp", &P::Params::jammingRamp)
+        .def_readwrite("jamming_restart", &P::Params::jammingRestart)
+        .def_readwrite("jamming_from", &P::Params::jammingFrom)
+        .def_readwrite("unjammed_fraction", &P::Params::unjammedFraction);
     defFromParams<P>(cls);
     cls.def_property_readonly("done", &P::done)
         .def_property_readonly("refinement", &P::refinement)

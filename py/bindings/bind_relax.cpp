@@ -5,6 +5,7 @@
 #include "pkg/relax/GradientFlowRelaxation.hpp"
 #include "pkg/relax/LbfgsRelaxation.hpp"
 #include "pkg/relax/NewtonRelaxation.hpp"
+#include "pkg/relax/Threads.hpp"
 
 #include <pybind11/stl.h>
 
@@ -22,6 +23,9 @@ void bind_gradient_flow(py::module_& m);
 // script gives on a Params by name, so a field that moves in the struct cannot take another's value.
 void bind_relax(py::module_& m) {
     m.attr("DEFAULT_TOLERANCE") = kDefaultTolerance;
+    m.def("threads", &threads, "threads of the energy evaluation (1 unless set_threads changed it)");
+    m.def("set_threads", &setThreads, py::arg("n"),
+          "run the energy evaluation on n >= 1 threads; every result is the same bits for any n");
     using N = NewtonRelaxation;
     py::class_<N, Engine, std::shared_ptr<N>> cls(m, "NewtonRelaxation");
     py::class_<N::Params>(cls, "Params")

@@ -23,7 +23,7 @@ except ImportError as _err:  # statistics and the recording reader work without 
     _import_error = _err
 else:
     from _compacta import (CompactaError, ConvergenceError, InputError, Engine, HertzElastic,
-                           StorakersPlastic, ElasticUnloading, PowerLaw, UnloadingLaw)
+                           StorakersPlastic, ElasticUnloading, PowerLaw, UnloadingLaw, threads, set_threads)
     from .engines import (PunchController, NeighbourCollider, NewtonRelaxation,
                           FireRelaxation, LbfgsRelaxation, GradientFlowRelaxation,
                           Hdf5Recorder, density, pressure)

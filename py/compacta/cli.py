@@ -65,9 +65,16 @@ def add_compact_parser(sub):
     p.add_argument("--jamming-span", type=float, default=settings.get("jamming_span"),
                    help="density span past the jamming onset kept at --jamming-increment"
                         + _shown(settings.get("jamming_span")))
+    p.add_argument("--jamming-ramp", type=float, default=settings.get("jamming_ramp"),
+                   help="past the span the increment grows by this per jammed step back to --strain-increment"
+                        + _shown(settings.get("jamming_ramp")) + " (10^0.1: ten states per decade of rho - rho_c)")
     p.add_argument("--jamming-from", type=float, default=settings.get("jamming_from"),
                    help="density at which the --jamming-increment steps start, --strain-increment below it"
                         + _shown(settings.get("jamming_from")) + " (0: from the first step)")
+    p.add_argument("--unjammed-fraction", type=float, default=settings.get("unjammed_fraction"),
+                   help="a state is unjammed when no overlap gamma/(2R) exceeds this fraction of its step's strain"
+                        + _shown(settings.get("unjammed_fraction")) + " (0: any overlap above 1e-9 loads the bed; "
+                        "doc/physics.md)")
     p.add_argument("--tol", type=float, default=settings.get("tol"),
                    help="equilibrium tolerance |r|_inf / f_mean" + _shown(settings.get("tol")))
     p.add_argument("--linear-solver", choices=["cholmod", "cg"], default=settings.get("linear_solver"),
@@ -84,6 +91,8 @@ def add_compact_parser(sub):
     p.add_argument("--max-iterations", type=int, default=None,
                    help="solver iterations per step before it fails (default: L-BFGS and FIRE max(1000000, 25 N) "
                         "for N spheres, Newton 1000)")
+    p.add_argument("--threads", type=int, default=1,
+                   help="threads of the energy evaluation (default 1); the run is the same bits for any number")
     p.add_argument("--double-ended", action="store_true", help="move both punches")
     p.add_argument("--die-curvature", action="store_true", help="concave die wall radius correction")
     p.add_argument("--out", default="compaction.h5", help="recording to write (default compaction.h5)")
@@ -138,19 +147,22 @@ def _compact(args) -> int:
     if args.bed:
         validation.input_file(args.bed, "--bed")
     validation.output_path(args.out, "--out", inputs=[args.bed])
+    validation.integer("--threads", args.threads, 1, 4096)
     if not args.bed and not args.preset:
         from .packing import validate
         validate(args.n, args.diameter, args.radius, args.seed)
         validation.memory(args.n, args.diameter, args.radius)
         validation.law(args.law, m=args.m, kappa=args.kappa, E=args.E, nu=args.nu, radius=args.radius)
+    import _compacta
     from .compaction import CompactionSettings, build_scene, law_from, run_compaction
     bed = bed_for(args)
     validation.bed(bed, args.bed or "the deposited bed")
     validation.law(args.law, m=args.m, kappa=args.kappa, E=args.E, nu=args.nu, radius=bed.radius)
     law = law_from(args.law, m=args.m, kappa=args.kappa, E=args.E, nu=args.nu)
     settings = CompactionSettings(strain_increment=args.strain_increment, jamming_increment=args.jamming_increment,
-                                  jamming_span=args.jamming_span, jamming_from=args.jamming_from,
-                                  rho_max=args.rho_max, tol=args.tol,
+                                  jamming_span=args.jamming_span, jamming_ramp=args.jamming_ramp,
+                                  jamming_from=args.jamming_from,
+                                  unjammed_fraction=args.unjammed_fraction, rho_max=args.rho_max, tol=args.tol,
                                   linear_solver=args.linear_solver, relaxation=args.relaxation,
                                   neighbours=args.neighbours,
                                   double_ended=args.double_ended,
@@ -160,6 +172,7 @@ def _compact(args) -> int:
     for warning in validation.compaction(settings, bed.relative_density()):
         print(warning, file=sys.stderr)
     scene = build_scene(bed, law, settings, out=args.out, parameters={"preset": args.preset or "custom"})
+    _compacta.set_threads(args.threads)
     args.interrupt_note = f": the recording {args.out} keeps every completed step"
     summary = run_compaction(scene, echo=None if args.quiet else sys.stdout)
     final = summary["final"]

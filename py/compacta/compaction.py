@@ -22,8 +22,13 @@ class CompactionSettings:
                                       # recording's /parameters@strain_increment
     jamming_increment: float = 1e-3  # increment from the start until the bed has stayed jammed over jamming_span
                                      # (PunchController's schedule; 0: none), doc/physics_validation.md
-    jamming_span: float = 0.03    # density span past the jamming onset kept at jamming_increment
+    jamming_span: float = 0.0     # density span past the jamming onset kept at jamming_increment
+    jamming_ramp: float = 10 ** 0.1  # then the increment grows by this per jammed step to strain_increment:
+                                     # ten states per decade of rho - rho_c (PunchController)
+    jamming_restart: bool = True  # an unjammed state past the span takes the fine increment again
     jamming_from: float = 0.0     # the schedule's fine steps start at this density (0: at the first step)
+    unjammed_fraction: float = 0.05  # a state is unjammed when no overlap gamma/(2R) exceeds this fraction of its
+                                     # step's strain (PunchController; 0: the solvers' 1e-9), doc/physics.md
     rho_max: float = 0.85         # stop at this relative density
     tol: float = _compacta.DEFAULT_TOLERANCE  # |r|_inf / f_mean (pkg/relax/Convergence.hpp)
     linear_solver: str = "cholmod"
@@ -75,7 +80,10 @@ def punch_engine(settings: CompactionSettings):
     """The punch a setting names: its increment, jamming schedule, direction and density target."""
     return PunchController(strain_increment=settings.strain_increment, until=density(settings.rho_max),
                            double_ended=settings.double_ended, jamming_increment=settings.jamming_increment,
-                           jamming_span=settings.jamming_span, jamming_from=settings.jamming_from, label="punch")
+                           jamming_span=settings.jamming_span, jamming_ramp=settings.jamming_ramp,
+                           jamming_restart=settings.jamming_restart,
+                           jamming_from=settings.jamming_from, unjammed_fraction=settings.unjammed_fraction,
+                           label="punch")
 
 
 def collider_engine(settings: CompactionSettings):
@@ -99,6 +107,8 @@ def build_scene(bed: Bed, law, settings: CompactionSettings | None = None, out: 
     if out is not None:
         attrs = {"strain_increment": settings.strain_increment, "jamming_increment": settings.jamming_increment,
                  "jamming_span": settings.jamming_span, "jamming_from": settings.jamming_from,
+                 "jamming_ramp": settings.jamming_ramp, "jamming_restart": int(settings.jamming_restart),
+                 "unjammed_fraction": settings.unjammed_fraction,
                  "rho_max": settings.rho_max, "tolerance": settings.tol,
                  "relaxation": settings.relaxation, "neighbours": settings.neighbours,
                  "linear_solver": settings.linear_solver, "double_ended": settings.double_ended,

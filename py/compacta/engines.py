@@ -89,7 +89,7 @@ class PunchController(_compacta.PunchController):
     def __init__(self, step: float | None = None, *, until: StopAt | list | None = None, label: str = "",
                  **params):
         """params: strain_increment, double_ended, affine_predictor, adaptive, jamming_increment, jamming_span,
-        jamming_from (PunchController.Params)."""
+        jamming_ramp, jamming_restart, jamming_from, unjammed_fraction (PunchController.Params; doc/physics.md)."""
         # Without a density target the controller stops with an InputError once the density reaches 1.
         targets = [] if until is None else (list(until) if isinstance(until, (list, tuple)) else [until])
         for t in targets:

@@ -51,6 +51,10 @@ def settings_of(rec: Recording, *, rho_max: float | None = None, max_iterations:
     return CompactionSettings(
         strain_increment=float(p["strain_increment"]), jamming_increment=float(p["jamming_increment"]),
         jamming_span=float(p["jamming_span"]), jamming_from=float(p["jamming_from"]),
+        # A recording made before these settings existed doubled its increment after the span whatever came
+        # next, and took the solvers' own unjammed threshold: its path is replayed and continued so.
+        jamming_ramp=float(p.get("jamming_ramp", 2.0)), jamming_restart=bool(p.get("jamming_restart", 0)),
+        unjammed_fraction=float(p.get("unjammed_fraction", 0.0)),
         rho_max=float(p["rho_max"] if rho_max is None else rho_max), tol=float(p["tolerance"]),
         linear_solver=str(p["linear_solver"]), relaxation=str(p["relaxation"]), neighbours=str(p["neighbours"]),
         double_ended=bool(p["double_ended"]), die_curvature=p["die_wall"] == "curved",

@@ -229,6 +229,8 @@ def compaction(settings, rho0: float) -> list[str]:
     _punch_increment("--jamming-increment", settings.jamming_increment, rho0, rho_max, zero="no jamming schedule")
     finite("--jamming-span", settings.jamming_span, 0.0, 1.0, low_open=False)
     finite("--jamming-from", settings.jamming_from, 0.0, 2.0, low_open=False)
+    finite("--jamming-ramp", settings.jamming_ramp, 1.0, 16.0, low_open=False, high_open=False)
+    finite("--unjammed-fraction", settings.unjammed_fraction, 0.0, 0.5, low_open=False, high_open=False)
     finite("--tol", settings.tol, 0.0, 1.0)
     if settings.max_iterations is not None:
         integer("--max-iterations", settings.max_iterations, 1)

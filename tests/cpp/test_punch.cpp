@@ -129,6 +129,21 @@ TEST(PunchController, StrainShrinksTheGapGeometrically) {
     EXPECT_NEAR(upperZ(scene) - lowerZ(scene), H0 * std::pow(0.99, 5), 1e-14 * H0);
 }
 
+// The step's contact resolution (what the solvers count as unjammed) is the fraction of its log strain.
+TEST(PunchController, SetsTheContactResolutionFromItsIncrement) {
+    Scene scene = dieScene(fewSpheres());
+    PunchController::Params p;
+    p.strainIncrement = 0.01;
+    PunchController punch(p);
+    punch.run(scene);
+    EXPECT_DOUBLE_EQ(scene.contactResolution, p.unjammedFraction * std::log(1.0 / 0.99));
+    EXPECT_EQ(p.unjammedFraction, 0.05);
+    p.unjammedFraction = 0.0;
+    PunchController without(p);
+    without.run(scene);
+    EXPECT_EQ(scene.contactResolution, 0.0);
+}
+
 TEST(PunchController, LastIncrementIsClippedToTheDensityTargetAndTheRunStops) {
     Scene scene = dieScene(fewSpheres());
     const double step = 0.5 * R, gapAtTarget = H0 - 3.5 * step;
@@ -186,6 +201,7 @@ TEST(PunchController, JammingScheduleKeepsTheFineIncrementThroughTheSpanThenDoub
     p.jammingIncrement = 0.001;
     // The three spheres' density grows by ~1.6e-5 per fine step from ~0.016: the span lasts a few steps.
     p.jammingSpan = 4e-5;
+    p.jammingRamp = 2.0;
     PunchController punch(p);
     // The strain of each run, from the gap before and after it.
     auto strainOfStep = [&] {
@@ -217,6 +233,33 @@ TEST(PunchController, JammingScheduleKeepsTheFineIncrementThroughTheSpanThenDoub
         EXPECT_NEAR(strainOfStep(), expected, 1e-12);
         EXPECT_FALSE(punch.inJammingSchedule());
     }
+    // A state that is unjammed again takes the fine increment, and the ramp starts over.
+    scene.relaxation.jammed = false;
+    EXPECT_NEAR(strainOfStep(), 0.001, 1e-12);
+    EXPECT_TRUE(punch.inJammingSchedule());
+}
+
+// The default schedule has no span: from the first jammed state the increment grows by 10^(1/10) per jammed step
+// (ten states per decade of rho - rho_c) to the nominal one, and an unjammed state returns to the fine one.
+TEST(PunchController, TheDefaultScheduleGrowsTheIncrementTenfoldPerTenJammedSteps) {
+    Scene scene = dieScene(fewSpheres());
+    PunchController::Params p;
+    p.strainIncrement = 0.016;
+    p.jammingIncrement = 0.001;
+    EXPECT_EQ(p.jammingSpan, 0.0);
+    PunchController punch(p);
+    auto strainOfStep = [&] {
+        const double before = upperZ(scene) - lowerZ(scene);
+        punch.run(scene);
+        return 1.0 - (upperZ(scene) - lowerZ(scene)) / before;
+    };
+    EXPECT_NEAR(strainOfStep(), 0.001, 1e-12);
+    scene.relaxation.jammed = true;
+    for (int k = 1; k <= 12; ++k)  // 1e-3 x 10^(k/10) of the gap, up to the nominal 0.016
+        EXPECT_NEAR(strainOfStep(), std::min(1e-3 * std::pow(10.0, k / 10.0), 0.016), 1e-12) << k;
+    EXPECT_NEAR(strainOfStep(), 0.016, 1e-12);
+    scene.relaxation.jammed = false;
+    EXPECT_NEAR(strainOfStep(), 0.001, 1e-12);
 }
 
 TEST(PunchController, AFineStepThatFailsTwiceIsRetriedAtTheNominalIncrementAndEndsTheSchedule) {

@@ -10,7 +10,10 @@
 #include "pkg/contact/ContactEvaluation.hpp"
 #include "pkg/contact/ContactModel.hpp"
 #include "pkg/relax/EnergyModel.hpp"
+#include "pkg/relax/FireRelaxation.hpp"
+#include "pkg/relax/LbfgsRelaxation.hpp"
 #include "pkg/relax/NewtonRelaxation.hpp"
+#include "pkg/relax/Threads.hpp"
 #include "pkg/topology/NeighbourCollider.hpp"
 
 #include <Eigen/Dense>
@@ -542,6 +545,92 @@ TEST(Relaxation, EmptyDieSingleParticleAndWallOnlyContacts) {
     const double r = wall.scene.spheres[0].position.head<2>().norm();
     EXPECT_LE(r + R - 4.0 * R, 5e-6 * R);
     EXPECT_TRUE(wall.scene.spheres[0].position.allFinite());
+}
+
+// Stands in for a loading engine: sets the step's contact resolution, as PunchController does from its increment.
+class ContactResolution final : public Engine {
+public:
+    explicit ContactResolution(double resolution) : resolution_(resolution) {}
+    void run(Scene& scene) override { scene.contactResolution = resolution_; }
+    const char* typeName() const override { return "ContactResolution"; }
+private:
+    double resolution_;
+};
+
+// A column of two spheres squeezed between the punches by 2e-6 of a diameter is jammed: every solver balances
+// it. With a contact resolution above its overlaps (a punch step of 1e-3 resolves overlaps to 5e-5 of 2R) the
+// same state counts as unjammed as it is, since what it carries is below what the step can resolve.
+TEST(Relaxation, AStateWhoseOverlapsLieBelowTheContactResolutionIsUnjammed) {
+    const double squeeze = 4e-6 * R;
+    const std::vector<Sphere> column = {{Eigen::Vector3d(0, 0, R), R}, {Eigen::Vector3d(0, 0, 3 * R), R}};
+    auto solvers = [] {
+        return std::vector<std::shared_ptr<Engine>>{std::make_shared<NewtonRelaxation>(NewtonRelaxation::Params{}),
+                                                    std::make_shared<FireRelaxation>(FireRelaxation::Params{}),
+                                                    std::make_shared<LbfgsRelaxation>(LbfgsRelaxation::Params{})};
+    };
+    for (double resolution : {0.0, 5e-5}) {
+        for (const auto& solver : solvers()) {
+            Scene scene;
+            scene.spheres = column;
+            scene.walls = {lowerPunch(), upperPunch(4 * R - squeeze)};
+            scene.contactModel = ContactModel{StorakersPlastic({245e9, 1.0}), false};
+            scene.engines = {std::make_shared<ContactResolution>(resolution),
+                             std::make_shared<NeighbourCollider>(NeighbourCollider::Params{}), solver};
+            scene.run(1);
+            const RelaxationStats& st = scene.relaxation;
+            ASSERT_TRUE(st.converged) << solver->typeName();
+            EXPECT_EQ(st.jammed, resolution == 0.0) << solver->typeName();
+            if (resolution > 0.0) {
+                EXPECT_EQ(st.iterations, 0) << solver->typeName();
+                EXPECT_LE(st.residual, resolution);  // the largest overlap gamma/(2R)
+                EXPECT_GT(st.meanForce, 0.0);  // over the contacts above the force threshold, as for a jammed one
+            } else {
+                EXPECT_LE(independentResidual(scene, 1e-9), 1.01 * kDefaultTolerance) << solver->typeName();
+            }
+        }
+    }
+}
+
+// The threaded evaluation sums the same terms in the same order as the serial one: the same bits. A jittered,
+// squeezed cubic lattice of 16^3 spheres has more candidates and particles than one block of each pass.
+TEST(Relaxation, EnergyAndGradientAreTheSameBitsOnAnyNumberOfThreads) {
+    for (bool equalRadii : {true, false}) {
+        Scene scene;
+        std::mt19937_64 rng(5);
+        std::uniform_real_distribution<double> jitter(-1e-3 * R, 1e-3 * R), spread(0.995, 1.005);
+        const int side = 16;
+        for (int i = 0; i < side; ++i)
+            for (int j = 0; j < side; ++j)
+                for (int k = 0; k < side; ++k)
+                    scene.spheres.push_back({Eigen::Vector3d(1.998 * R * i + jitter(rng), 1.998 * R * j + jitter(rng),
+                                                             R + 1.998 * R * k + jitter(rng)),
+                                             equalRadii ? R : R * spread(rng)});
+        scene.walls = {lowerPunch(), upperPunch(2.0 * R * side - 0.01 * R),
+                       {"die", Cylinder{{15 * R, 15 * R}, 23.0 * R}}};
+        scene.contactModel = ContactModel{StorakersPlastic({245e9, 10.0}), false};
+        NeighbourCollider collider(NeighbourCollider::Params{});
+        collider.refresh(scene);
+        EnergyModel energy(1e-9);
+        energy.bind(scene, contactModelOf(scene));
+        std::vector<Eigen::VectorXd> gradients;
+        std::vector<EnergyModel::Evaluation> evaluations;
+        for (int n : {1, 2, 3}) {
+            setThreads(n);
+            gradients.emplace_back();
+            evaluations.push_back(energy.evaluate(scene, gradients.back()));
+        }
+        setThreads(1);
+        for (std::size_t k = 1; k < gradients.size(); ++k) {
+            EXPECT_TRUE(gradients[k] == gradients[0]) << "threads " << k + 1;
+            EXPECT_EQ(evaluations[k].energy, evaluations[0].energy);
+            EXPECT_EQ(evaluations[k].maxResidual, evaluations[0].maxResidual);
+            EXPECT_EQ(evaluations[k].meanForce, evaluations[0].meanForce);
+            EXPECT_EQ(evaluations[k].forceContacts, evaluations[0].forceContacts);
+            EXPECT_EQ(evaluations[k].maxRelativeOverlap, evaluations[0].maxRelativeOverlap);
+        }
+        EXPECT_GT(evaluations[0].forceContacts, 10);
+    }
+    EXPECT_THROW(setThreads(0), InputError);
 }
 
 TEST(Relaxation, CgBackendAgreesWithCholmod) {

@@ -116,9 +116,11 @@ def test_cost_estimate_reproduces_the_measured_rows_and_scales():
     assert cost.run_seconds(finer) == pytest.approx(2 * 79.8, rel=0.01)
     # The default jamming schedule adds its measured extra on the 6k bed, twice that at half its increment.
     scheduled = parse(BASE + "[compaction]\nrho_max = 0.95\n").runs[0]
-    assert cost.run_seconds(scheduled) == pytest.approx(79.8 + cost.SCHEDULE_EXTRA_6K)
+    assert cost.run_seconds(scheduled) == pytest.approx(79.8 + cost.SCHEDULE_EXTRA_6K[1])
     finer_schedule = parse(BASE + "[compaction]\nrho_max = 0.95\njamming_increment = 5e-4\n").runs[0]
-    assert cost.run_seconds(finer_schedule) == pytest.approx(79.8 + 2 * cost.SCHEDULE_EXTRA_6K)
+    assert cost.run_seconds(finer_schedule) == pytest.approx(79.8 + 2 * cost.SCHEDULE_EXTRA_6K[1])
+    at_10 = parse(BASE.replace("m = [1, 2]", "m = [10]") + "[compaction]\nrho_max = 0.95\n").runs[0]
+    assert cost.run_seconds(at_10) == pytest.approx(86.0 + cost.SCHEDULE_EXTRA_6K[10])
     assert 1.5 < cost.size_exponent() < 2.5
     assert cost.estimate(six, workers=1)["wall_seconds"] == pytest.approx(79.8 + 86.0)
     assert cost.estimate(six, workers=2)["wall_seconds"] == pytest.approx(86.0)   # runs are not split

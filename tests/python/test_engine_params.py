@@ -27,7 +27,8 @@ FIELD_VALUES = {
     compacta.NeighbourCollider: dict(skin=5e-5, search="triangulation", check_brute_force=True),
     compacta.PunchController: dict(strain_increment=0.02, double_ended=True, target_density=0.8, target_pressure=1e8,
                                    affine_predictor=False, adaptive=False, jamming_increment=2e-3, jamming_span=0.05,
-                                   jamming_from=0.5),
+                                   jamming_from=0.5, unjammed_fraction=0.2, jamming_ramp=1.5,
+                                   jamming_restart=False),
     compacta.PunchWithdrawal: dict(step=1e-5, affine_predictor=False, adaptive=False),
 }
 

@@ -31,12 +31,13 @@ class Probe(compacta.Engine):
 
     def __init__(self, label="probe"):
         super().__init__(label)
-        self.steps, self.relaxation, self.measures = [], [], []
+        self.steps, self.relaxation, self.measures, self.resolution = [], [], [], []
 
     def run(self, scene):
         self.steps.append(scene.step)
         self.relaxation.append(scene.relaxation)
         self.measures.append(scene.measure())
+        self.resolution.append(scene.contact_resolution)
 
 
 def die_scene(bed, m=5.0, strain=1e-2, rho=0.72, max_iterations=200, recorder=None, probe=True, fire_after=20):
@@ -72,9 +73,11 @@ def test_compaction_converges_at_every_step(compaction):
     probe = scene["probe"]
     assert scene["punch"].done
     assert probe.steps == list(range(steps))
-    for step, r in zip(probe.steps, probe.relaxation):
+    for step, r, resolution in zip(probe.steps, probe.relaxation, probe.resolution):
         assert r["converged"], f"step {step}"
-        assert r["residual"] <= TOL if r["jammed"] else r["residual"] <= 5e-6, f"step {step}: {r}"
+        # Unjammed: no overlap gamma/(2R) above the step's contact resolution, 5 % of its strain (PunchController).
+        assert 0 < resolution <= 0.05 * -np.log1p(-1e-2) * (1 + 1e-12)  # the last step is clipped to rho_max
+        assert r["residual"] <= TOL if r["jammed"] else r["residual"] <= resolution, f"step {step}: {r}"
         assert np.isfinite(r["mean_force"])
     # The last increment is clipped: the target density is hit exactly.
     assert probe.measures[-1]["density"] == pytest.approx(0.72, rel=1e-12)
@@ -512,12 +515,14 @@ def test_newton_hands_a_crawling_solve_to_fire_at_the_same_criterion():
     assert fire_steps > 0, "no solve was handed to FIRE: the test lost its point"
 
 
-def test_the_default_path_takes_fine_steps_through_jamming_then_the_nominal_increment(tmp_path):
-    """CompactionSettings' jamming schedule on a real bed: 1e-3 of the gap per step while the bed is unjammed and
-    for jamming_span of density after it jams for good, then doubling to 1.6e-2; the recording says so."""
+def test_the_default_path_takes_fine_steps_through_jamming_then_ramps_to_the_nominal_increment(tmp_path):
+    """CompactionSettings' jamming schedule on a real bed: 1e-3 of the gap per step while the bed is unjammed, then
+    from the first jammed state 10^(1/10) more per jammed step (ten states per decade of rho - rho_c) up to 1.6e-2,
+    and back to 1e-3 whenever a state is unjammed again; the recording says so."""
     from compacta.compaction import CompactionSettings, build_scene, punch_steps
     settings = CompactionSettings(rho_max=0.72)
-    assert settings.jamming_increment == 1e-3 and settings.jamming_span == 0.03
+    assert settings.jamming_increment == 1e-3 and settings.jamming_span == 0.0
+    assert settings.jamming_ramp == pytest.approx(10 ** 0.1, rel=1e-15)
     bed = compacta.presets.cached_deposit(n=300, die_diameter=3.5e-3, radius=220e-6, seed=1)
     out = tmp_path / "schedule.h5"
     scene = build_scene(bed, compacta.StorakersPlastic(kappa=245e9, m=5), settings, out=str(out))
@@ -528,16 +533,20 @@ def test_the_default_path_takes_fine_steps_through_jamming_then_the_nominal_incr
         rows.append((1 - state["punch_gap"] / gap, state["density"], scene.relaxation["jammed"]))
         gap = state["punch_gap"]
     strains = np.array([r[0] for r in rows])
-    rho = np.array([r[1] for r in rows])
     jammed = np.array([r[2] for r in rows])
+    # What each step should have taken, from the jammed flag of the state it started from: the fine increment
+    # after an unjammed state (and at the first step), else the last one grown by the ramp, up to the nominal.
+    expected, last = [], None
+    for k in range(len(rows)):
+        last = 1e-3 if k == 0 or not jammed[k - 1] else min(1.6e-2, last * settings.jamming_ramp)
+        expected.append(last)
+    assert np.allclose(strains[:-1], expected[:-1], rtol=1e-9)  # the last step is clipped to rho_max
+    assert strains[-1] <= expected[-1] * (1 + 1e-9)
     onset = np.nonzero(~jammed)[0][-1] + 1  # first state of the final jammed stretch
-    fine = np.isclose(strains, 1e-3, rtol=1e-9)
-    # Every step until the bed had been jammed over the span is fine (the last step may be clipped to rho_max).
-    span_end = np.searchsorted(rho, rho[onset] + settings.jamming_span)
-    assert fine[:span_end + 1].all()
-    assert not fine[span_end + 1]
-    assert np.allclose(strains[span_end + 1:span_end + 5], [2e-3, 4e-3, 8e-3, 1.6e-2], rtol=1e-9)
-    assert np.allclose(strains[span_end + 5:-1], 1.6e-2, rtol=1e-9)
+    assert np.count_nonzero(np.isclose(strains[onset + 1:onset + 12], 1.6e-2)) == 0  # ten ramp steps first
+    assert np.isclose(strains[onset + 13], 1.6e-2) and jammed[onset:].all()
+    assert (~jammed[:onset]).sum() > 50  # unjammed fine steps before the onset: the schedule's point
     with h5py.File(out, "r") as f:
         assert f["parameters"].attrs["jamming_increment"] == 1e-3
-        assert f["parameters"].attrs["jamming_span"] == 0.03
+        assert f["parameters"].attrs["jamming_span"] == 0.0
+        assert f["parameters"].attrs["jamming_ramp"] == pytest.approx(10 ** 0.1, rel=1e-15)

@@ -112,10 +112,41 @@ def test_increments_a_hundred_times_smaller_through_jamming_onset(bed, relaxatio
     # Unjammed first, jammed for the last half of the default step. Close to onset a barely jammed state may
     # unjam again in the next increment's rearrangement (seen here: jammed for 2 of the first 100 steps).
     assert not jammed[0] and np.all(jammed[-50:])
-    # Unjammed states: overlaps below the threshold of 1e-9 (2R) leave a pressure orders of magnitude below
-    # the loaded one.
-    assert np.all(sigma[~jammed] < 1e-6 * sigma[-1])
+    # Unjammed states: no overlap above the step's contact resolution (5 % of its strain, as gamma/(2R) and
+    # delta/R), so at most every sphere pressing on the punch with the force F(2 delta) of that overlap.
+    resolution = 0.05 * -np.log1p(-settings.strain_increment)  # of every step; the last one, clipped, less
+    bound = bed.n * law.pair(R, R).force(2 * resolution * R) / (np.pi * (D / 2) ** 2)
+    assert np.all(sigma[~jammed] <= bound) and bound < 1e-3 * sigma[-1]
     # Compression past onset raises the pressure. Its value is not compared with the default run's at the
     # same density: so close to onset the two paths jam at different densities (measured at the end: 17.8
     # MPa here against 34.0 MPa after the default steps).
     assert sigma[-1] > sigma[-50] > 0 and sigma_end > 0
+
+
+def test_one_increment_onto_the_jamming_point_converges_within_a_stated_budget():
+    """The hardest step of a compaction is the last unjammed one below the onset: a nearly isostatic network of
+    overlaps that relaxes collectively (doc/physics.md, "The unjammed test and its threshold"). From the state
+    before it (300 spheres, D = 3.5 mm, m = 1, the default schedule), that one fine increment meets the default
+    unjammed test within 2 500 L-BFGS energy evaluations (1 302 measured); the solvers' own threshold 1e-9,
+    which asks the same network to close below 1e-9 of a diameter, takes more than 2 500 (6 919 measured)."""
+    bed = packing.deposit(300, 3.5e-3, R, seed=1)
+    law = compacta.StorakersPlastic(kappa=245e9, m=1.0)
+    scene = build_scene(bed, law, CompactionSettings(rho_max=0.66, unjammed_fraction=0.0))
+    states = []
+    while scene.advance():
+        states.append((scene.positions.copy(), scene.measure()["upper_punch_z"], scene.relaxation["jammed"]))
+        if len(states) > 1 and states[-1][2] and not states[-2][2]:  # the first jammed state
+            break
+    assert states[-1][2], "the bed did not jam"
+    positions, upper, _ = states[-3]  # the state before the last unjammed step
+    evaluations = {}
+    for fraction in (0.05, 0.0):
+        step = compacta.Scene.die(Bed(positions, R, 3.5e-3), law, upper_punch_z=upper)
+        settings = CompactionSettings(unjammed_fraction=fraction, rho_max=0.66)
+        step.engines = [compacta.PunchController(strain_increment=1e-3, unjammed_fraction=fraction, label="punch"),
+                        collider_engine(settings), relaxation_engine(settings)]
+        step.advance()
+        assert step.relaxation["converged"] and not step.relaxation["jammed"]
+        assert net_force_residual(step, R) is None  # no overlap above the step's threshold
+        evaluations[fraction] = step.relaxation["energy_evaluations"]
+    assert evaluations[0.05] <= 2500 < evaluations[0.0], evaluations

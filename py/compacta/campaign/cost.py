@@ -16,14 +16,14 @@ The estimate is crude, and says how:
   in proportion to the steps from 0.62 to rho_max; below 0.62 a run is charged 5 %;
 - the increment: time in proportion to the number of steps, ln(1 - 0.016) / ln(1 - strain_increment) (8e-3 per step
   cost 1.9x and 2.4x at m = 1 and 10, doc/performance.md);
-- the jamming schedule (jamming_increment > 0, the default): MEASURED predates it, so its extra CPU is added,
-  measured on the 6k bed to rho = 0.85 (SCHEDULE_EXTRA_6K: the schedule's mean minus the uniform path's mean,
-  doc/physics_validation.md section 3.1), scaled by (N / 6512)^p like the bed and by 1e-3 / jamming_increment
-  (the fine steps' number); on the 20k and 40k beds theirs is an extrapolation, and a low one: it gives
-  6 928 s for the 20k bed at m = 1, which took about 10 000 s, and the 40k bed's fine step at its jamming point
-  fails its budget of 1 000 000 iterations at its increment and at half of it before the schedule hands over
-  to the nominal increment
-  (doc/performance.md), so describe() calls the estimate of runs above the 6k a lower bound;
+- the jamming schedule (jamming_increment > 0, the default): MEASURED is the uniform path, so the schedule's
+  extra CPU is added: SCHEDULE_EXTRA_6K, the default's CPU to rho = 0.95 on the 6k bed minus the uniform path's
+  (MEASURED), at m = 1 and 10 (studies/solver_onset.md), linear in m between them, scaled by (N / 6512)^p like
+  the bed and by 1e-3 / jamming_increment (the fine steps' number). On the 20k and 40k beds that is an
+  extrapolation: the default has not been run on them to rho = 0.95, and near its jamming point a large bed's
+  fine step costs more than the 6k's scaled (the schedule before this one took about 1.4x its estimate on the
+  20k bed, and failed at the 40k bed's jamming point), so describe() calls the estimate of runs above the 6k a
+  lower bound;
 - the analysis is not included (doc/campaign.md gives its measured share on the 6k campaign).
 """
 from __future__ import annotations
@@ -35,7 +35,7 @@ import numpy as np
 REFERENCE_RHO, REFERENCE_STRAIN, ONSET_RHO = 0.95, 1.6e-2, 0.62
 NEWTON_OVER_FIRE = 3.0
 SCHEDULE_REFERENCE_INCREMENT = 1e-3
-SCHEDULE_EXTRA_6K = 712.5 - 108.3  # CPU s: 6k, m = 1, to rho = 0.85, mean over seeds 1-4, schedule minus uniform
+SCHEDULE_EXTRA_6K = {1: 150.0, 10: 150.0}  # CPU s: 6k, to rho = 0.95, the default minus the uniform path (MEASURED)
 MEASURED = {   # preset -> solver -> {m: CPU seconds to rho 0.95}
     "6k": {"lbfgs": {1: 79.8, 5: 64.8, 10: 86.0, 17: 85.3},
            "fire": {1: 96.3, 5: 149.3, 10: 154.6, 17: 148.2}},
@@ -81,7 +81,7 @@ def run_seconds(spec) -> float:
     seconds *= math.log1p(-REFERENCE_STRAIN) / math.log1p(-strain)
     jamming = float(comp.get("jamming_increment", 0.0))
     if jamming > 0:
-        extra = SCHEDULE_EXTRA_6K * (n / PRESET_N["6k"]) ** size_exponent(table_solver)
+        extra = _at_m(SCHEDULE_EXTRA_6K, spec.m) * (n / PRESET_N["6k"]) ** size_exponent(table_solver)
         seconds += extra * SCHEDULE_REFERENCE_INCREMENT / jamming * (1.0 if rho_max > ONSET_RHO else 0.5)
     return seconds
 
@@ -107,10 +107,8 @@ def describe(est: dict) -> str:
             f"compacta/campaign/cost.py)")
     if est.get("unmeasured"):
         text += (f"; a lower bound: {est['unmeasured']} run(s) take the jamming schedule on a bed larger than "
-                 f"{SCHEDULE_MEASURED_N} spheres, where it costs more than estimated (the 20k bed took about "
-                 f"1.4x the estimate; on the 40k bed the fine step at the jamming point fails 1 000 000 L-BFGS "
-                 f"iterations at its increment and at half of it, about 10 000 s, before the schedule gives way "
-                 f"to the nominal increment; doc/performance.md). "
+                 f"{SCHEDULE_MEASURED_N} spheres, whose cost there is extrapolated from the 6k bed and not "
+                 f"measured to rho = 0.95 (studies/solver_onset.md). "
                  f"jamming_increment = 0 gives the uniform path, whose cost is measured")
     return text
 
