@@ -72,7 +72,9 @@ add_library(compacta_pkg STATIC
 )
 # The energy loop's square roots vectorize only when sqrt need not set errno (nothing reads it) and without
 # the -frounding-math CGAL's interval arithmetic asks for (this file has no CGAL).
-set_source_files_properties(pkg/relax/EnergyModel.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-rounding-math")
+# No contraction to fused multiply-adds: the threaded evaluation forms each pair's gradient term before adding
+# it, the serial one adds scale * d in place, and both must round alike (the same bits on any thread count).
+set_source_files_properties(pkg/relax/EnergyModel.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-rounding-math;-ffp-contract=off")
 # glibc's vector pow is declared only under -ffast-math; the file holds that one loop and nothing else.
 set_source_files_properties(pkg/relax/VectorPow.cpp PROPERTIES COMPILE_OPTIONS "-ffast-math;-fno-rounding-math;-fopenmp-simd")
 # Reassociated sums, so the L-BFGS sweeps vectorize (pkg/relax/LbfgsKernels.hpp); no other math relaxed.

@@ -20,9 +20,9 @@ import compacta as cp
 from compacta import resume
 
 
-def one_step(recording, threads, folder):
+def one_step(recording, threads, out):
     cp.set_threads(threads)
-    scene = resume.resume_scene(recording, out=os.path.join(folder, f"step{threads}.h5"), rho_max=0.99)
+    scene = resume.resume_scene(recording, out=out, rho_max=0.99)
     usage = resource.getrusage(resource.RUSAGE_SELF)
     cpu0, wall0 = usage.ru_utime + usage.ru_stime, time.perf_counter()
     scene.run(1)
@@ -42,8 +42,8 @@ def main():
     print("|---|---|---|---|---|---|---|")
     first = None
     with tempfile.TemporaryDirectory() as folder:
-        for n in args.threads:
-            its, wall, cpu, digest = one_step(args.recording, n, folder)
+        for k, n in enumerate(args.threads):
+            its, wall, cpu, digest = one_step(args.recording, n, os.path.join(folder, f"step{k}.h5"))
             first = first or (wall, digest)
             print(f"| {n} | {its} | {wall:.2f} | {cpu:.2f} | {1e3 * wall / max(its, 1):.3f} | {first[0] / wall:.2f} "
                   f"| {'same bits' if digest == first[1] else 'DIFFERENT'} ({digest}) |", flush=True)

@@ -196,9 +196,10 @@ void EnergyModel::bind(const Scene& scene, const ContactModel& userModel) {
     for (PowerLaw& law : wallLaws_) law.coefficient *= toUnit;
     uniformLaw_ = uniform && !pairLaws_.empty();
     // A rebind for a new history keeps the candidates, and so the Hessian pattern (and its factorization).
-    if (boundBuild_ != scene.colliderBuilds || boundParticles_ != s.size()) patternStale_ = true;
-    if (boundBuild_ != scene.colliderBuilds || boundParticles_ != s.size())
+    if (boundBuild_ != scene.colliderBuilds || boundParticles_ != s.size()) {
+        patternStale_ = true;
         particlePairs_.build(scene.candidates, static_cast<int>(s.size()));
+    }
     boundBuild_ = scene.colliderBuilds;
     boundParticles_ = s.size();
     history_ = model.hasHistory();

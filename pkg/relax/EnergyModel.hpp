@@ -1,7 +1,7 @@
 #pragma once
 #include "pkg/contact/PowerLaw.hpp"
-#include "pkg/relax/ParticlePairIndex.hpp"
 #include "pkg/contact/UnloadingLaw.hpp"
+#include "pkg/relax/ParticlePairIndex.hpp"
 
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
@@ -43,7 +43,8 @@ public:
         bool finite = true;
     };
 
-    // A contact carries force (counts in f_mean, makes the bed jammed) when gamma/(2R) exceeds this.
+    // A contact carries force (counts in f_mean) when gamma/(2R) exceeds this; a state is jammed when some
+    // contact exceeds it and the step's contact resolution.
     explicit EnergyModel(double forceThreshold) : forceThreshold_(forceThreshold) {}
     // gamma/(2R) below which a state counts as unjammed even if some contact exceeds the force threshold: each
     // solve sets its step's (Scene::contactResolution). It decides the unjammed test only; f_mean and the
@@ -98,7 +99,8 @@ private:
     // The wall contacts' energy, gradient and statistics (after the pairs'); returns how many touching wall
     // contacts have history.
     template <bool History>
-    std::size_t addWallContacts(const Scene& scene, Eigen::VectorXd& gradient, Evaluation& ev, double& forceSum) const;
+    std::size_t addWallContacts(const Scene& scene, Eigen::VectorXd& gradient, Evaluation& ev,
+                                double& forceSum) const;
     void pairForces(std::size_t touching) const;
     // History: the unloaded pairs' branch over the plastic values of pairForces (returns how many touching
     // pairs have history), and the energy of contacts with history that do not touch (the candidates' only

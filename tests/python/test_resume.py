@@ -113,6 +113,26 @@ def test_replay_of_two_retries_in_a_fine_step_ends_the_schedule():
     assert not punch.in_jamming_schedule and punch.schedule_cut_at == 0.5505 and punch.refinement == 1.0
 
 
+def test_a_recording_made_before_the_ramp_and_the_unjammed_test_resumes_on_its_own_schedule(reference, tmp_path):
+    """A recording without /parameters@jamming_ramp, jamming_restart and unjammed_fraction was made when the
+    increment doubled after the span whatever came next and any overlap above 1e-9 loaded the bed: resume
+    replays and continues it so. A recording with them takes them back as recorded."""
+    from compacta.recording import Recording
+    from compacta.resume import settings_of
+    path, _ = reference
+    with Recording(str(path)) as rec:
+        now = settings_of(rec)
+    assert (now.jamming_ramp, now.jamming_restart, now.unjammed_fraction) == (10 ** 0.1, True, 0.05)
+    old = tmp_path / "old.h5"
+    copy_complete_records(str(path), str(old), 5, {})
+    with h5py.File(old, "r+") as f:
+        for key in ("jamming_ramp", "jamming_restart", "unjammed_fraction"):
+            del f["parameters"].attrs[key]
+    with Recording(str(old)) as rec:
+        before = settings_of(rec)
+    assert (before.jamming_ramp, before.jamming_restart, before.unjammed_fraction) == (2.0, False, 0.0)
+
+
 def test_recordings_that_cannot_be_resumed_are_refused(reference, tmp_path):
     path, _ = reference
     no_solver = tmp_path / "no_solver.h5"

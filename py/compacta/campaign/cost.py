@@ -1,4 +1,5 @@
-"""The campaign's cost before it starts, from the measured compaction times of doc/performance.md.
+"""The campaign's cost before it starts, from the measured compaction times of doc/performance.md and
+studies/solver_onset.md.
 
 MEASURED holds CPU seconds of one compaction to rho = 0.95 at the defaults of that time (tol 1e-9, 1.6e-2 per
 step, grid neighbours), one core each, from doc/performance.md:
@@ -35,7 +36,7 @@ import numpy as np
 REFERENCE_RHO, REFERENCE_STRAIN, ONSET_RHO = 0.95, 1.6e-2, 0.62
 NEWTON_OVER_FIRE = 3.0
 SCHEDULE_REFERENCE_INCREMENT = 1e-3
-SCHEDULE_EXTRA_6K = {1: 150.0, 10: 150.0}  # CPU s: 6k, to rho = 0.95, the default minus the uniform path (MEASURED)
+SCHEDULE_EXTRA_6K = {1: 275.5 - 79.8, 10: 239.2 - 86.0}  # CPU s: 6k to rho = 0.95, the default minus the uniform path
 MEASURED = {   # preset -> solver -> {m: CPU seconds to rho 0.95}
     "6k": {"lbfgs": {1: 79.8, 5: 64.8, 10: 86.0, 17: 85.3},
            "fire": {1: 96.3, 5: 149.3, 10: 154.6, 17: 148.2}},
@@ -103,7 +104,8 @@ def estimate(specs, workers: int) -> dict:
 
 def describe(est: dict) -> str:
     text = (f"estimated cost: {est['runs']} run(s), {_hms(est['cpu_seconds'])} CPU, ~{_hms(est['wall_seconds'])} "
-            f"wall on {est['workers']} worker(s) (compaction only, from doc/performance.md; crude, see "
+            f"wall on {est['workers']} worker(s) (compaction only, from doc/performance.md and "
+            f"studies/solver_onset.md; crude, see "
             f"compacta/campaign/cost.py)")
     if est.get("unmeasured"):
         text += (f"; a lower bound: {est['unmeasured']} run(s) take the jamming schedule on a bed larger than "
