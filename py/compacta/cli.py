@@ -68,6 +68,9 @@ def add_compact_parser(sub):
     p.add_argument("--jamming-ramp", type=float, default=settings.get("jamming_ramp"),
                    help="past the span the increment grows by this per jammed step back to --strain-increment"
                         + _shown(settings.get("jamming_ramp")) + " (10^0.1: ten states per decade of rho - rho_c)")
+    p.add_argument("--no-jamming-restart", dest="jamming_restart", action="store_false",
+                   help="past the span, an unjammed state does not return to the fine increment (with --jamming-span "
+                        "0.03 --jamming-ramp 2 --unjammed-fraction 0: the default path before studies/solver_onset.md)")
     p.add_argument("--jamming-from", type=float, default=settings.get("jamming_from"),
                    help="density at which the --jamming-increment steps start, --strain-increment below it"
                         + _shown(settings.get("jamming_from")) + " (0: from the first step)")
@@ -161,7 +164,7 @@ def _compact(args) -> int:
     law = law_from(args.law, m=args.m, kappa=args.kappa, E=args.E, nu=args.nu)
     settings = CompactionSettings(strain_increment=args.strain_increment, jamming_increment=args.jamming_increment,
                                   jamming_span=args.jamming_span, jamming_ramp=args.jamming_ramp,
-                                  jamming_from=args.jamming_from,
+                                  jamming_restart=args.jamming_restart, jamming_from=args.jamming_from,
                                   unjammed_fraction=args.unjammed_fraction, rho_max=args.rho_max, tol=args.tol,
                                   linear_solver=args.linear_solver, relaxation=args.relaxation,
                                   neighbours=args.neighbours,
