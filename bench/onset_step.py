@@ -16,8 +16,6 @@ import os
 import resource
 import tempfile
 
-import h5py
-
 import compacta as cp
 from compacta import resume
 
@@ -40,10 +38,10 @@ def solver(name, newton_iterations):
 
 def one_step(recording, name, fraction, newton_iterations, folder):
     copy = os.path.join(folder, "source.h5")
-    with open(recording, "rb") as src, open(copy, "wb") as dst:
-        dst.write(src.read())
-    with h5py.File(copy, "a") as f:  # the unjammed test under study, whatever the run recorded
-        f["parameters"].attrs["unjammed_fraction"] = fraction
+    with cp.open(recording) as rec:
+        records = len(rec)
+    # The unjammed test under study, whatever the run recorded.
+    resume.copy_complete_records(recording, copy, records, {"unjammed_fraction": fraction})
     scene = resume.resume_scene(copy, out=os.path.join(folder, "step.h5"), rho_max=0.99)
     engines = list(scene.engines)
     engines[[k for k, e in enumerate(engines) if e.label == "relax"][0]] = solver(name, newton_iterations)

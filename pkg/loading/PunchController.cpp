@@ -114,7 +114,7 @@ void PunchController::advanceSchedule(bool jammed, double density) {
     if (beforeSchedule_) beforeSchedule_ = density < params_.jammingFrom;
     if (beforeSchedule_) return;  // a bed jammed below jammingFrom starts its span there
     if (scheduleCutAt_ > 0.0) return;  // a retry cut the schedule: nominal increments to the end
-    if (scheduleDone_ && !params_.jammingRestart) {
+    if (scheduleDone_ && (jammed || !params_.jammingRestart)) {
         rampFactor_ = std::min(params_.jammingRamp * rampFactor_, kNominalRamp);
         return;
     }
@@ -122,10 +122,6 @@ void PunchController::advanceSchedule(bool jammed, double density) {
         jammedSince_ = -1.0;
         scheduleDone_ = false;
         rampFactor_ = 1.0;
-        return;
-    }
-    if (scheduleDone_) {
-        rampFactor_ = std::min(params_.jammingRamp * rampFactor_, kNominalRamp);
         return;
     }
     if (jammedSince_ < 0.0) jammedSince_ = density;

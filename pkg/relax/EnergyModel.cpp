@@ -196,10 +196,7 @@ void EnergyModel::bind(const Scene& scene, const ContactModel& userModel) {
     for (PowerLaw& law : wallLaws_) law.coefficient *= toUnit;
     uniformLaw_ = uniform && !pairLaws_.empty();
     // A rebind for a new history keeps the candidates, and so the Hessian pattern (and its factorization).
-    if (boundBuild_ != scene.colliderBuilds || boundParticles_ != s.size()) {
-        patternStale_ = true;
-        particlePairs_.build(scene.candidates, static_cast<int>(s.size()));
-    }
+    if (boundBuild_ != scene.colliderBuilds || boundParticles_ != s.size()) patternStale_ = true;
     boundBuild_ = scene.colliderBuilds;
     boundParticles_ = s.size();
     history_ = model.hasHistory();
@@ -355,7 +352,7 @@ EnergyModel::Evaluation EnergyModel::evaluateIn(const Scene& scene, Eigen::Vecto
     } else {
         ev.maxLoadedOverlap = ev.maxRelativeOverlap;  // every overlap carries force
     }
-    finishEvaluation(gradient, forceSum, ev);
+    finishEvaluation(scene, gradient, forceSum, ev);
     return ev;
 }
 
@@ -413,6 +410,10 @@ EnergyModel::Evaluation EnergyModel::evaluateThreaded(const Scene& scene, Eigen:
         }
         Eigen::Map<Eigen::Vector3d>(&p.terms[3 * t]) = scale * d;
     }
+    if (particlePairsBuild_ != boundBuild_) {  // bind() follows every rebuild (refreshCandidates)
+        particlePairs_.build(scene.candidates, n);
+        particlePairsBuild_ = boundBuild_;
+    }
     particlePairs_.accumulate(p.touchIndex, p.terms, gradient);
     for (std::size_t t = 0; t < touching; ++t) {  // the serial sums, in pair order
         ev.energy += p.energy[t];
@@ -424,13 +425,14 @@ EnergyModel::Evaluation EnergyModel::evaluateThreaded(const Scene& scene, Eigen:
     }
     addWallContacts<false>(scene, gradient, ev, forceSum);
     ev.maxLoadedOverlap = ev.maxRelativeOverlap;
-    finishEvaluation(gradient, forceSum, ev);
+    finishEvaluation(scene, gradient, forceSum, ev);
     return ev;
 }
 
-void EnergyModel::finishEvaluation(const Eigen::VectorXd& gradient, double forceSum, Evaluation& ev) const {
+void EnergyModel::finishEvaluation(const Scene& scene, const Eigen::VectorXd& gradient, double forceSum,
+                                   Evaluation& ev) const {
     ev.meanForce = ev.forceContacts > 0 ? forceSum / ev.forceContacts : 0.0;
-    ev.unjammed = ev.maxLoadedOverlap <= std::max(forceThreshold_, contactResolution_);
+    ev.unjammed = ev.maxLoadedOverlap <= std::max(forceThreshold_, scene.contactResolution);
     const long n = gradient.size() / 3;
     double worst2 = 0.0;
 #pragma omp parallel for reduction(max : worst2) schedule(static, 1024) if (threads() > 1)

@@ -46,10 +46,6 @@ public:
     // A contact carries force (counts in f_mean) when gamma/(2R) exceeds this; a state is jammed when some
     // contact exceeds it and the step's contact resolution.
     explicit EnergyModel(double forceThreshold) : forceThreshold_(forceThreshold) {}
-    // gamma/(2R) below which a state counts as unjammed even if some contact exceeds the force threshold: each
-    // solve sets its step's (Scene::contactResolution). It decides the unjammed test only; f_mean and the
-    // force-carrying contacts stay those above the force threshold.
-    void setContactResolution(double resolution) { contactResolution_ = resolution; }
 
     // Resolves laws for the scene's current candidate lists (and a law with history for the committed
     // history). The Hessian pattern follows on the next assembleHessian if the candidates changed: FIRE
@@ -95,7 +91,9 @@ private:
     template <bool Periodic> Evaluation evaluateThreaded(const Scene& scene, Eigen::VectorXd& gradient) const;
     template <bool Periodic> std::size_t gatherTouchingPairsThreaded(const Scene& scene) const;
     void pairForcesThreaded(std::size_t touching) const;
-    void finishEvaluation(const Eigen::VectorXd& gradient, double forceSum, Evaluation& ev) const;
+    // f_mean, the unjammed test (against the scene's contact resolution too: it decides that test only, f_mean
+    // and the force-carrying contacts stay those above the force threshold), the largest residual.
+    void finishEvaluation(const Scene& scene, const Eigen::VectorXd& gradient, double forceSum, Evaluation& ev) const;
     // The wall contacts' energy, gradient and statistics (after the pairs'); returns how many touching wall
     // contacts have history.
     template <bool History>
@@ -117,7 +115,6 @@ private:
     int entryIndex(int row, int col) const;
 
     double forceThreshold_;
-    double contactResolution_ = 0.0;
     double forceUnit_ = 1.0;
     std::vector<PowerLaw> pairLaws_;
     std::vector<PowerLaw> wallLaws_;
@@ -131,7 +128,8 @@ private:
     double detachedEnergy_ = 0.0;   // floors of the history entries that are no candidate (walls halved)
     long boundHistory_ = -1;        // ContactHistory::version() of the bound history
     mutable PairScratch scratch_;   // scratch of the const evaluate(); an EnergyModel serves one solver
-    ParticlePairIndex particlePairs_;  // for the threaded scatter, rebuilt on bind()
+    mutable ParticlePairIndex particlePairs_;  // for the threaded scatter, built on its first use after a rebind
+    mutable long particlePairsBuild_ = -1;     // the collider build it was made for
     std::vector<int> pairOffset_;  // per pair, per column k of block (j, i): value index of row 3j
     std::vector<int> diagonal_;
     Eigen::SparseMatrix<double> hessian_;

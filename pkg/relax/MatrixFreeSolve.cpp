@@ -17,7 +17,6 @@ MatrixFreeSolve::MatrixFreeSolve(Scene& scene, EnergyModel& energy, const char* 
     : scene_(scene), energy_(energy), collider_(colliderOf(scene, solver)), step_(scene.step()), budget_(budget),
       progress_(stallWindow), unit_(std::move(unit)), hint_(std::move(hint)),
       debug_(std::getenv("COMPACTA_DEBUG") != nullptr) {
-    energy_.setContactResolution(scene.contactResolution);
     refresh();
 }
 

@@ -20,7 +20,6 @@ class MatrixFreeSolve {
 public:
     // `solver` names the engine in an InputError (no collider), `unit` the iterations and `hint` what to try
     // instead in a ConvergenceError; `budget` and `stallWindow` are the solver's resolved iteration limits.
-    // The energy takes the scene's contact resolution for the step's unjammed test.
     MatrixFreeSolve(Scene& scene, EnergyModel& energy, const char* solver, long budget, long stallWindow,
                     std::string unit, std::string hint);
 

@@ -75,7 +75,6 @@ void NewtonRelaxation::run(Scene& scene) {
     const Stopwatch total;
     RelaxationStats stats;
     Collider* collider = &colliderOf(scene, "NewtonRelaxation");
-    energy_.setContactResolution(scene.contactResolution);
     auto refresh = [&] { refreshCandidates(scene, *collider, energy_, stats); };
     refresh();
 
