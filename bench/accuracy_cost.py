@@ -1,5 +1,5 @@
 """What accuracy costs in time: sweep the relaxation tolerance and the punch increment, compare every run
-with the tightest one, and write doc/accuracy.md plus doc/accuracy_frontier.png.
+with the tightest one, and write studies/accuracy.md plus studies/accuracy_frontier.png.
 
 For each setting a compaction of the same cached ballistic bed is recorded and analysed with
 compacta.stats; its error against the reference run (per m: the smallest increment, then the tightest
@@ -15,7 +15,7 @@ tolerance, then the first solver of --relaxation, among the runs that finished) 
 
 Each run builds the engine list `compacta compact` builds (compacta.compaction.build_scene), with each
 solver named by --relaxation (several give one frontier line per solver). --name writes
-doc/accuracy_<name>.md and doc/accuracy_<name>_frontier.png instead of doc/accuracy.md (whose reading of
+doc/accuracy_<name>.md and doc/accuracy_<name>_frontier.png instead of studies/accuracy.md (whose reading of
 the 300-sphere sweep is kept by hand below its table). --results FILE keeps every finished run (cost and
 curves, one JSON line each) and reuses it when the same bed, solver, m, increment and tolerance come again:
 a killed sweep resumes, and sweeps run in separate processes (one per m, say) can be written up as one.
@@ -37,7 +37,7 @@ from compacta.stats.curves import interpolate_curve
 from machine import commit
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-DOC_DIR = os.path.join(HERE, "..", "doc")
+DOC_DIR = os.path.join(HERE, "..", "studies")
 
 
 def compact(bed, m, strain, tol, rho_max, path, max_iterations, relaxation):

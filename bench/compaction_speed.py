@@ -1,4 +1,4 @@
-"""Time full die compactions and append their table to doc/performance.md (or --out).
+"""Time full die compactions and append their table to studies/performance.md (or --out).
 
 Each run compacts a cached ballistic bed with the engine list `compacta compact` builds
 (compacta.compaction.build_scene: punch, collider, relaxation; no recorder) and reports wall and CPU time, steps, solver iterations, energy evaluations, Newton's linear solves, where the solve time
@@ -19,7 +19,7 @@ import sys
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-DOC = os.path.join(HERE, "..", "doc", "performance.md")
+DOC = os.path.join(HERE, "..", "studies", "performance.md")
 
 WORKER = r"""
 import json, resource, sys, time

@@ -1,6 +1,6 @@
-"""Deposit the study's three beds, time them, measure them, and write doc/deposition.md.
+"""Deposit the study's three beds, time them, measure them, and write studies/deposition.md.
 
-    PYTHONPATH=build/python:py /usr/bin/python3 bench/deposition_presets.py [--seeds 1,2,3,4,5] [--out doc/deposition.md]
+    PYTHONPATH=build/python:py /usr/bin/python3 bench/deposition_presets.py [--seeds 1,2,3,4,5] [--out studies/deposition.md]
 
 Every bed is deposited afresh (the cache is not used), so the times are deposition times.
 """
@@ -202,7 +202,7 @@ LOAD = os.getloadavg()[0]
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", default="1", help="comma-separated seeds (the first is the main table)")
-    parser.add_argument("--out", default=str(ROOT / "doc" / "deposition.md"))
+    parser.add_argument("--out", default=str(ROOT / "studies" / "deposition.md"))
     args = parser.parse_args(argv)
     seeds = [int(s) for s in args.seeds.split(",") if s.strip()]
     rows = []

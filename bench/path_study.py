@@ -1,7 +1,7 @@
 """Is the compaction path physical? The quasi-static limit of compacta's die compaction.
 
 Two studies, each resumable (finished runs are kept in a JSON-lines file and skipped when the script is run
-again), whose results doc/physics_validation.md reports.
+again), whose results studies/physics_validation.md reports.
 
 ensemble: compactions of one bed preset deposited with several seeds, over punch increments and static
     solvers. Every step's density, punch stress and bulk coordination is kept, and the sphere centres at the

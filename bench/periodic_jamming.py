@@ -6,7 +6,7 @@ random centres at phi = 0.3, relaxed; bisection for phi_J (compress by dphi, go 
 relaxed state is jammed, down to --dphi-min); then compression from phi_J to phi_J + --above in increments of
 at most --max-increment, every state relaxed by L-BFGS at |r|_inf / f_mean <= 1e-9 and measured (virial
 pressure, Z without rattlers, energy per particle, crystalline fraction of compacta.stats.structure).
-Fits Z - Z_c = A dphi^a and p = B dphi^b (scipy curve_fit, 95 % intervals), writes doc/periodic_control.md
+Fits Z - Z_c = A dphi^a and p = B dphi^b (scipy curve_fit, 95 % intervals), writes studies/periodic_control.md
 and doc/periodic_*.png.
 
     PYTHONPATH=build/python:py nice -n 10 /usr/bin/python3 bench/periodic_jamming.py --n 2000 --seeds 1 2 3 \\
@@ -275,7 +275,7 @@ def main():
     ap.add_argument("--fit-to", type=float, default=2e-2, help="largest phi - phi_J of the low-range fits")
     ap.add_argument("--results", default=os.path.join(HERE, "out", "periodic.jsonl"))
     ap.add_argument("--structure", default="/work/main/py/compacta/stats/structure.py")
-    ap.add_argument("--out", default=os.path.join(ROOT, "doc", "periodic_control.md"))
+    ap.add_argument("--out", default=os.path.join(ROOT, "studies", "periodic_control.md"))
     ap.add_argument("--report-only", action="store_true")
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args()

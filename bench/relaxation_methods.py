@@ -1,7 +1,7 @@
 """Compare the static solvers: Newton (NewtonRelaxation) and FIRE (FireRelaxation) on the
-reference bed, compacted to rho = 0.75, at several tolerances; write doc/relaxation_methods.md.
+reference bed, compacted to rho = 0.75, at several tolerances; write studies/relaxation_methods.md.
 
-    PYTHONPATH=build/python:py /usr/bin/python3 bench/relaxation_methods.py [--cap 300] [--out doc/relaxation_methods.md]
+    PYTHONPATH=build/python:py /usr/bin/python3 bench/relaxation_methods.py [--cap 300] [--out studies/relaxation_methods.md]
 
 Every run is a separate process (`--one METHOD TOL`) with the same bed (cached ballistic deposition, 300
 spheres, D = 3.5 mm, R = 220 um, seed 1), Storakers m = 5 (kappa = 245 GPa), punch strain 1.6e-2 per step,
@@ -228,7 +228,7 @@ def main():
     ap.add_argument("--one", nargs=2, metavar=("METHOD", "TOL"), help=argparse.SUPPRESS)
     ap.add_argument("--restarts", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--cap", type=float, default=300.0, help="wall-time cap per run [s]")
-    ap.add_argument("--out", default=str(ROOT / "doc" / "relaxation_methods.md"))
+    ap.add_argument("--out", default=str(ROOT / "studies" / "relaxation_methods.md"))
     ap.add_argument("--json", default=None, help="also write the raw results here")
     args = ap.parse_args()
     if args.one:

@@ -1,12 +1,12 @@
 """What the relaxation tolerance alone changes: one punch increment from the same converged state, relaxed to
-several tolerances, against the tightest (the same-state protocol of doc/relaxation_methods.md on a campaign
+several tolerances, against the tightest (the same-state protocol of studies/relaxation_methods.md on a campaign
 bed).
 
 A compaction with the defaults (L-BFGS, tol 1e-9, 1.6e-2 per step) records its converged states at the
 first steps past each density of --states. From each such state (same positions, same punch) one more
 increment is taken by each solver of --relaxation at every tolerance of --tols, each from a fresh scene,
 collider and solver. Neither FIRE's nor L-BFGS's iterates depend on the tolerance, only where they stop, so
-the differences are the solver's own error, free of the path spread that dominates doc/accuracy.md.
+the differences are the solver's own error, free of the path spread that dominates studies/accuracy.md.
 Reported per solver and tolerance: iterations and CPU seconds summed over the states, and the largest
 relative difference of sigma_up and of the contact number (non-zero contacts per particle, walls included,
 by compacta.stats: gamma/(2R) > 5e-5 for pairs, gamma_w/(2R) > 5e-5 for walls) against the same solver's
@@ -14,7 +14,7 @@ tightest tolerance that converged.
 
     PYTHONPATH=build/python:py /usr/bin/python3 bench/same_state_tolerance.py --bed 6k --m 1 10 \\
         [--relaxation fire lbfgs] [--states 0.65 0.70 0.75 0.80 0.85] [--tols 1e-2 1e-4 1e-6 1e-9 1e-11] \\
-        [--out doc/accuracy_same_state.md]
+        [--out studies/accuracy_same_state.md]
 
 --bed takes N:D (R = 220 um, cached ballistic deposition, seed 1) or a preset name (6k, 20k, 40k).
 """
@@ -121,7 +121,7 @@ def main():
     ap.add_argument("--states", nargs="+", type=float, default=[0.65, 0.70, 0.75, 0.80, 0.85])
     ap.add_argument("--tols", nargs="+", type=float, default=[1e-2, 1e-4, 1e-6, 1e-9, 1e-11])
     ap.add_argument("--strain", type=float, default=CompactionSettings().strain_increment)
-    ap.add_argument("--out", default=os.path.join(HERE, "..", "doc", "accuracy_same_state.md"))
+    ap.add_argument("--out", default=os.path.join(HERE, "..", "studies", "accuracy_same_state.md"))
     args = ap.parse_args()
     bed = cp.presets.bed_from_spec(args.bed, seed=1)
     tols = sorted(args.tols, reverse=True)

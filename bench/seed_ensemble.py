@@ -1,6 +1,6 @@
 """The seed-to-seed spread of a compaction against the differences between settings.
 
-One compaction's sigma_up(rho) carries the spread of the minima its path passed through (doc/accuracy.md),
+One compaction's sigma_up(rho) carries the spread of the minima its path passed through (studies/accuracy.md),
 so whether a setting is "within 1 % of the reference" can only be judged against that spread. This script
 compacts the same bed deposited with several seeds, at each increment of --strains (the first is the
 reference), and reports at the densities of --densities:
@@ -14,7 +14,7 @@ reference), and reports at the densities of --densities:
         --strains 8e-3 1.6e-2 3.2e-2 [--tol 1e-9] [--relaxation lbfgs] [--results bench/out/seeds.jsonl]
 
 Each run is the engine list `compacta compact` builds (bench/accuracy_cost.py's compact); --results keeps
-the finished runs, so a killed ensemble resumes. Writes doc/accuracy_seeds.md (or --out).
+the finished runs, so a killed ensemble resumes. Writes studies/accuracy_seeds.md (or --out).
 """
 from __future__ import annotations
 
@@ -67,7 +67,7 @@ def main():
     ap.add_argument("--densities", nargs="+", type=float, default=[0.70, 0.75, 0.80, 0.85])
     ap.add_argument("--max-iterations", type=int, default=3000, help="Newton iterations per step")
     ap.add_argument("--results", default="", help="JSON-lines file of finished runs, read and appended")
-    ap.add_argument("--out", default=os.path.join(HERE, "..", "doc", "accuracy_seeds.md"))
+    ap.add_argument("--out", default=os.path.join(HERE, "..", "studies", "accuracy_seeds.md"))
     args = ap.parse_args()
     if len(args.seeds) < 2:
         raise SystemExit("--seeds: a spread needs at least two seeds")

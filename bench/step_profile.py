@@ -2,7 +2,7 @@
 
 One line per punch step: density, Newton iterations, FIRE steps, factorizations, and the solve time split
 into force/Hessian assembly, CHOLMOD factorization, linear solves and collider rebuilds, then the run's
-total CPU time. The measurements in doc/performance.md that compare solver settings come from it, e.g.
+total CPU time. The measurements in studies/performance.md that compare solver settings come from it, e.g.
 
     PYTHONPATH=build/python:py OPENBLAS_NUM_THREADS=1 /usr/bin/python3 bench/step_profile.py \
         --bed 1000:5.4e-3 --m 1 --rho 0.80 --relaxation fire --neighbours grid

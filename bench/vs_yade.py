@@ -10,7 +10,7 @@ Full run (needs YADE: `apt-get install -y yade` on Debian/Ubuntu; it is never a 
     PYTHONPATH=build/python:py /usr/bin/python3 bench/vs_yade.py [--beds 2000 6k]    [--yade-only: YADE, no report]
 
 YADE's punch speed defaults to 0.08 m/s (2000 bed) and 1.5 m/s (6k bed): about 15 min of single-threaded
-YADE each on the benchmark machine (doc/vs_yade.md has the measured runs).
+YADE each on the benchmark machine (studies/vs_yade.md has the measured runs).
 
 For each bed (2000: a 2000-sphere ballistic bed, D = 10 mm, R = 220 um, seed 1; 6k: the preset, 6512
 spheres, same die) the script
@@ -27,7 +27,7 @@ spheres, same die) the script
      on compacta's state (mean and max over particles of |net force|, over the mean force of all
      touching contacts, walls included: utils.unbalancedForce() and unbalancedForce(True));
      results in <out-dir>/compacta_<bed>.json (partial, with the state reached, if it times out);
-  4. prints the comparison and writes it as markdown to <out-dir>/vs_yade_<bed>.md (doc/vs_yade.md quotes it).
+  4. prints the comparison and writes it as markdown to <out-dir>/vs_yade_<bed>.md (studies/vs_yade.md quotes it).
 compacta's sigma at YADE's densities is interpolated between the two compacta steps that bracket it
 (log-linear in sigma, linear in rho), and the residuals quoted are the larger of those two steps'.
 

@@ -8,7 +8,7 @@ from it. The bed file is JSON: {"n", "radius", "die_diameter", "positions": [[x,
 die axis x = y = 0, floor z = 0 (compacta's convention). Every sphere is created with utils.sphere at the
 given centre: YADE deposits nothing.
 
-Scene (the YADE setup researchers use for this die, doc/vs_yade.md): frictionless Hertz spheres (FrictMat
+Scene (the YADE setup researchers use for this die, studies/vs_yade.md): frictionless Hertz spheres (FrictMat
 E, nu, friction 0, density 2500), Ip2_FrictMat_FrictMat_MindlinPhys + Law2_ScGeom_MindlinPhys_Mindlin, no viscous
 damping, die wall from geom.facetCylinder (flat facets at D/2, i.e. vertices at (D/2)/cos(pi/segments)), punches as
 utils.wall on z, NewtonIntegrator with Cundall damping, no gravity, dt = dt_factor * PWaveTimeStep(). The

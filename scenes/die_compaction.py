@@ -18,7 +18,7 @@ scene = cp.Scene.die(bed, law=cp.StorakersPlastic(kappa=245e9, m=5))
 scene.engines = [
     # Upper punch down by 0.1 % of the gap per step until the bed has carried load over 0.03 of density (the
     # jamming transition, where the path depends on the increment), then 1.6 % per step; particles mapped
-    # affinely; stop at rho = 0.85 (doc/physics_validation.md).
+    # affinely; stop at rho = 0.85 (studies/physics_validation.md).
     cp.PunchController(strain_increment=1.6e-2, jamming_increment=1e-3, until=cp.density(0.85), label="punch"),
     # Candidate pairs within a skin of 0.3 R from a cell grid, rebuilt only when something moved skin/2;
     # search="triangulation" takes them from the CGAL regular triangulation instead (same pairs, slower).

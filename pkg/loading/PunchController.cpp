@@ -69,7 +69,7 @@ void PunchController::retry() {
     // A fine step that fails at half its increment too is the jamming point in critical slowing down, which no
     // finer step resolves: on the 40k bed the 1e-3 step and its 5e-4 retry each failed their 1 000 000 L-BFGS
     // iterations, and one nominal step from the same state landed past the point, jammed, in 95 396
-    // (doc/performance.md). So the schedule hands over to the nominal increment there, the uniform path's
+    // (studies/performance.md). So the schedule hands over to the nominal increment there, the uniform path's
     // jump. No default-schedule run on the 2 000, 6k and 20k beds failed twice in one step, so theirs is unchanged.
     if (retryEndsSchedule()) {
         scheduleDone_ = true;

@@ -20,7 +20,7 @@ class Scene;
 // transition is where the path depends on the increment: at 4e-3 per step the bed jams ~0.009 lower in density
 // than at 1e-3, and at 1.6e-2 the curve has one state per 0.01 of density there, too few for theta; past it
 // sigma(rho), Z(rho) and the structure do not depend on the increment within the seed noise
-// (doc/physics_validation.md). "Jammed" is the relaxation's verdict on the previous step
+// (studies/physics_validation.md). "Jammed" is the relaxation's verdict on the previous step
 // (Scene::relaxation.jammed: some contact carries force); an unjammed state restarts the span. A fine step that
 // fails at its increment and again at half of it ends the schedule: it is retried at the nominal increment, which
 // jumps over a jamming point the fine steps cannot resolve (scheduleCutAt()).

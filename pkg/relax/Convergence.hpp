@@ -5,7 +5,7 @@ namespace compacta {
 
 // The default tolerance |r|_inf / f_mean of every static solver, and so of compacta compact and the Python
 // engines (exported as _compacta.DEFAULT_TOLERANCE): far above the round-off floor of the study's beds
-// (doc/accuracy.md), and ~1e-11 from the exact minimum of an increment.
+// (studies/accuracy.md), and ~1e-11 from the exact minimum of an increment.
 inline constexpr double kDefaultTolerance = 1e-9;
 
 // The equilibrium criterion of SPEC 3, shared by every static solver (NewtonRelaxation, FireRelaxation,

@@ -26,14 +26,14 @@ class Scene;
 // by 2 max k_p, and semi-implicit Euler is stable for dt < 2/sqrt(lambda_max), i.e. dt < sqrt(2)/sqrt(k_max).
 // dt0 = dtScale/sqrt(k_max) (0.1: a tenth of the contact period scale) and dt_max = dtMaxFactor dt0
 // (13.5, so dt_max = 1.35/sqrt(k_max), just inside the bound: against 10 it saved 21 % of the FIRE steps over
-// four test compactions, doc/performance.md). Power-law contacts stiffen as they close, so k_max is
+// four test compactions, studies/performance.md). Power-law contacts stiffen as they close, so k_max is
 // recomputed every `stiffnessEvery` steps and after every collider rebuild, and dt clipped to the new dt_max.
 //
 // Displacement cap. When one particle would move more than maxStep R in a step, every velocity is scaled
 // down (the global cap of common FIRE codes), so during a rearrangement one fast particle slows the whole
 // bed. At 0.01 R that cap was active through most jammed increments; at 0.05 R the 6k bed to rho = 0.95
 // (m = 1) took 215 872 FIRE steps instead of 382 344, and four 1000/2000-sphere compactions 22 % fewer
-// (doc/performance.md). 0.1 R and no cap gave the same counts as 0.05 R. Correctness does not depend on
+// (studies/performance.md). 0.1 R and no cap gave the same counts as 0.05 R. Correctness does not depend on
 // the cap: the collider is refreshed after every step, before the forces are evaluated.
 class FireRelaxation final : public Engine {
 public:
@@ -60,13 +60,13 @@ public:
     // worst increment of a compaction is a jamming-onset one: with 1.6e-2 per step the 6k bed needed up to
     // 159 609 FIRE steps, the 20k bed 218 089, the 40k bed 448 088; the default jamming schedule's unjammed
     // steps just below the onset take up to 191 076 L-BFGS iterations on the 6k bed, and at 5e-4 per step one
-    // ran out of a 200 000 budget three times and others took up to 711 560 (doc/performance.md). A solve that makes no progress ends at the
+    // ran out of a 200 000 budget three times and others took up to 711 560 (studies/performance.md). A solve that makes no progress ends at the
     // stall window long before the budget. LbfgsRelaxation uses the same.
     static long automaticBudget(std::size_t particles);
     // The stall window when Params::stallWindow is not set: max(20 000, 2 N) FIRE steps without a new
     // energy low or a halved residual (ProgressWatch, pkg/relax/SolverSupport.hpp). A solve at its
     // round-off floor ends there instead of at the budget; a false alarm only costs a retry at half the
-    // increment. No increment of the 6k bed to rho = 0.95 (m = 1, 10) triggers it (doc/performance.md).
+    // increment. No increment of the 6k bed to rho = 0.95 (m = 1, 10) triggers it (studies/performance.md).
     static long automaticStallWindow(std::size_t particles);
     void run(Scene& scene) override;
     const char* typeName() const override { return "FireRelaxation"; }

@@ -19,7 +19,7 @@ class Scene;
 // (pkg/relax/Convergence.hpp), same RelaxationStats.
 //
 // Why: FIRE spends most of a compaction crossing the soft modes of the jamming onset and of the
-// rearrangements after it, at a time step set by the stiffest contact (doc/performance.md); the curvature
+// rearrangements after it, at a time step set by the stiffest contact (studies/performance.md); the curvature
 // pairs of L-BFGS scale the step along soft directions, and an iteration costs one energy evaluation like a
 // FIRE step plus 4 m vector passes.
 //

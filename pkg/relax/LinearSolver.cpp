@@ -11,7 +11,7 @@ using SparseMatrix = Eigen::SparseMatrix<double>;
 
 struct LinearSolver::Backend {
     // Supernodal: dense BLAS-3 kernels on the supernodes, ~5x faster than the simplicial factorization at
-    // 6k spheres with OpenBLAS (doc/performance.md).
+    // 6k spheres with OpenBLAS (studies/performance.md).
     Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower> cholmod;
     Eigen::ConjugateGradient<SparseMatrix, Eigen::Lower, Eigen::IncompleteCholesky<double, Eigen::Lower>> cg;
     SparseMatrix shifted;

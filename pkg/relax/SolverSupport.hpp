@@ -73,7 +73,7 @@ inline double largestParticleStep(const Eigen::VectorXd& p) {
 // one at the last progress. A solve stuck at its round-off floor (tol below it) makes neither: its energy
 // stays flat and its residual noise rarely halves. Slow legitimate solves keep lowering the energy: a
 // jammed rearrangement descends a staircase, an unjammed tail loses a decade per few thousand FIRE steps
-// (doc/performance.md).
+// (studies/performance.md).
 class ProgressWatch {
 public:
     explicit ProgressWatch(long window) : window_(window) {}

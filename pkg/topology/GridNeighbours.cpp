@@ -68,7 +68,7 @@ bool buildDense(const std::vector<Sphere>& spheres, double skin, CellGrid& g) {
 // the centres and radii are first copied in cell order, so the inner loops read contiguous memory. The pairs
 // are then put in (i, j) order, as the triangulation gives them, by a counting sort on i and an insertion
 // sort of each particle's few j. Against visiting all 27 neighbour cells per particle and sorting its list,
-// the collider's share of a 6k compaction to rho = 0.95 fell from 17.2 s to 10.6 s (doc/performance.md).
+// the collider's share of a 6k compaction to rho = 0.95 fell from 17.2 s to 10.6 s (studies/performance.md).
 std::vector<CandidatePair> densePairs(const std::vector<Sphere>& spheres, double skin, const CellGrid& g) {
     const int n = static_cast<int>(spheres.size());
     struct Packed {

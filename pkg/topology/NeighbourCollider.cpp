@@ -15,7 +15,7 @@ namespace compacta {
 namespace {
 // Default skin over the mean radius. 0.3 rather than 0.1: FIRE moves particles in many small steps, and at
 // 0.1 R it rebuilt every ~11 steps (collider 40 % of a jammed 1000-sphere step); 0.3 R cut rebuilds 3x for
-// 20 % more candidate pairs (doc/performance.md).
+// 20 % more candidate pairs (studies/performance.md).
 constexpr double defaultSkinFactor = 0.3;
 
 double now() {

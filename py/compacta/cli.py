@@ -57,11 +57,11 @@ def add_compact_parser(sub):
                    help="stop at this relative density" + _shown(settings.get("rho_max")))
     p.add_argument("--strain-increment", type=float, default=settings.get("strain_increment"),
                    help="punch strain per step, a fraction of the gap" + _shown(settings.get("strain_increment"))
-                        + "; doc/accuracy.md")
+                        + "; studies/accuracy.md")
     p.add_argument("--jamming-increment", type=float, default=settings.get("jamming_increment"),
                    help="punch strain per step from the start until the bed has stayed jammed over --jamming-span"
                         + _shown(settings.get("jamming_increment")) + "; 0: every step at --strain-increment "
-                        "(faster, jamming onset and theta less resolved; doc/physics_validation.md)")
+                        "(faster, jamming onset and theta less resolved; studies/physics_validation.md)")
     p.add_argument("--jamming-span", type=float, default=settings.get("jamming_span"),
                    help="density span past the jamming onset kept at --jamming-increment"
                         + _shown(settings.get("jamming_span")))
@@ -86,7 +86,7 @@ def add_compact_parser(sub):
                    default=settings.get("relaxation"),
                    help="static solver: L-BFGS, FIRE, Newton (FIRE finishes the solves it crawls through) or the "
                         "gradient-flow reference (slow); all stop at the same criterion. On the 6k bed to rho = 0.95 "
-                        "FIRE takes 1.2x (m = 1) to 2.3x (m = 5) the CPU time of L-BFGS (doc/performance.md)"
+                        "FIRE takes 1.2x (m = 1) to 2.3x (m = 5) the CPU time of L-BFGS (studies/performance.md)"
                         + _shown(settings.get("relaxation")))
     p.add_argument("--neighbours", choices=["grid", "triangulation"], default=settings.get("neighbours"),
                    help="candidate pairs from a cell grid or CGAL's regular triangulation"

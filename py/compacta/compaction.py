@@ -18,10 +18,10 @@ CURVE_HEADER = (f"{'step':>5} {'rho':>7} {'sigma_up[Pa]':>12} {'sigma_low[Pa]':>
 
 @dataclass
 class CompactionSettings:
-    strain_increment: float = 1.6e-2  # punch increment, a fraction of the current gap (doc/accuracy.md); the
+    strain_increment: float = 1.6e-2  # punch increment, a fraction of the current gap (studies/accuracy.md); the
                                       # recording's /parameters@strain_increment
     jamming_increment: float = 1e-3  # increment from the start until the bed has stayed jammed over jamming_span
-                                     # (PunchController's schedule; 0: none), doc/physics_validation.md
+                                     # (PunchController's schedule; 0: none), studies/physics_validation.md
     jamming_span: float = 0.0     # density span past the jamming onset kept at jamming_increment
     jamming_ramp: float = 10 ** 0.1  # then the increment grows by this per jammed step to strain_increment:
                                      # ten states per decade of rho - rho_c (PunchController)
@@ -34,14 +34,14 @@ class CompactionSettings:
     linear_solver: str = "cholmod"
     relaxation: str = "lbfgs"     # "lbfgs" (L-BFGS: FIRE takes 1.2-2.3x its CPU on the 6k bed to rho = 0.95),
                                   # "fire" (FIRE alone) or "newton" (FIRE finishes solves Newton crawls through;
-                                  # 3x slower than FIRE on 1000 spheres), doc/performance.md
+                                  # 3x slower than FIRE on 1000 spheres), studies/performance.md
     neighbours: str = "grid"      # candidate pairs from a cell "grid" or the CGAL "triangulation" (same pairs;
-                                  # the grid rebuilds 10x faster for monodisperse beds, doc/performance.md)
+                                  # the grid rebuilds 10x faster for monodisperse beds, studies/performance.md)
     double_ended: bool = False
     die_curvature: bool = False
     max_iterations: int | None = None  # solver iterations per step before ConvergenceError; None: the solver's
                                        # default (FIRE and L-BFGS max(1 000 000, 25 N), Newton 1 000). Onset
-                                       # steps take up to ~7e5 iterations on the 6k bed (doc/performance.md)
+                                       # steps take up to ~7e5 iterations on the 6k bed (studies/performance.md)
     fields: tuple = tuple(_compacta.RECORDER_FIELDS)  # every field the recorder knows
     record_every: int = 1
 
@@ -185,6 +185,6 @@ def run_compaction(scene: Scene, *, echo=sys.stdout, max_steps: int = 1_000_000)
                 print(f"note: step {scene.step} failed at the jamming schedule's fine increment and at half of "
                       f"it, so it took the nominal increment from rho = {punch.schedule_cut_at:.4f}: "
                       f"the schedule ends there, and this run's jamming onset and theta are the uniform path's "
-                      f"(doc/accuracy.md)", file=echo, flush=True)
+                      f"(studies/accuracy.md)", file=echo, flush=True)
     return {"steps": steps, "seconds": time.perf_counter() - start, "final": scene.measure(),
             "collider": scene["collider"].stats, "solver": dict(work.totals, worst_iterations=work.worst_iterations)}

@@ -1,8 +1,8 @@
-"""The campaign's cost before it starts, from the measured compaction times of doc/performance.md and
+"""The campaign's cost before it starts, from the measured compaction times of studies/performance.md and
 studies/solver_onset.md.
 
 MEASURED holds CPU seconds of one compaction to rho = 0.95 at the defaults of that time (tol 1e-9, 1.6e-2 per
-step, grid neighbours), one core each, from doc/performance.md:
+step, grid neighbours), one core each, from studies/performance.md:
 - "L-BFGS against FIRE, 6k bed to rho = 0.95": FIRE and L-BFGS at m = 1, 5, 10, 17;
 - "The large beds to rho = 0.95": 20k m = 1, 10 and 40k m = 1, 10 with L-BFGS (40k m = 1: 2 142.0 s) and FIRE.
 Newton has no measured row on these beds; it is estimated at 3x FIRE (its ratio on 1000 spheres, the same
@@ -16,7 +16,7 @@ The estimate is crude, and says how:
   increment) and in the steps after it, so half the time is charged to reaching jamming (rho ~ 0.62) and half
   in proportion to the steps from 0.62 to rho_max; below 0.62 a run is charged 5 %;
 - the increment: time in proportion to the number of steps, ln(1 - 0.016) / ln(1 - strain_increment) (8e-3 per step
-  cost 1.9x and 2.4x at m = 1 and 10, doc/performance.md);
+  cost 1.9x and 2.4x at m = 1 and 10, studies/performance.md);
 - the jamming schedule (jamming_increment > 0, the default): MEASURED is the uniform path, so the schedule's
   extra CPU is added: SCHEDULE_EXTRA_6K, the default's CPU to rho = 0.95 on the 6k bed minus the uniform path's
   (MEASURED), at m = 1 and 10 (studies/solver_onset.md), linear in m between them, scaled by (N / 6512)^p like
@@ -89,7 +89,7 @@ def run_seconds(spec) -> float:
 
 def schedule_unmeasured(spec) -> bool:
     """Whether a run takes the jamming schedule on a bed larger than SCHEDULE_MEASURED_N, where the schedule's
-    extrapolated cost is low (doc/performance.md): its estimate is a lower bound."""
+    extrapolated cost is low (studies/performance.md): its estimate is a lower bound."""
     return float(spec.compaction.get("jamming_increment", 0.0)) > 0 and spec.bed["n"] > SCHEDULE_MEASURED_N
 
 
@@ -104,7 +104,7 @@ def estimate(specs, workers: int) -> dict:
 
 def describe(est: dict) -> str:
     text = (f"estimated cost: {est['runs']} run(s), {_hms(est['cpu_seconds'])} CPU, ~{_hms(est['wall_seconds'])} "
-            f"wall on {est['workers']} worker(s) (compaction only, from doc/performance.md and "
+            f"wall on {est['workers']} worker(s) (compaction only, from studies/performance.md and "
             f"studies/solver_onset.md; crude, see "
             f"compacta/campaign/cost.py)")
     if est.get("unmeasured"):

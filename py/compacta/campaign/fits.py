@@ -6,7 +6,7 @@
 Least squares (scipy.optimize.least_squares) weighted by each run's 95 % interval: the standard error of a
 point is the interval's width / (2 x 1.96), for K of ln K from the interval's ends. The overall scale is
 still estimated from the scatter (the runs need not follow the law within their own fit intervals: the
-compaction path differs from run to run, doc/accuracy_seeds.md), and the parameters' 95 % intervals are
+compaction path differs from run to run, studies/accuracy_seeds.md), and the parameters' 95 % intervals are
 profile-likelihood intervals (doc/statistics.md). Runs whose interval is missing, open or empty are left
 out and listed under "excluded"; fewer than three usable runs give {"error": ...}.
 """

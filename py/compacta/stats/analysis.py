@@ -296,7 +296,7 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
 def _onset_json(rho, loaded, rho_floor) -> dict:
     """Where the recording brackets the jamming point: between the densest state seen unjammed below every
     loaded one and the first loaded state. rho_c lies in that bracket, and theta is decided by the states within
-    ~0.01 of it (doc/physics_validation.md), so a bracket as wide as a nominal increment (~0.01 of density at
+    ~0.01 of it (studies/physics_validation.md), so a bracket as wide as a nominal increment (~0.01 of density at
     1.6e-2 per step) says the path jumped over the onset and the fit cannot resolve it."""
     first = float(rho[loaded].min()) if loaded.any() else None
     width = None if first is None or rho_floor is None else first - rho_floor
