@@ -126,3 +126,7 @@ add_test(NAME pytest
   COMMAND ${Python3_EXECUTABLE} -m pytest -q ${CMAKE_CURRENT_SOURCE_DIR}/tests/python)
 set_tests_properties(pytest PROPERTIES ENVIRONMENT "PYTHONPATH=${COMPACTA_PYTHONPATH};COMPACTA_BUILD=${CMAKE_BINARY_DIR}"
   TIMEOUT 1200)
+# The Python API reference (doc/api) builds with Sphinx; any warning fails the test.
+add_test(NAME api_docs COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scripts/build_api_docs.sh)
+set_tests_properties(api_docs PROPERTIES LABELS docs TIMEOUT 600
+  ENVIRONMENT "PYTHONPATH=${COMPACTA_PYTHONPATH};COMPACTA_BUILD=${CMAKE_BINARY_DIR}")

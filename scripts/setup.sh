@@ -6,6 +6,7 @@ cd "$(dirname "$0")/.."
 PACKAGES=(cmake g++ make libcgal-dev libeigen3-dev libboost-dev libhdf5-dev libsuitesparse-dev libtbb-dev
           libgtest-dev googletest pybind11-dev python3-dev python3-pybind11 python3-numpy python3-scipy
           python3-h5py python3-pytest python3-matplotlib python3-distributed python3-tqdm
+          python3-sphinx  # the API reference: scripts/build_api_docs.sh
           libopenblas0-pthread  # OpenBLAS: CHOLMOD's supernodal factorization is 5x faster than with reference BLAS
           python3-vtk9 chromium chromium-driver python3-selenium)  # VTK export (ParaView); the viewer's browser test
 missing=()

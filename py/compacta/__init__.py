@@ -1,6 +1,6 @@
 """compacta: quasi-static die compaction of granular beds.
 
-A scene script builds a Scene, gives it an engine list and runs it:
+A scene script builds a Scene, gives it an engine list and runs it::
 
     import compacta as cp
     bed = cp.presets.bed("6k", seed=1)

@@ -137,7 +137,7 @@ class NeighbourCollider(_compacta.NeighbourCollider):
 
 
 class NewtonRelaxation(_compacta.NewtonRelaxation):
-    """Newton static solver: converged when |r|_inf / f_mean <= tol."""
+    """Newton static solver: converged when `|r|_inf / f_mean <= tol`."""
 
     def __init__(self, tol: float | None = None, *, label: str = "", **params):
         """params: max_iterations, force_threshold, max_step, linear_solver, gauss_newton, min_shift,
@@ -153,7 +153,7 @@ class NewtonRelaxation(_compacta.NewtonRelaxation):
 class FireRelaxation(_compacta.FireRelaxation):
     """FIRE static solver (Bitzek et al. 2006; FIRE 2.0 of Guenole et al. 2020 unless fire2=False), one of the
     three behind the same interface (LbfgsRelaxation is the default of compacta compact): same energy, same
-    criterion |r|_inf / f_mean <= tol, same stats.
+    criterion `|r|_inf / f_mean <= tol`, same stats.
 
     Unit masses; dt0 = dt_scale / sqrt(k_max) with k_max the largest particle stiffness (sum of F' over its
     contacts) [s], dt_max = dt_max_factor * dt0, dt_min = dt_min_factor * dt0; at most max_step R of
@@ -176,7 +176,7 @@ class FireRelaxation(_compacta.FireRelaxation):
 
 class LbfgsRelaxation(_compacta.LbfgsRelaxation):
     """Limited-memory BFGS static solver with a backtracking line search: same energy, same criterion
-    |r|_inf / f_mean <= tol and same stats as the others (stats "energy_evaluations" counts the line search).
+    `|r|_inf / f_mean <= tol` and same stats as the others (stats "energy_evaluations" counts the line search).
 
     memory: curvature pairs kept; at most max_step R of displacement per particle per step; armijo: the
     sufficient-decrease constant.
@@ -195,7 +195,7 @@ class LbfgsRelaxation(_compacta.LbfgsRelaxation):
 class GradientFlowRelaxation(_compacta.GradientFlowRelaxation):
     """The quasi-static reference: overdamped gradient flow dx/dt = -grad(energy), explicit Euler at
     dt = dt_scale / k_max (k_max the stiffest particle), every step scaled so no particle moves more than
-    max_step R (a uniform scaling keeps the path). Same criterion |r|_inf / f_mean <= tol and stats as the
+    max_step R (a uniform scaling keeps the path). Same criterion `|r|_inf / f_mean <= tol` and stats as the
     other solvers ("energy_evaluations" counts the rejected steps too). Slow: for checking the others on small
     beds (bench/path_study.py).
 

@@ -5,6 +5,7 @@ all as a time series.
     compacta export run.h5 --vtk out/      # then: paraview out/run.pvd
 
 Per record k (files named by k):
+
 - particles_k.vtp: one vertex per particle with point data radius [m], contacts (non-zero contacts, SPEC
   section 5's eps_tol), overlap_sum [m] (sum of the contacts' overlap gamma), force_sum [N] (sum of contact
   force magnitudes), net_force [N] (magnitude of the vector sum of the contact forces: the equilibrium
@@ -15,6 +16,7 @@ Per record k (files named by k):
   contact_radius [m], overlap [m], strong (0/1: force above the mean non-zero force).
 - walls_k.vtp: the punches as discs and the die as an open cylinder, cell data wall (index into the
   recording's wall names) and force [N] (sum of the wall's contact forces).
+
 Field data of every file: step, record, rho, sigma_upper, sigma_lower, die_pressure. The .pvd time is the
 scene step (monotonic even when the density is not).
 """

@@ -11,7 +11,7 @@ region's gaps are in units of the mean radius R):
   the region cuts by its planes only (spherical segments), and a Gauss-Legendre quadrature over height of
   the exact disc-disc overlap area for spheres the region's cylinder cuts, split where the integrand has
   a kink: within 1e-7 of a sphere's volume for each cut sphere (1e-15 for the closed-form cases);
-- `coordination`: geometric contacts, pairs with |x_i - x_j| <= (R_i + R_j)(1 + tol), floor and wall
+- `coordination`: geometric contacts, pairs with `|x_i - x_j| <= (R_i + R_j)(1 + tol)`, floor and wall
   separately;
 - `check_supports`: every sphere rests on the floor, or gravity lies in the cone of the contact normals of
   the supports it touches (spheres deposited before it, floor, die wall): the check does not trust the
@@ -266,7 +266,7 @@ def density_profile(bed: Bed, bins: int = 20, gap: float = 4.0):
 
 
 def _pairs(bed: Bed, tol: float = 0.0):
-    """Pairs (i, j), i < j, with |x_i - x_j| <= (R_i + R_j)(1 + tol)."""
+    """Pairs (i, j), i < j, with `|x_i - x_j| <= (R_i + R_j)(1 + tol)`."""
     from scipy.spatial import cKDTree
     if bed.n < 2:
         return np.zeros((0, 2), dtype=int)
@@ -286,7 +286,7 @@ def _wall_gaps(bed: Bed):
 
 
 def coordination(bed: Bed, tol: float = 1e-6, gap: float = 4.0, top_gap: float = 4.0) -> dict:
-    """Geometric coordination: pair contacts |x_i - x_j| <= (R_i + R_j)(1 + tol); floor and wall contacts when
+    """Geometric coordination: pair contacts `|x_i - x_j| <= (R_i + R_j)(1 + tol)`; floor and wall contacts when
     the gap is <= R_i tol (the mirror convention of SPEC 2 makes a wall gap h count like a pair gap 2h).
     z_mean = 2 pairs / N; z_bulk: mean pair contacts of spheres centred in the core region;
     z_with_walls = (2 pairs + floor + wall) / N."""
@@ -308,7 +308,7 @@ def coordination(bed: Bed, tol: float = 1e-6, gap: float = 4.0, top_gap: float =
 
 
 def check_geometry(bed: Bed) -> dict:
-    """Largest pair overlap (R_i + R_j - |x_i - x_j|), die excess (r_perp - (R_D - R_i)) and floor excess
+    """Largest pair overlap (`R_i + R_j - |x_i - x_j|`), die excess (r_perp - (R_D - R_i)) and floor excess
     (R_i - z), all over the (mean) radius R."""
     pairs = _pairs(bed)
     p = bed.positions

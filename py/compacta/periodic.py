@@ -1,5 +1,7 @@
 """Triply periodic cells: a random initial state, and the coordination number without rattlers.
 
+A scene script::
+
     import compacta as cp
     scene = cp.periodic.random_cell(2000, packing_fraction=0.3, ratio=1.4, seed=1, law=cp.HertzElastic(E=1, nu=0.3))
     scene.engines = [cp.IsotropicCompression(strain=1e-3, until=cp.packing_fraction(0.64)),
@@ -130,7 +132,7 @@ def find_jamming(compressor: Compressor, dphi: float = 1e-2, dphi_min: float = 1
     unjammed state. Returns phi_unjammed, phi_jammed (the closest pair), the jammed state and the history.
 
     A relaxation that ends with a ConvergenceError (no progress, or the iteration budget spent) at a residual
-    |r|_inf / f_mean <= stall_residual counts as jammed: its forces balance to within a few tol, so it carries
+    `|r|_inf / f_mean <= stall_residual` counts as jammed: its forces balance to within a few tol, so it carries
     force-bearing contacts (an unjammed state would have met the criterion). Close to phi_J this is the
     round-off floor of the force balance (SPEC 3: about eps L / gamma) passing the solver's tol; a stall at
     dphi < stall_stop ends the bisection there ("floor" in the result), keeping the last converged jammed

@@ -10,7 +10,7 @@ bar. VTK's Debian build needs an X display to render (it aborts without one), so
 
 View: the die axis is vertical; the camera looks at the bed from the +y side, raised by `elevation`
 degrees. `cut` removes the particles whose centre lies at y > 0 and looks at the cut face from the front.
-`force_network` draws the pair contacts of the slice |y| < R through the axis as black lines whose width
+`force_network` draws the pair contacts of the slice `|y| < R` through the axis as black lines whose width
 is proportional to the contact force, over the spheres (lightened so the lines read).
 
 >>> import os, tempfile

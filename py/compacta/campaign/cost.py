@@ -3,12 +3,15 @@ studies/solver_onset.md.
 
 MEASURED holds CPU seconds of one compaction to rho = 0.95 at the defaults of that time (tol 1e-9, 1.6e-2 per
 step, grid neighbours), one core each, from studies/performance.md:
+
 - "L-BFGS against FIRE, 6k bed to rho = 0.95": FIRE and L-BFGS at m = 1, 5, 10, 17;
 - "The large beds to rho = 0.95": 20k m = 1, 10 and 40k m = 1, 10 with L-BFGS (40k m = 1: 2 142.0 s) and FIRE.
+
 Newton has no measured row on these beds; it is estimated at 3x FIRE (its ratio on 1000 spheres, the same
 doc's remark on CompactionSettings.relaxation).
 
 The estimate is crude, and says how:
+
 - between measured m values, linear in m; outside them, the nearest measured value;
 - a bed that is not a preset: the 6k time scaled by (N / 6512)^p, p fitted to the three presets' mean times
   (p ~ 1.9: more spheres, and more iterations per increment);

@@ -2,11 +2,13 @@
 
 Two hashes, both SHA-256 of canonical JSON (sorted keys, no spaces, floats as Python's shortest repr) of the
 RunSpec with every default filled in:
+
 - the compaction hash: bed, law and compaction settings, with compacta's version, the recording format
   version and the deposition algorithm version. It names the run's files (the recording is the expensive
   part), so a run whose analysis settings change keeps its recording and is only analysed again;
 - the run hash: everything, the analysis settings and the analysis schema version included. A run is done
   when its analysis carries this hash.
+
 So a run is recomputed exactly when something that can change its numbers changed: a setting in the table,
 a default in the code, or one of those versions.
 """

@@ -1,4 +1,4 @@
-"""The campaign directory: one recording and one analysis per run, named by the run's hash.
+"""The campaign directory: one recording and one analysis per run, named by the run's hash::
 
     DIR/campaign.toml          the table the last `campaign run` used
     DIR/plan.json              its runs: name, hash, complete settings (status and report read only this)

@@ -1,6 +1,7 @@
 """`compacta campaign report DIR`: the campaign's summary JSON and figures from its runs' analyses.
 
-summary.json (format "compacta-campaign-summary", version 1):
+summary.json (format "compacta-campaign-summary", version 1)::
+
   campaign, counts {done, failed, running, pending}
   runs     one row per planned run, in plan order: name, bed, m, seed, state; for a done run rho_c, Z_c, Z_0,
            theta (jamming fit), K, beta, K_over_kappa (pressure fit), each {value, ci95} or null, onset
@@ -157,7 +158,7 @@ def markdown_table(summary: dict) -> str:
 
 
 def write(directory, bed: str | None = None) -> dict:
-    """Write DIR/summary.json, DIR/summary.md (the table) and DIR/figures/*.png; returns their paths."""
+    """Write DIR/summary.json, DIR/summary.md (the table) and `DIR/figures/*.png`; returns their paths."""
     from . import figures
     directory = directory if isinstance(directory, CampaignDirectory) else CampaignDirectory(directory)
     summary = summarize(directory)

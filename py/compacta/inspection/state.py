@@ -177,7 +177,7 @@ class State:
 
     @cached_property
     def q6(self) -> np.ndarray:
-        """Steinhardt q6 per particle over geometric neighbours (|r_ij| < 1.2 (R_i + R_j)), NaN for a
+        """Steinhardt q6 per particle over geometric neighbours (`|r_ij| < 1.2 (R_i + R_j)`), NaN for a
         particle without neighbours (compacta.stats.structure)."""
         from ..stats import structure
         if self.n < 2:

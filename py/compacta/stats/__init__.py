@@ -1,5 +1,7 @@
 """Microstructure statistics of compaction recordings (SPEC section 5, doc/statistics.md).
 
+An analysis and its figures::
+
     from compacta import stats
     result = stats.analyze("run.h5")            # AnalysisResult; result.json is the documented dict
     stats.write_plots(result, "plots/")         # PNG figures (imports matplotlib on first use)

@@ -1,6 +1,6 @@
 """Contact-force and contact-radius distributions (SPEC section 5), fitted by maximum likelihood.
 
-All three forms are members of one family in x > 0 (x = f/f_av or a/a_av):
+All three forms are members of one family in x > 0 (x = f/f_av or a/a_av)::
 
     P(x) = x^(q(gamma-1)) exp[-(lambda |x^q - c|)^alpha] / Z,     (lambda^alpha |.|^alpha = (lambda |.|)^alpha)
 
@@ -9,7 +9,7 @@ All three forms are members of one family in x > 0 (x = f/f_av or a/a_av):
 - forces, particle-wall: q = 3/(2+1/m); free alpha, lambda; c = f_0 = alpha - 1/q, gamma = 2 - 1/q
 - contact radii: q = 3; free alpha, a_0 (= c), gamma, lambda.
 
-Normalisation: with u = x^q, Z = (1/q) int_0^inf u^e exp[-(lambda |u - c|)^alpha] du, e = gamma + 1/q - 2.
+Normalisation: with u = x^q, Z = (1/q) int_0^inf u^e `exp[-(lambda |u - c|)^alpha]` du, e = gamma + 1/q - 2.
 The density is normalisable iff e > -1, i.e. gamma > 1 - 1/q (for q = 1 this is the gamma > 0 of the
 SPEC; for q > 1 it is stricter). u^e is singular at 0 when e < 0: the piece next to 0 is integrated after
 the substitution u = t^(1/(e+1)), which removes the singularity, by fixed Gauss-Legendre rules (checked
@@ -22,12 +22,12 @@ back through the monotone transforms (so they are asymmetric and respect the con
 
 Identifiability: a parameter is reported as not identifiable (interval (None, None), flag and reason)
 when the observed information is not positive definite, or when its interval is wider than
-NOT_IDENTIFIED_WIDTH = 10 times |value| (max(|a_0|, 1) for the location a_0): a flat direction of
+NOT_IDENTIFIED_WIDTH = 10 times `|value|` (`max(|a_0|, 1)` for the location a_0): a flat direction of
 the likelihood, for example a_0 -> -inf with lambda -> 0, where the radius form degenerates to
 u^e exp(-k u). An estimate within 1e-4 of a constraint (alpha = 1, lambda = 0, gamma = 1 - 1/q) has
 that end flagged at_bound.
 
-Goodness of fit: the Kolmogorov-Smirnov statistic D = sup |F_n - F| of the sample against the fitted
+Goodness of fit: the Kolmogorov-Smirnov statistic D = `sup |F_n - F|` of the sample against the fitted
 CDF (quadrature of the fitted density, `cdf`) and its p-value from the Kolmogorov distribution
 (scipy.stats.kstest). The parameters were fitted to the same sample, which makes this p-value too large
 (Lilliefors): a fit flagged by it misfits for certain. The fit is flagged (describes_data False) when
@@ -92,13 +92,13 @@ def _log_panel_terms(e, b0, edges, alpha, lam, c, nodes, weights):
 
 
 def log_normaliser(q, alpha, gamma, lam, c) -> float:
-    """log of int_0^inf x^(q(gamma-1)) exp[-(lambda|x^q - c|)^alpha] dx.
+    """log of int_0^inf `x^(q(gamma-1)) exp[-(lambda|x^q - c|)^alpha]` dx.
 
-    In u = x^q the integrand is u^e g(u) / q with g = exp[-(lambda|u - c|)^alpha], e = gamma + 1/q - 2 > -1.
+    In u = x^q the integrand is u^e g(u) / q with g = `exp[-(lambda|u - c|)^alpha]`, e = gamma + 1/q - 2 > -1.
     Panels: [0, b0] with b0 so small that g is constant on it to 1e-3, where the substitution
     u = t^(1/(e+1)) absorbs the u^e singularity; then geometric panels (ratio 4) that resolve u^e and
     the fall of g whatever its scale; and panels at c +- 1, 4, 12, 40 widths 1/lambda that resolve the
-    peak and put its kink (|u - c|^alpha) on a panel end. exp(-40) ends the range.
+    peak and put its kink (`|u - c|^alpha`) on a panel end. exp(-40) ends the range.
     """
     e = gamma + 1.0 / q - 2.0
     if not (e > -1.0 and lam > 0 and alpha > 0):

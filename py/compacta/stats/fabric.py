@@ -1,6 +1,6 @@
 """Fabric: the directional distribution of contact normals about the die axis (SPEC section 5).
 
-With x = |n_z| = |cos theta| (normals are sign-free, the die axis is a symmetry axis),
+With `x = |n_z| = |cos theta|` (normals are sign-free, the die axis is a symmetry axis),
 xi(theta) = (1/4pi) [1 + a_20 P_2(x) + a_40 P_4(x) + a_60 P_6(x)], and the density of x on [0, 1] is
 p(x) = 4 pi xi = 1 + sum a_l0 P_l(x): equal bins in x are bins of equal solid angle, and p = 1 is isotropy.
 
@@ -47,7 +47,7 @@ def density(x, coefficients):
 
 
 def axial_cosine(normals):
-    """x = |n_z| of unit normals (N, 3)."""
+    """`x = |n_z|` of unit normals (N, 3)."""
     normals = np.asarray(normals, float).reshape(-1, 3)
     return np.clip(np.abs(normals[:, 2]) / np.linalg.norm(normals, axis=1), 0.0, 1.0)
 

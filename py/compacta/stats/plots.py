@@ -1,6 +1,7 @@
 """PNG figures of an analysis (matplotlib, Agg backend: no display needed).
 
-write_all(result, directory) writes
+write_all(result, directory) writes::
+
   coordination.png               Z(rho), with and without rattlers, and the jamming fit
   pressure.png                   punch and die-wall pressures against rho - rho_c (log-log), pressure fit
   distributions_record<k>.png    force and contact-radius PDFs against histograms, one per chosen state
@@ -10,6 +11,7 @@ write_all(result, directory) writes
                                  contrast against rho; qbar6 histograms and g(r) of a few states
   layering.png                   number-density profiles from the lower punch, the upper punch and the die
                                  wall for a few states
+
 and returns the list of paths.
 """
 from __future__ import annotations

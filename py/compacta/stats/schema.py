@@ -3,7 +3,8 @@
 Bump SCHEMA_VERSION whenever a key is renamed or removed or its meaning changes; adding keys is allowed
 within a version (readers ignore keys they do not know).
 
-Version 2, top level:
+Version 2, top level::
+
   schema, schema_version     "compacta-analysis", 2
   source                     {path, records, format_version}
   parameters                 the run's /parameters attributes
@@ -23,6 +24,7 @@ Version 2, top level:
                              crystalline_fraction_bulk, crystalline_fraction_wall, layered_bond_fraction,
                              q6bar_mean, ..., layering, g_r, q6bar_histogram}]} (structure.summary)
   timing                     {seconds, ...}
+
 Version 2 changed from 1: pp forces, radii and fabric are of bulk contacts (were the whole bed); the
 near-wall pair contacts are pp_near_wall; not-identifiable parameters and goodness of fit were added.
 Every fitted parameter is {"value": v, "ci95": [low, high]} (an end may be null: not bounded by the data;

@@ -7,23 +7,29 @@ One entry point for a state (positions from a recording, a periodic cell or a la
 Definitions (doc/statistics.md, "Structure", gives the same with the defaults):
 
 - Neighbours: either the non-zero contacts (pairs i, j given by the caller, e.g. filtered with SPEC §5's
-  eps_tol), or geometric: every pair with |r_ij| < cutoff (R_i + R_j) (default cutoff 1.2, between the
+  eps_tol), or geometric: every pair with `|r_ij| < cutoff (R_i + R_j)` (default cutoff 1.2, between the
   first peak of g(r) at contact and the second shell of a close packing at sqrt(2) d). Periodic cells
   use minimum-image vectors (cKDTree with boxsize).
-- Steinhardt, Nelson & Ronchetti, Phys. Rev. B 28, 784 (1983):
+- Steinhardt, Nelson & Ronchetti, Phys. Rev. B 28, 784 (1983)::
+
       q_lm(i) = (1/N_b(i)) sum_{j in N(i)} Y_lm(r_ij),   q_l(i) = sqrt(4 pi/(2l+1) sum_m |q_lm(i)|^2),
       w_l(i) = sum_{m1+m2+m3=0} (l l l; m1 m2 m3) q_lm1 q_lm2 q_lm3 / (sum_m |q_lm|^2)^(3/2).
+
   Perfect lattices (12 nearest neighbours for FCC and HCP): FCC q4 = 0.19094, q6 = 0.57452,
   w6 = -0.01316; HCP q4 = 0.09722, q6 = 0.48476, w6 = -0.01244; BCC with its 8 nearest neighbours
   q4 = 0.50918, q6 = 0.62854, and with the 14 of the first two shells q4 = 0.03637, q6 = 0.51069
   (the values of Mickel et al., J. Chem. Phys. 138, 044501 (2013), Table I; the tests rebuild these
   lattices and check them).
-- Lechner & Dellago, J. Chem. Phys. 129, 114707 (2008): the averaged
+- Lechner & Dellago, J. Chem. Phys. 129, 114707 (2008): the averaged::
+
       qbar_lm(i) = (1/(N_b(i) + 1)) sum_{k in {i} + N(i)} q_lm(k),
+
   and qbar_l, wbar_l from qbar_lm as above.
 - Solid-like bonds (ten Wolde, Ruiz-Montero & Frenkel, Phys. Rev. Lett. 75, 2714 (1995) and
-  J. Chem. Phys. 104, 9932 (1996)): the normalised product
+  J. Chem. Phys. 104, 9932 (1996)): the normalised product::
+
       d6(i, j) = Re sum_m q_6m(i) q_6m(j)* / (|q_6(i)| |q_6(j)|),   |q_6| = sqrt(sum_m |q_6m|^2),
+
   is 1 for two identical environments; a bond is solid when d6 > solid_threshold and a particle is
   crystalline with at least min_solid_bonds solid bonds. Defaults 0.7 and 7, thresholds of the kind used
   in the hard-sphere nucleation work that follows ten Wolde et al. (e.g. Auer & Frenkel, Nature 409,
@@ -162,7 +168,7 @@ def _minimum_image(d, box):
 
 
 def cutoff_neighbours(positions, radii, cutoff: float = DEFAULT_CUTOFF, box=None) -> Neighbours:
-    """Pairs with |r_ij| < cutoff (R_i + R_j), by cKDTree (periodic with box)."""
+    """Pairs with `|r_ij| < cutoff (R_i + R_j)`, by cKDTree (periodic with box)."""
     positions = _as_positions(positions)
     n = positions.shape[0]
     radii = _as_radii(radii, n)
@@ -370,8 +376,10 @@ def layering_profiles(positions, die_radius: float, lower_z: float, upper_z: flo
     """Number density of centres against the distance s (in units of radius) from each punch and from
     the die wall, divided by the bed's mean number density N / (pi R_D^2 H).
 
-    The punch profiles reach mid-height and the die-wall profile the axis. Each profile also gets
+    The punch profiles reach mid-height and the die-wall profile the axis. Each profile also gets::
+
         contrast = sqrt( sum_b e_b (n_b/n_mean - 1)^2 / sum_b e_b )   over bins b with s >= gap_in_radii,
+
     e_b the bin's expected count in a structureless bed (N times its share of the volume): the RMS
     layering away from the first, always sharp, wall layers, each bin weighted by its volume (so the
     small annuli next to the axis do not dominate the die-wall value). Poisson counting noise alone
@@ -458,20 +466,23 @@ def summary(positions, radii, walls=None, box=None, bulk=None, contacts=None, ep
             gr_max: float = 2.5, gr_bin: float = 0.02, per_particle: bool = False) -> dict:
     """Structure statistics of one state, as a dict of plain numbers (and numpy arrays for profiles).
 
-    positions   (N, 3) centres.
-    radii       (N,) or one value (polydisperse beds: bonds scale with R_i + R_j).
-    walls       die geometry {"die_radius", "lower_z", "upper_z"} (the recording's die_radius and punch
-                heights); it defines bulk (coordination.bulk_mask, centre at least gap_in_radii mean
-                radii from every boundary), the layering profiles and the g(r) normalisation.
-    box         instead of walls, a triply periodic cell (3 edge lengths, or one): every particle is
-                bulk, neighbours and g(r) use minimum images.
-    bulk        optional (N,) mask overriding the bulk region (profiles and g(r) still need walls/box).
-    contacts    the contacts: (i, j) index arrays, or a recording's pair dict {"i", "j", "overlap", ...}
-                from which the non-zero ones are kept when eps_tol is given. Used for the layered-bond
-                fraction and for neighbours="contacts".
-    neighbours  "cutoff" (pairs closer than cutoff (R_i + R_j)) or "contacts".
+    Parameters::
 
-    Returns keys
+      positions   (N, 3) centres.
+      radii       (N,) or one value (polydisperse beds: bonds scale with R_i + R_j).
+      walls       die geometry {"die_radius", "lower_z", "upper_z"} (the recording's die_radius and punch
+                  heights); it defines bulk (coordination.bulk_mask, centre at least gap_in_radii mean
+                  radii from every boundary), the layering profiles and the g(r) normalisation.
+      box         instead of walls, a triply periodic cell (3 edge lengths, or one): every particle is
+                  bulk, neighbours and g(r) use minimum images.
+      bulk        optional (N,) mask overriding the bulk region (profiles and g(r) still need walls/box).
+      contacts    the contacts: (i, j) index arrays, or a recording's pair dict {"i", "j", "overlap", ...}
+                  from which the non-zero ones are kept when eps_tol is given. Used for the layered-bond
+                  fraction and for neighbours="contacts".
+      neighbours  "cutoff" (pairs closer than cutoff (R_i + R_j)) or "contacts".
+
+    Returns keys::
+
       neighbours, cutoff, n_particles, n_bulk, mean_neighbours_bulk
       q4_mean, q6_mean, w6_mean, q4bar_mean, q6bar_mean, w6bar_mean       means over bulk particles
       crystalline_fraction_bulk, crystalline_fraction_wall, crystalline_fraction (all particles)

@@ -2,7 +2,8 @@
 
     compacta view run.h5 [--port 8765]        # then open http://localhost:8765/
 
-Endpoints (all GET):
+Endpoints (all GET)::
+
   /                  the page (web/index.html)
   /viewer.js         the three.js bundle built by scripts/build_viewer.sh (no network at run time)
   /api/summary       JSON: N, records, steps, die radius, wall heights per record, the colourings, and the
@@ -10,6 +11,7 @@ Endpoints (all GET):
   /api/state?record=k
                      one record as little-endian float32, one block of N values per field of
                      summary["state_fields"] (x, y, z, radius, then one block per colouring)
+
 The recording stays on the server; the page fetches a state when the slider moves. States are cached
 (the last few), the curves computed once.
 """
