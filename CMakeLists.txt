@@ -122,10 +122,18 @@ target_link_libraries(compacta_tests PRIVATE compacta_pkg GTest::gtest_main ${HD
 target_include_directories(compacta_tests SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS})
 include(GoogleTest)
 gtest_discover_tests(compacta_tests DISCOVERY_TIMEOUT 60)
+# tests/python/pytest.ini deselects the tests marked `slow` (the campaign runs and the runs killed mid-way).
 add_test(NAME pytest
   COMMAND ${Python3_EXECUTABLE} -m pytest -q ${CMAKE_CURRENT_SOURCE_DIR}/tests/python)
-set_tests_properties(pytest PROPERTIES ENVIRONMENT "PYTHONPATH=${COMPACTA_PYTHONPATH};COMPACTA_BUILD=${CMAKE_BINARY_DIR}"
-  TIMEOUT 1200)
+# They are the test pytest_slow, which runs only when COMPACTA_SLOW_TESTS is set (scripts/test.sh, the CI job,
+# sets it) and is reported as skipped otherwise, so that a plain `ctest` stays fast. By hand:
+# `COMPACTA_SLOW_TESTS=1 ctest -L slow`.
+add_test(NAME pytest_slow
+  COMMAND sh -c "test -n \"$COMPACTA_SLOW_TESTS\" || exit 77; exec \"$0\" -m pytest -q -m slow \"$1\""
+          ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/python)
+set_tests_properties(pytest pytest_slow PROPERTIES
+  ENVIRONMENT "PYTHONPATH=${COMPACTA_PYTHONPATH};COMPACTA_BUILD=${CMAKE_BINARY_DIR}" TIMEOUT 1200)
+set_tests_properties(pytest_slow PROPERTIES LABELS slow SKIP_RETURN_CODE 77)
 # The Python API reference (doc/api) builds with Sphinx; any warning fails the test.
 add_test(NAME api_docs COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scripts/build_api_docs.sh)
 set_tests_properties(api_docs PROPERTIES LABELS docs TIMEOUT 600

@@ -1,19 +1,6 @@
-"""Shared by the tests that run compacta end to end: the launcher ctest built, and a recording's records as
-comparable values (a path reproduced bit for bit)."""
-import os
-
-import pytest
-
+"""Shared by the tests that compare recordings: a recording's records as comparable values (a path reproduced
+bit for bit). The launcher of the build under test is conftest.py's `launcher` fixture."""
 import compacta
-
-
-def launcher() -> str:
-    """build/bin/compacta of the build under test (COMPACTA_BUILD, set by ctest); skips the test without it."""
-    build = os.environ.get("COMPACTA_BUILD")
-    path = os.path.join(build, "bin", "compacta") if build else None
-    if not path or not os.path.exists(path):
-        pytest.skip("the compacta launcher needs COMPACTA_BUILD (set by ctest)")
-    return path
 
 
 def comparable_records(path) -> list:

@@ -9,15 +9,8 @@ fits their samples checks the library rather than repeating it.
 """
 from __future__ import annotations
 
-import os
-import sys
-
 import h5py
 import numpy as np
-
-PY = os.path.join(os.path.dirname(__file__), "..", "..", "py")
-if PY not in sys.path:
-    sys.path.insert(0, os.path.abspath(PY))
 
 WALLS = ("lower_punch", "upper_punch", "die")
 WALL_KINDS = ("plane", "plane", "cylinder")

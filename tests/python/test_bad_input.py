@@ -29,7 +29,6 @@ import h5py  # noqa: E402
 from compacta import cli, packing, presets  # noqa: E402
 from compacta.bed import Bed  # noqa: E402
 from compacta.compaction import CompactionSettings, build_scene, run_compaction  # noqa: E402
-from run_support import launcher  # noqa: E402
 
 R = 220e-6
 D = 12 * R
@@ -549,9 +548,9 @@ def test_single_sphere_overlap_ratio_counts_walls(tmp_path):
 # ---- signals -----------------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
-def test_signals_end_a_run_with_one_line(files, tmp_path, signum):
+def test_signals_end_a_run_with_one_line(files, tmp_path, signum, launcher):
     out = tmp_path / "sig.h5"
-    proc = subprocess.Popen([launcher(), "compact", "--bed", files["bed"], "--rho-max", "0.9", "--strain-increment",
+    proc = subprocess.Popen([launcher, "compact", "--bed", files["bed"], "--rho-max", "0.9", "--strain-increment",
                              "1e-3", "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     for line in proc.stdout:  # the curve header: the run has started
         if line.startswith(" step"):
@@ -563,9 +562,9 @@ def test_signals_end_a_run_with_one_line(files, tmp_path, signum):
     assert signal.Signals(signum).name in err and "keeps every completed step" in err
 
 
-def test_interrupted_analysis_claims_no_recording(files):
+def test_interrupted_analysis_claims_no_recording(files, launcher):
     """Ctrl-C in `analyze` (or while it starts) is one line that says nothing about a recording's steps."""
-    proc = subprocess.Popen([launcher(), "analyze", files["rec"]], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    proc = subprocess.Popen([launcher, "analyze", files["rec"]], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
     time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
@@ -578,8 +577,8 @@ def test_interrupted_analysis_claims_no_recording(files):
 
 
 @pytest.mark.parametrize("delay", [0.02, 0.1, 0.2, 0.35])
-def test_interrupt_during_imports_is_one_line(tmp_path, delay):
-    proc = subprocess.Popen([launcher(), "analyze", "x.h5"], stderr=subprocess.PIPE, text=True)
+def test_interrupt_during_imports_is_one_line(tmp_path, delay, launcher):
+    proc = subprocess.Popen([launcher, "analyze", "x.h5"], stderr=subprocess.PIPE, text=True)
     time.sleep(delay)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=30)
@@ -669,6 +668,7 @@ def test_open_for_write_mark_is_read_from_the_superblock(files, tmp_path):
     assert len(_snapshot(out)) >= 1
 
 
+@pytest.mark.slow   # kills a run at several random times: about 11 s
 def test_sigkill_keeps_every_complete_record(files, tmp_path):
     """20 kills at random times of a run on the small bed, one before the first record among them: every
     complete record reads back bit-identical to the uninterrupted run."""

@@ -15,6 +15,8 @@ from run_support import comparable_records
 import compacta
 from compacta import campaign
 
+pytestmark = pytest.mark.slow   # a campaign run three times, once killed: about 18 s
+
 # One run, long enough (the default schedule's fine steps to rho = 0.80, a few hundred records) to be killed in.
 TABLE = tiny_table((1,), rho_max=0.80, name="partial")
 

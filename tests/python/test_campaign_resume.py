@@ -7,8 +7,12 @@ import signal
 import subprocess
 import time
 
+import pytest
+
 from campaign_support import PYTHON, compacta_cli, environment, tiny_table
 from compacta import campaign
+
+pytestmark = pytest.mark.slow   # two compactions in subprocesses, one killed: about 15 s
 
 M_VALUES = (1, 16)
 

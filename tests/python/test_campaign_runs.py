@@ -15,6 +15,8 @@ from compacta import campaign, cli
 from compacta.campaign.store import CampaignDirectory
 from compacta.campaign.summary import summarize
 
+pytestmark = pytest.mark.slow   # four compactions twice, locally and on a dask cluster: about 28 s
+
 M_VALUES = (1, 3, 9)
 FAILING_M = 2
 

@@ -5,8 +5,6 @@ import xml.etree.ElementTree as ElementTree
 import numpy as np
 import pytest
 
-from small_compaction import small_compaction
-
 vtk = pytest.importorskip("vtkmodules.all", reason="python3-vtk9 is not installed")
 from vtkmodules.util.numpy_support import vtk_to_numpy  # noqa: E402
 
@@ -30,8 +28,8 @@ def cell_array(poly, name):
 
 
 @pytest.fixture(scope="module")
-def exported(tmp_path_factory):
-    recording = small_compaction(tmp_path_factory)
+def exported(small_compaction, tmp_path_factory):
+    recording = small_compaction
     out = tmp_path_factory.mktemp("vtk")
     assert cli.main(["export", recording, "--vtk", str(out)]) == 0
     return recording, out

@@ -192,9 +192,8 @@ def test_deposit_module_cli(tmp_path):
     assert presets.bed_file_load(out).n == 300
 
 
-@pytest.mark.skipif(not os.environ.get("COMPACTA_BUILD"), reason="COMPACTA_BUILD (the cmake build directory) not set")
-def test_compacta_deposit_command(tmp_path):
-    tool = os.path.join(os.environ["COMPACTA_BUILD"], "bin", "compacta")
+def test_compacta_deposit_command(tmp_path, launcher):
+    tool = launcher
     out = tmp_path / "bed.h5"
     result = _run([tool, "deposit", "--n", "300", "--diameter", "3.52mm", "--radius", "220um", "--seed", "1",
                    "--out", str(out)], tmp_path)

@@ -18,8 +18,8 @@ DATA = Path(__file__).parent / "data"
 
 
 def test_zero_spread_is_the_monodisperse_deposit_bit_for_bit():
-    # Positions deposited by the monodisperse code at 959e89c, before radii were drawn.
-    reference = np.load(DATA / "monodisperse_deposits_959e89c.npz")
+    # Positions of two monodisperse deposits as written by the code before it drew radii.
+    reference = np.load(DATA / "monodisperse_deposit_positions.npz")
     for key, (n, d, seed) in {"n400_D3p2mm_seed5": (400, 3.2e-3, 5), "n150_D1p1mm_seed3": (150, 1.1e-3, 3)}.items():
         for kwargs in ({}, dict(radius_spread=0.0), dict(radius_spread=0.0, radius_distribution="normal")):
             bed = packing.deposit(n, d, R, seed=seed, **kwargs)
@@ -141,8 +141,9 @@ def test_bed_file_keeps_the_radii_and_reads_the_monodisperse_format(tmp_path):
     presets.bed_file_save(mono, tmp_path / "mono.h5")
     with h5py.File(tmp_path / "mono.h5") as f:
         assert f["compacta"].attrs["format_version"] == 1 and "radii" not in f
-    # A file written by the monodisperse code at 959e89c still loads, with every radius R.
-    old = presets.bed_file_load(DATA / "monodisperse_bed_959e89c.h5")
+    # A bed file of format version 1 written by the monodisperse code (40 spheres, no /radii) still loads,
+    # with every radius R.
+    old = presets.bed_file_load(DATA / "monodisperse_bed_format1_n40.h5")
     assert old.n == 40 and not old.polydisperse and np.all(old.radii == R)
     assert np.array_equal(old.positions, packing.deposit(40, 2.2e-3, R, seed=4).positions)
     # A version 2 file without its radii is refused by name.

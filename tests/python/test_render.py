@@ -2,8 +2,6 @@
 import numpy as np
 import pytest
 
-from small_compaction import small_compaction
-
 import compacta
 from compacta import cli
 
@@ -16,8 +14,8 @@ def read_png(path):
 
 
 @pytest.fixture(scope="module")
-def recording(tmp_path_factory):
-    return small_compaction(tmp_path_factory)
+def recording(small_compaction):
+    return small_compaction
 
 
 def bed_pixels(image):

@@ -15,7 +15,7 @@ if compacta._compacta is None:
 
 from compacta import cli  # noqa: E402
 from compacta.resume import copy_complete_records  # noqa: E402
-from run_support import comparable_records as records, launcher  # noqa: E402
+from run_support import comparable_records as records  # noqa: E402
 
 # 300 spheres through jamming on a coarse schedule (1e-2 per step, 2e-3 through the onset): a few seconds.
 BED = ["--n", "300", "--diameter", "3.5e-3", "--radius", "220e-6"]
@@ -63,10 +63,10 @@ def test_resume_from_a_cut_is_the_uninterrupted_path(reference, tmp_path, where)
         assert rec.parameters["resumed_at_step"] == [cut]
 
 
-def test_resume_after_sigkill_is_the_uninterrupted_path(reference, tmp_path):
+def test_resume_after_sigkill_is_the_uninterrupted_path(reference, tmp_path, launcher):
     path, full = reference
     out = tmp_path / "killed.h5"
-    proc = subprocess.Popen([launcher(), "compact", *BED, *SCHEDULE, "--rho-max", RHO, "--out", str(out)],
+    proc = subprocess.Popen([launcher, "compact", *BED, *SCHEDULE, "--rho-max", RHO, "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     for line in proc.stdout:  # kill it mid-run, once a third of the records are on disk
         if line[:5].strip().isdigit() and int(line[:5]) >= len(full) // 3:

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-import synthetic_recording as sr  # noqa: F401  (puts py/ on sys.path)
+import synthetic_recording as sr
 from compacta.stats import analyze, coordination as co
 
 R = 1.0

@@ -2,7 +2,6 @@
 import numpy as np
 import pytest
 
-import synthetic_recording  # noqa: F401  (puts py/ on sys.path)
 from compacta.stats import jamming
 from compacta.stats.lsq import FitError
 

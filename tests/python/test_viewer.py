@@ -8,8 +8,6 @@ import urllib.request
 import numpy as np
 import pytest
 
-from small_compaction import small_compaction
-
 import compacta
 from compacta.viewer import ViewerServer, bundle_path
 
@@ -18,11 +16,11 @@ CHROMEDRIVER = shutil.which("chromedriver")
 
 
 @pytest.fixture(scope="module")
-def served(tmp_path_factory):
+def served(small_compaction):
     if bundle_path() is None:
         pytest.fail("the viewer bundle build/viewer/viewer.js is missing: run scripts/build_viewer.sh "
                     "(scripts/setup.sh does)")
-    recording = small_compaction(tmp_path_factory)
+    recording = small_compaction
     server = ViewerServer(recording, port=0).start()
     yield recording, server
     server.stop()
