@@ -45,6 +45,8 @@ add_library(compacta_pkg STATIC
   pkg/topology/TriangulationNeighbours.cpp
   pkg/topology/GridNeighbours.cpp
   pkg/topology/PeriodicNeighbours.cpp
+  pkg/topology/ConvexCell.cpp
+  pkg/topology/LaguerreCells.cpp
   pkg/relax/EnergyModel.cpp
   pkg/relax/ParticlePairIndex.cpp
   pkg/relax/Threads.cpp
@@ -116,6 +118,7 @@ add_executable(compacta_tests
   tests/cpp/test_packing.cpp
   tests/cpp/test_recorder.cpp
   tests/cpp/test_periodic.cpp
+  tests/cpp/test_laguerre.cpp
 )
 target_link_libraries(compacta_tests PRIVATE compacta_pkg GTest::gtest_main ${HDF5_C_LIBRARIES})
 # test_recorder reopens recordings with the HDF5 C API.
