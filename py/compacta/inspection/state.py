@@ -187,6 +187,13 @@ class State:
             return np.full(self.n, np.nan)
         return structure.ql(structure.qlm(neighbours, 6))
 
+    @cached_property
+    def laguerre(self):
+        """The Laguerre (power) cells of the state in its die (compacta.stats.laguerre.LaguerreCells, the wall
+        faceted with 1024 sides): cell volumes, local density, pores."""
+        from ..stats.laguerre import LaguerreCells
+        return LaguerreCells().compute(self)
+
     def __repr__(self):
         from .summary import state_summary
         return state_summary(self)

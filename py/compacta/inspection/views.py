@@ -53,7 +53,8 @@ class Particles(_View):
     axis), contacts (non-zero contacts, pairs and walls, SPEC section 5's eps_tol), overlap_sum (sum of
     the contacts' overlap gamma), force_sum (sum of contact force magnitudes: the load a particle carries),
     net_force (vector sum of its contact forces, the equilibrium residual) and net_force_magnitude, q6
-    (Steinhardt q6 over geometric neighbours, compacta.stats.structure)."""
+    (Steinhardt q6 over geometric neighbours, compacta.stats.structure); from the Laguerre cells
+    (state.laguerre): cell_volume, cell_centroid, local_density, displaced_volume and free_volume."""
 
     _columns = ("position", "radius", "contacts", "overlap_sum", "force_sum", "net_force_magnitude")
     _what = "particles"
@@ -108,6 +109,31 @@ class Particles(_View):
     @property
     def q6(self):
         return self._state.q6[self.index]
+
+    # ---- Laguerre cells (state.laguerre, computed on first use)
+    @property
+    def cell_volume(self):
+        """Volume of the particle's Laguerre (power) cell in the die (m^3); 0 for a hidden particle."""
+        return self._state.laguerre.volume[self.index]
+
+    @property
+    def cell_centroid(self):
+        return self._state.laguerre.centroid[self.index]
+
+    @property
+    def local_density(self):
+        """Volume of the sphere inside its own cell over the cell's volume (NaN for a hidden particle)."""
+        return self._state.laguerre.local_density[self.index]
+
+    @property
+    def displaced_volume(self):
+        """Sphere material outside its own cell (overlap and wall caps), m^3."""
+        return self._state.laguerre.displaced_volume[self.index]
+
+    @property
+    def free_volume(self):
+        """Cell volume the sphere leaves empty, m^3."""
+        return self._state.laguerre.free_volume[self.index]
 
 
 class Pairs(_View):

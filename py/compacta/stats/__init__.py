@@ -7,7 +7,8 @@
 The fitting pieces are usable on their own: fit_jamming, fit_pressure, fit_beta_of_m, fit_k_of_m
 (compaction-curve and campaign fits with profile-likelihood intervals), fit_forces, fit_radii (maximum
 likelihood) and the fabric functions; structure.summary (bond-orientational order, crystalline
-fraction, layering, g(r) of one state). Nothing here needs the compiled module.
+fraction, layering, g(r) of one state); laguerre.LaguerreCells (the power cells of a state: local density,
+pores, the local law's limit), the one piece that calls the compiled module.
 """
 from .analysis import AnalysisResult, analyze, select_states
 from .coordination import bulk_mask, non_rattlers, nonzero_pairs, nonzero_walls
@@ -17,7 +18,8 @@ from .fabric import fabric_summary, fit_expansion, projection
 from .jamming import fit_beta_of_m, fit_jamming, fit_k_of_m, fit_pressure, pressure_envelope
 from .lsq import FitError
 from .schema import SCHEMA_NAME, SCHEMA_VERSION
-from . import lattices, structure
+from . import laguerre, lattices, structure
+from .laguerre import LaguerreCells
 from .structure import axial_stacking, bond_order, layered_bond_fraction, layering_profiles, radial_distribution
 from .structure import summary as structure_summary
 
@@ -33,5 +35,6 @@ __all__ = ["AnalysisResult", "analyze", "select_states", "bulk_mask", "non_rattl
            "nonzero_pairs", "nonzero_walls", "fit_distribution", "fit_forces", "fit_radii", "force_model",
            "hardening_q", "radius_model", "Estimate", "fabric_summary", "fit_expansion", "projection",
            "fit_beta_of_m", "fit_jamming", "fit_k_of_m", "fit_pressure", "pressure_envelope", "FitError",
-           "SCHEMA_NAME", "SCHEMA_VERSION", "write_plots", "lattices", "structure", "axial_stacking", "bond_order",
+           "SCHEMA_NAME", "SCHEMA_VERSION", "write_plots", "laguerre", "LaguerreCells", "lattices", "structure",
+           "axial_stacking", "bond_order",
            "layered_bond_fraction", "layering_profiles", "radial_distribution", "structure_summary"]

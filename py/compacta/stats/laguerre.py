@@ -1,0 +1,215 @@
+"""Laguerre (power, radical Voronoi) cells of a die state: local density, pores and the local law's limit.
+
+    cells = compacta.stats.LaguerreCells().compute(state)    # a State, or positions/radii/die keywords
+    cells.volume, cells.local_density, cells.pore_radius     # numpy arrays
+    laguerre.summary(cells, bulk=state.bulk)                 # the JSON block of compacta analyze
+
+The cells come from the CGAL regular triangulation of the centres weighted by R^2 (pkg/topology/
+LaguerreCells.hpp), bounded exactly by the punch planes and by the die wall faceted with `facets` sides.
+Formulas and conventions: doc/statistics.md, "Laguerre cells".
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+DEFAULT_FACETS = 1024
+DEFAULT_PROFILE_BINS = 12
+# Voronoi cell volumes of a 3D Poisson point process: variance / mean^2 = 0.1790, so k = 5.586 (the
+# reference the tests check; Aste & Di Matteo, Phys. Rev. E 77, 021309 (2008) quote 5.586).
+POISSON_VORONOI_K = 5.586
+WALL_LABELS = {"lower_punch": -1, "upper_punch": -2, "die_wall": -3}
+
+
+class LaguerreCells:
+    """Compute object in freud's style: configure, `compute(...)`, then read the arrays.
+
+    After compute: volume (cell volume V_i), ball_volume (V_i^in: sphere i inside its own cell, which in a
+    power diagram is the union of all spheres within the cell), centroid (n, 3), hidden (spheres the weights
+    leave no cell), local_density (V_i^in / V_i, NaN for a hidden sphere), sphere_volume (4/3 pi R_i^3),
+    displaced_volume (sphere material outside its own cell: overlap caps and wall caps, V_sphere - V^in),
+    free_volume (cell volume not filled, V_i - V^in), violates (displaced > free, i.e. V_sphere > V_i),
+    neighbours (i, j, area) of the shared faces (each once, i < j), wall_area (n, 3: lower punch, upper punch,
+    die wall), pore_power / pore_radius / pore_centre (the orthospheres of the weighted Delaunay tetrahedra
+    inside the die; pore_radius is sqrt(power) of those with positive power), die_volume, seconds."""
+
+    def __init__(self, facets: int = DEFAULT_FACETS):
+        if isinstance(facets, bool) or not isinstance(facets, (int, np.integer)) or not 8 <= facets <= 1 << 20:
+            raise ValueError(f"facets must be an integer in [8, 1048576], got {facets!r}")
+        self.facets = int(facets)
+        self._computed = False
+
+    def compute(self, state=None, *, positions=None, radii=None, die_radius=None, lower_z=None, upper_z=None):
+        """Cells of a State (compacta.inspection) or of explicit arrays and die; returns self."""
+        import _compacta
+        if state is not None:
+            positions, radii = state.positions, state.radii
+            die_radius, lower_z, upper_z = state.die_radius, state.lower_z, state.upper_z
+        for name, value in (("positions", positions), ("radii", radii), ("die_radius", die_radius),
+                            ("lower_z", lower_z), ("upper_z", upper_z)):
+            if value is None:
+                raise ValueError(f"LaguerreCells.compute needs a state or {name}")
+        positions = np.ascontiguousarray(positions, float)
+        radii = np.ascontiguousarray(radii, float).reshape(-1)
+        if positions.ndim != 2 or positions.shape[1] != 3 or positions.shape[0] != radii.size:
+            raise ValueError(f"positions must have shape (N, 3) with N = {radii.size} radii, got {positions.shape}")
+        raw = _compacta.laguerre_cells(positions, radii, float(die_radius), float(lower_z), float(upper_z),
+                                       self.facets)
+        self._raw = raw
+        self.positions, self.radii = positions, radii
+        self.die_radius, self.lower_z, self.upper_z = float(die_radius), float(lower_z), float(upper_z)
+        self.volume = raw["volume"]
+        self.ball_volume = raw["ball_volume"]
+        self.centroid = raw["centroid"]
+        self.hidden = raw["hidden"].astype(bool)
+        self.die_volume = float(raw["die_volume"])
+        self.seconds = {"triangulation": float(raw["triangulation_seconds"]), "cells": float(raw["cell_seconds"])}
+        self._faces()
+        self._pores()
+        self._computed = True
+        return self
+
+    def _faces(self):
+        start, label, area = self._raw["face_start"], self._raw["face_label"], self._raw["face_area"]
+        owner = np.repeat(np.arange(self.radii.size), np.diff(start))
+        pair = label >= 0
+        # each shared face is seen from both cells; keep the side i < j (the areas agree to round-off)
+        keep = pair & (owner < label)
+        self.neighbours = {"i": owner[keep], "j": label[keep], "area": area[keep]}
+        self.wall_area = np.zeros((self.radii.size, 3))
+        for column, code in enumerate(WALL_LABELS.values()):
+            on = label == code
+            self.wall_area[:, column] = np.bincount(owner[on], area[on], minlength=self.radii.size)
+        self.face_count = np.diff(start)
+
+    def _pores(self):
+        power = self._raw["pore_power"]
+        self.pore_centre = self._raw["pore_centre"]
+        self.pore_power = power
+        self.pore_radius = np.sqrt(power[power > 0])
+
+    def _need(self):
+        if not self._computed:
+            raise RuntimeError("LaguerreCells: call compute(...) first")
+
+    @property
+    def sphere_volume(self) -> np.ndarray:
+        return 4.0 / 3.0 * math.pi * self.radii ** 3
+
+    @property
+    def local_density(self) -> np.ndarray:
+        self._need()
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(self.hidden, np.nan, self.ball_volume / self.volume)
+
+    @property
+    def displaced_volume(self) -> np.ndarray:
+        self._need()
+        return self.sphere_volume - self.ball_volume
+
+    @property
+    def free_volume(self) -> np.ndarray:
+        self._need()
+        return self.volume - self.ball_volume
+
+    @property
+    def violates(self) -> np.ndarray:
+        """The material pushed out of the cell exceeds the room left in it: V_sphere > V_cell."""
+        self._need()
+        return ~self.hidden & (self.displaced_volume > self.free_volume)
+
+
+def _quantiles(values: np.ndarray) -> dict:
+    if values.size == 0:
+        return {"n": 0, "mean": None, "std": None, "min": None, "p05": None, "median": None, "p95": None,
+                "max": None}
+    q = np.quantile(values, [0.05, 0.5, 0.95])
+    return {"n": int(values.size), "mean": float(values.mean()), "std": float(values.std()),
+            "min": float(values.min()), "p05": float(q[0]), "median": float(q[1]), "p95": float(q[2]),
+            "max": float(values.max())}
+
+
+def density_profiles(cells: LaguerreCells, bins: int = DEFAULT_PROFILE_BINS) -> dict:
+    """Axial (bins in z between the punches) and radial (bins of equal area out to the die radius) profiles:
+    in each bin, sum V^in / sum V over the cells whose centroid lies in it. A cell is binned whole, so a
+    profile is smoothed over a cell's size (about one diameter)."""
+    cells._need()
+    if not (isinstance(bins, (int, np.integer)) and bins >= 1):
+        raise ValueError(f"bins must be a positive integer, got {bins!r}")
+    c = cells.centroid
+    z_edges = np.linspace(cells.lower_z, cells.upper_z, bins + 1)
+    r_edges = cells.die_radius * np.sqrt(np.linspace(0.0, 1.0, bins + 1))
+    out = {}
+    for name, coordinate, edges in (("axial", c[:, 2], z_edges), ("radial", np.hypot(c[:, 0], c[:, 1]), r_edges)):
+        which = np.clip(np.searchsorted(edges, coordinate, side="right") - 1, 0, bins - 1)
+        solid = np.bincount(which, cells.ball_volume, minlength=bins)
+        total = np.bincount(which, cells.volume, minlength=bins)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            density = np.where(total > 0, solid / total, np.nan)
+        out[name] = {"edges": edges.tolist(), "centres": (0.5 * (edges[1:] + edges[:-1])).tolist(),
+                     "density": [None if not np.isfinite(v) else float(v) for v in density],
+                     "cells": np.bincount(which, minlength=bins).tolist()}
+    return out
+
+
+def fit_kgamma(volumes, v_min: float = 0.0) -> dict:
+    """The k-Gamma form of Aste & Di Matteo for cell volumes V > v_min, in the reduced variable
+    x = (V - v_min) / (<V> - v_min): P(x) = k^k x^(k-1) e^(-k x) / Gamma(k).
+
+    k_moments = (<V> - v_min)^2 / var(V) (their estimator); k_mle the maximum-likelihood shape of a Gamma with
+    location v_min (scipy.stats.gamma.fit); goodness of fit: the Kolmogorov-Smirnov distance of the sample from
+    the fitted form and its p-value (optimistic: the shape was fitted on the same sample)."""
+    from scipy import stats as sps
+    v = np.asarray(volumes, float)
+    v = v[np.isfinite(v)]
+    if v.size < 10:
+        raise ValueError(f"a k-Gamma fit needs at least 10 cell volumes, got {v.size}")
+    if not np.all(v > v_min):
+        raise ValueError(f"every cell volume must exceed v_min = {v_min:g} (smallest {v.min():g})")
+    mean = v.mean()
+    k_moments = (mean - v_min) ** 2 / v.var()
+    x = (v - v_min) / (mean - v_min)
+    k_mle, _, scale = sps.gamma.fit(x, floc=0.0)
+    ks = sps.kstest(x, "gamma", args=(k_mle, 0.0, scale))
+    return {"n": int(v.size), "v_min": float(v_min), "mean_volume": float(mean), "k_moments": float(k_moments),
+            "k_mle": float(k_mle), "scale_mle": float(scale), "ks_statistic": float(ks.statistic),
+            "ks_p_value": float(ks.pvalue)}
+
+
+def summary(cells: LaguerreCells, bulk: np.ndarray | None = None, bins: int = DEFAULT_PROFILE_BINS) -> dict:
+    """The per-state JSON block: tiling check, local density in the bulk and near the walls, profiles, the
+    k-Gamma fit of the bulk cell volumes, the pore sizes and the local-law check."""
+    cells._need()
+    n = cells.radii.size
+    bulk = np.ones(n, bool) if bulk is None else np.asarray(bulk, bool)
+    visible = ~cells.hidden
+    phi = cells.local_density
+    mean_radius = float(cells.radii.mean()) if n else float("nan")
+    out = {"facets": cells.facets, "die_volume": cells.die_volume,
+           "tiling_error": float(cells.volume.sum() / cells.die_volume - 1.0) if n else None,
+           "solid_fraction": float(cells.ball_volume.sum() / cells.die_volume) if n else None,
+           "hidden": int(cells.hidden.sum()),
+           "local_density": {"bulk": _quantiles(phi[bulk & visible]), "near_wall": _quantiles(phi[~bulk & visible])},
+           "profiles": density_profiles(cells, bins),
+           "seconds": cells.seconds}
+    bulk_volumes = cells.volume[bulk & visible]
+    try:
+        out["volume_fit"] = {"bulk_v_min_0": fit_kgamma(bulk_volumes, 0.0)}
+        out["volume_fit"]["bulk_v_min_0"]["mean_volume_over_R3"] = float(bulk_volumes.mean() / mean_radius ** 3)
+    except ValueError as err:
+        out["volume_fit"] = {"error": str(err)}
+    radius = cells.pore_radius
+    out["pores"] = {"tetrahedra_in_die": int(cells.pore_power.size), "open": int(radius.size),
+                    "orthoradius_over_R": _quantiles(radius / mean_radius) if n else _quantiles(radius)}
+    violates = cells.violates
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = cells.displaced_volume / cells.free_volume
+    out["local_law"] = {
+        "violating_fraction": float(violates[visible].mean()) if visible.any() else None,
+        "violating_fraction_bulk": float(violates[bulk & visible].mean()) if (bulk & visible).any() else None,
+        "displaced_over_sphere_mean": float((cells.displaced_volume / cells.sphere_volume)[visible].mean())
+        if visible.any() else None,
+        "displaced_over_free_median": float(np.median(ratio[visible])) if visible.any() else None,
+    }
+    return out

@@ -1,0 +1,149 @@
+"""compacta.stats.laguerre: the Poisson-Voronoi volume distribution (k = 5.586), the union of two overlapping
+spheres by hand, the tiling of a recorded state through State, the k-Gamma fit, profiles and bad input."""
+import math
+import os
+import sys
+
+import numpy as np
+import pytest
+
+import compacta
+from compacta.stats import laguerre
+
+sys.path.insert(0, os.path.dirname(__file__))
+from synthetic_recording import make_compaction  # noqa: E402
+
+
+def random_in_die(rng, n, radius, height):
+    r = radius * np.sqrt(rng.uniform(0, 1, n))
+    t = rng.uniform(0, 2 * np.pi, n)
+    return np.column_stack([r * np.cos(t), r * np.sin(t), rng.uniform(0, height, n)])
+
+
+def poisson_voronoi_k(n, seed):
+    """k of the interior cells of n Poisson points (radius 0) in a die of radius = height / 2."""
+    rng = np.random.default_rng(seed)
+    radius, height = 1.0, 2.0
+    p = random_in_die(rng, n, radius, height)
+    cells = laguerre.LaguerreCells().compute(positions=p, radii=np.zeros(n), die_radius=radius, lower_z=0.0,
+                                            upper_z=height)
+    assert abs(cells.volume.sum() / cells.die_volume - 1) < 1e-9
+    spacing = (cells.die_volume / n) ** (1 / 3)
+    # a cell depends on points within a few spacings: generators 4 spacings from every wall give typical cells
+    far = ((np.hypot(p[:, 0], p[:, 1]) < radius - 4 * spacing) & (p[:, 2] > 4 * spacing)
+           & (p[:, 2] < height - 4 * spacing))
+    assert not cells.wall_area[far].any()
+    return laguerre.fit_kgamma(cells.volume[far], 0.0), int(far.sum())
+
+
+def test_poisson_voronoi_small():
+    fit, n = poisson_voronoi_k(20_000, seed=1)
+    # relative standard error of k from ~8000 cells: sqrt((2 + 6/k) / n) ~ 2 %, so 6 % is 3 sigma
+    assert n > 7000
+    assert fit["k_moments"] == pytest.approx(laguerre.POISSON_VORONOI_K, rel=0.06)
+
+
+def test_poisson_voronoi_1e5_points():
+    """The issue's check: k within 2 % of 5.586 on 1e5 points (~50 000 interior cells: 3 sigma ~ 2 %)."""
+    fit, n = poisson_voronoi_k(100_000, seed=2)
+    assert n > 45_000
+    assert fit["k_moments"] == pytest.approx(laguerre.POISSON_VORONOI_K, rel=0.02)
+    # the Poisson-Voronoi volume is close to, not exactly, a Gamma: the maximum-likelihood shape agrees to 3 %
+    assert fit["k_mle"] == pytest.approx(laguerre.POISSON_VORONOI_K, rel=0.03)
+    assert fit["ks_statistic"] < 0.01
+
+
+def test_two_overlapping_spheres_make_their_union():
+    """In a power diagram each sphere inside its own cell adds up to the union: 2 V - lens."""
+    r, d = 1.0, 1.6
+    p = np.array([[0.0, 0.0, 2.0], [0.0, 0.0, 2.0 + d]])
+    cells = laguerre.LaguerreCells().compute(positions=p, radii=np.full(2, r), die_radius=3.0, lower_z=0.0,
+                                            upper_z=6.0)
+    lens = math.pi * (2 * r - d) ** 2 * (d + 4 * r) / 12
+    sphere = 4 / 3 * math.pi * r ** 3
+    assert cells.ball_volume.sum() == pytest.approx(2 * sphere - lens, rel=1e-12)
+    assert cells.displaced_volume == pytest.approx(np.full(2, lens / 2), rel=1e-11)
+    assert cells.neighbours["i"].tolist() == [0] and cells.neighbours["j"].tolist() == [1]
+    area = 0.5 * 1024 * 9.0 * math.sin(2 * math.pi / 1024)  # the faceted die's cross-section
+    assert cells.neighbours["area"][0] == pytest.approx(area, rel=1e-12)
+    assert cells.wall_area[0, 0] == pytest.approx(area, rel=1e-12)  # cell 0 stands on the lower punch
+    assert not cells.violates.any()
+
+
+def test_violation_is_sphere_larger_than_cell():
+    """Displaced > free exactly when the sphere's nominal volume exceeds its cell's."""
+    rng = np.random.default_rng(4)
+    n = 400
+    p = random_in_die(rng, n, 1.0, 1.0)
+    radius = np.cbrt(1.1 * math.pi / n / (4 / 3 * math.pi))  # nominal density 1.1
+    cells = laguerre.LaguerreCells().compute(positions=p, radii=np.full(n, radius), die_radius=1.0,
+                                            lower_z=0.0, upper_z=1.0)
+    expected = cells.sphere_volume > cells.volume
+    assert 0 < cells.violates.sum() < n
+    assert (cells.violates == expected).all()
+    assert np.all(cells.local_density[~cells.hidden] <= 1 + 1e-12)
+
+
+def test_state_cells_tile_the_die(tmp_path):
+    path = make_compaction(str(tmp_path / "run.h5"), n_records=3, height_radii=12.0)
+    with compacta.open(path) as rec:
+        s = rec[-1]
+        volume = s.particles.cell_volume
+        assert volume.shape == (s.n,)
+        assert volume.sum() == pytest.approx(s.laguerre.die_volume, rel=1e-9)
+        phi = s.particles.local_density
+        assert np.all((phi > 0) & (phi <= 1 + 1e-12))
+        assert s.particles[s.bulk].local_density.size == int(s.bulk.sum())
+        block = laguerre.summary(s.laguerre, bulk=s.bulk)
+        assert abs(block["tiling_error"]) < 1e-9
+        assert block["local_density"]["bulk"]["n"] + block["local_density"]["near_wall"]["n"] == s.n
+        axial = block["profiles"]["axial"]
+        assert sum(axial["cells"]) == s.n
+
+
+def test_profiles_of_a_crystal_are_flat():
+    """A simple cubic crystal of touching spheres filling a square-ish region: every bulk cell is a cube."""
+    a = 1.0
+    grid = np.arange(-3.5, 3.6, a)
+    x, y, z = np.meshgrid(grid, grid, np.arange(0.5, 8.0, a), indexing="ij")
+    p = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+    p = p[np.hypot(p[:, 0], p[:, 1]) < 2.9]
+    cells = laguerre.LaguerreCells().compute(positions=p, radii=np.full(len(p), 0.5), die_radius=3.0,
+                                            lower_z=0.0, upper_z=8.0)
+    inner = np.hypot(p[:, 0], p[:, 1]) < 1.9
+    assert cells.volume[inner] == pytest.approx(np.ones(inner.sum()), rel=1e-12)
+    assert cells.local_density[inner] == pytest.approx(np.full(inner.sum(), math.pi / 6), rel=1e-12)
+    profile = laguerre.density_profiles(cells, bins=8)["axial"]["density"]
+    assert np.allclose(profile, profile[0], rtol=1e-12)
+
+
+def test_kgamma_fit_recovers_a_gamma():
+    rng = np.random.default_rng(5)
+    v = 2.0 + rng.gamma(12.0, 1.0 / 12.0, 20_000)
+    fit = laguerre.fit_kgamma(v, v_min=2.0)
+    assert fit["k_moments"] == pytest.approx(12.0, rel=0.05)
+    assert fit["k_mle"] == pytest.approx(12.0, rel=0.05)
+    assert fit["ks_p_value"] > 0.01
+    with pytest.raises(ValueError, match="exceed v_min"):
+        laguerre.fit_kgamma(v, v_min=2.5)
+    with pytest.raises(ValueError, match="at least 10"):
+        laguerre.fit_kgamma(v[:5])
+
+
+def test_bad_input_is_a_clear_error():
+    cells = laguerre.LaguerreCells()
+    with pytest.raises(ValueError, match="same centre"):
+        cells.compute(positions=np.zeros((2, 3)) + 0.5, radii=np.ones(2) * 0.1, die_radius=1.0, lower_z=0.0,
+                      upper_z=1.0)
+    with pytest.raises(ValueError, match="outside the die"):
+        cells.compute(positions=[[2.0, 0, 0.5]], radii=[0.1], die_radius=1.0, lower_z=0.0, upper_z=1.0)
+    with pytest.raises(ValueError, match="die radius"):
+        cells.compute(positions=[[0.0, 0, 0.5]], radii=[0.1], die_radius=float("nan"), lower_z=0.0, upper_z=1.0)
+    with pytest.raises(ValueError, match="shape"):
+        cells.compute(positions=[[0.0, 0.5]], radii=[0.1], die_radius=1.0, lower_z=0.0, upper_z=1.0)
+    with pytest.raises(ValueError, match="needs a state or positions"):
+        cells.compute()
+    with pytest.raises(ValueError, match="facets"):
+        laguerre.LaguerreCells(facets=4)
+    with pytest.raises(RuntimeError, match="compute"):
+        laguerre.LaguerreCells().local_density
