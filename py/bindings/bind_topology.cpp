@@ -60,6 +60,7 @@ py::dict laguerreCells(const DoubleArray& xyz, const DoubleArray& radii, double 
     d["face_area"] = arrayOf(cells->faceArea());
     d["pore_centre"] = rowsOf(cells->poreCentre());
     d["pore_power"] = arrayOf(cells->porePower());
+    d["pore_hole"] = arrayOf(cells->poreHole());
     d["die_volume"] = cells->dieVolume();
     d["triangulation_seconds"] = cells->triangulationSeconds();
     d["cell_seconds"] = cells->cellSeconds();

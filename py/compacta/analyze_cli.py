@@ -149,12 +149,36 @@ def _summary(j, seconds, n_figures) -> str:
                          f"{_percent(s['layered_bond_fraction']):>6}"
                          f"      {'n/a' if s['q6bar_mean'] is None else format(s['q6bar_mean'], '.3f')}   "
                          f"{contrast} ({'n/a' if noise is None else f'{noise:.2f}'})")
+    lines.extend(_laguerre_lines(j))
     notes = _fit_notes(j)
     if notes:
         lines.append(f"  distribution fits flagged ({len(notes)}):")
         lines.extend("    " + n for n in notes)
     lines.append(f"  {n_figures} figures, {seconds:.1f} s")
     return "\n".join(lines)
+
+
+def _laguerre_lines(j) -> list:
+    """One row per analysed state: local density, cell-volume k, pore size and the local law's violators."""
+    states = j.get("laguerre", {}).get("states", [])
+    if not states:
+        return []
+    lines = ["  Laguerre cells (local density = sphere in cell / cell; violating: V_sphere > V_cell):",
+             "    record    rho   solid   local density bulk / near-wall   k bulk, v_min fitted (KS D)   "
+             "pore hole r/R median   violating"]
+    show = lambda v, f: "n/a" if v is None else format(v, f)  # noqa: E731
+    for s in states:
+        if "error" in s:
+            lines.append(f"    {s['record']:6d}  {s['rho']:.4f}   cells not made: {s['error']}")
+            continue
+        phi = s["local_density"]
+        fit = s.get("volume_fit", {}).get("free_v_min", {})
+        k = f"{show(fit.get('k_mle'), '.3g')} ({show(fit.get('ks_statistic'), '.2g')})"
+        lines.append(f"    {s['record']:6d}  {s['rho']:.4f}  {show(s['solid_fraction'], '.4f')}   "
+                     f"{show(phi['bulk']['mean'], '.4f')} / {show(phi['near_wall']['mean'], '.4f')}"
+                     f"                {k:<29} {show(s['pores']['hole_radius_over_R']['median'], '.3f'):>8}"
+                     f"              {_percent(s['local_law']['violating_fraction'])}")
+    return lines
 
 
 def _bad_arguments(args):

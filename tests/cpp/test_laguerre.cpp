@@ -271,8 +271,8 @@ TEST(LaguerreCells, CrystalCells) {
     }
 }
 
-// FCC's pores: the octahedral hole (orthoradius^2 a^2/8, split into four tetrahedra) and the tetrahedral one
-// (a^2/16), nothing else.
+// FCC's pores: the octahedral hole (orthoradius^2 a^2/8, split into four tetrahedra; hole radius (sqrt 2 - 1) R)
+// and the tetrahedral one (a^2/16; (sqrt(3/2) - 1) R), nothing else.
 TEST(LaguerreCells, FccPores) {
     const auto fcc = lattices()[0];
     LaguerreCells::Die die;
@@ -284,13 +284,16 @@ TEST(LaguerreCells, FccPores) {
     for (std::size_t k = 0; k < cells.poreCentre().size(); ++k) {
         const auto& c = cells.poreCentre()[k];
         if (std::hypot(c.x(), c.y()) > 3.0 || c.z() < 2.0 || c.z() > 6.0) continue;
-        const double p = cells.porePower()[k];
-        if (std::abs(p - 1.0 / 8) < 1e-12)
+        const double p = cells.porePower()[k], hole = cells.poreHole()[k];
+        if (std::abs(p - 1.0 / 8) < 1e-12) {
             ++octahedral;
-        else if (std::abs(p - 1.0 / 16) < 1e-12)
+            EXPECT_NEAR(hole, (std::sqrt(2.0) - 1) * fcc.radius, 1e-12);
+        } else if (std::abs(p - 1.0 / 16) < 1e-12) {
             ++tetrahedral;
-        else
+            EXPECT_NEAR(hole, (std::sqrt(1.5) - 1) * fcc.radius, 1e-12);
+        } else {
             ADD_FAILURE() << "pore power " << p;
+        }
     }
     EXPECT_GT(tetrahedral, 100);
     EXPECT_GT(octahedral, 100);

@@ -104,6 +104,11 @@ def test_failed_run_is_recorded_and_the_others_complete(local_campaign):
     beta_fit = summary["fits"]["tiny"]["beta"]
     assert "beta_inf" in beta_fit or "error" in beta_fit        # three m values: a fit, unless an interval is open
     assert (out / "figures" / "vs_m.png").stat().st_size > 10_000
+    cells = summary["laguerre"]                                 # the local law's check per analysed state
+    assert sorted(run["m"] for run in cells.values()) == sorted(M_VALUES)
+    for run in cells.values():
+        assert run["states"] and all(0 <= s["violating_fraction"] <= 1 for s in run["states"])
+    assert (out / "figures" / "local_law.png").stat().st_size > 10_000
     assert f"| tiny | {FAILING_M:g} | 1 | failed: ConvergenceError |" in (out / "summary.md").read_text()
 
 

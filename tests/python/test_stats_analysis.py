@@ -143,8 +143,11 @@ def test_cli_writes_json_and_plots(recording, tmp_path, capsys):
     j = json.loads(out.read_text())
     assert j["settings"]["eps_tol"] == 1e-4 and j["settings"]["gap_in_radii"] == 3.0
     names = sorted(p.name for p in plots.iterdir())
-    assert names == ["coordination.png", "distributions_record13.png", "fabric_record13.png", "layering.png",
-                     "parameters_vs_density.png", "pressure.png", "structure.png"]
+    assert names == ["coordination.png", "distributions_record13.png", "fabric_record13.png", "laguerre.png",
+                     "layering.png", "parameters_vs_density.png", "pressure.png", "structure.png"]
+    cells = j["laguerre"]["states"][0]
+    assert cells["record"] == 13 and abs(cells["tiling_error"]) < 1e-9
+    assert 0 <= cells["local_law"]["violating_fraction"] <= 1
     printed = capsys.readouterr().out
     assert "jamming: rho_c" in printed
     onset = j["jamming"]["onset"]

@@ -5,7 +5,9 @@
 - distributions_BED.png: the force and radius distribution parameters (particle-particle contacts) against
   rho at several m, for one bed (the first with done runs, or the one asked for);
 - fabric_BED.png: the fabric coefficients a20, a40 of all and of strong contacts against rho, coloured by m;
-- structure.png: the scalar structure statistics of the analyses against m, when the analyses carry them.
+- structure.png: the scalar structure statistics of the analyses against m, when the analyses carry them;
+- local_law.png: the fraction of particles whose displaced material no longer fits their Laguerre cell, and
+  the bulk local density, against rho, one curve per run (coloured by m), when the analyses carry the cells.
 """
 from __future__ import annotations
 
@@ -163,6 +165,35 @@ def structure_vs_m(summary, path) -> bool:
     return True
 
 
+def local_law_vs_rho(summary, path) -> bool:
+    """Violating fraction and bulk local density against rho for every run with Laguerre cells."""
+    runs = summary.get("laguerre", {})
+    if not runs:
+        return False
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    ms = sorted({r["m"] for r in runs.values()})
+    cmap = plt.get_cmap("viridis")
+    for name, run in sorted(runs.items(), key=lambda item: (item[1]["m"], item[0])):
+        good = [s for s in run["states"] if "error" not in s]
+        rho = [s["rho"] for s in good]
+        colour = cmap(ms.index(run["m"]) / max(1, len(ms) - 1))
+        label = f"{run['bed']} m = {run['m']:g} seed {run['seed']}"
+        axes[0].plot(rho, [s["violating_fraction"] for s in good], "o-", ms=3, color=colour, label=label)
+        axes[1].plot(rho, [s["local_density_bulk"] for s in good], "o-", ms=3, color=colour, label=label)
+    axes[0].set_ylabel("fraction with V_sphere > V_cell")
+    axes[1].set_ylabel("bulk local density")
+    for ax in axes:
+        ax.set_xlabel(r"$\rho$")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=6)
+    fig.suptitle("where the local contact law stops conserving volume (Laguerre cells)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return True
+
+
 def _scalars(value, prefix="", depth=0):
     """(dotted name, {value, ci95}) of the numeric leaves of a structure entry; lists are skipped except a
     list of per-state dicts, of which the last (densest analysed) state is taken."""
@@ -206,5 +237,8 @@ def write_all(summary, folder, bed: str | None = None) -> list:
         paths.append(target)
     target = folder / "structure.png"
     if structure_vs_m(summary, target):
+        paths.append(target)
+    target = folder / "local_law.png"
+    if local_law_vs_rho(summary, target):
         paths.append(target)
     return paths

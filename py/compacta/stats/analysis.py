@@ -15,7 +15,7 @@ import numpy as np
 
 from .. import recording as recording_module
 from ..recording import RecordingError
-from . import coordination, distributions, fabric, jamming, structure
+from . import coordination, distributions, fabric, jamming, laguerre, structure
 from .estimate import Estimate, finite_or_none
 from .lsq import FitError
 from .schema import SCHEMA_NAME, SCHEMA_VERSION
@@ -50,6 +50,7 @@ class StateSamples:
     fabric: dict | None = None
     fabric_near_wall: dict | None = None
     structure: dict | None = None                   # structure.summary of the state
+    laguerre: dict | None = None                    # laguerre.plot_samples of the state
     bins: int = DEFAULT_BINS
 
 
@@ -235,8 +236,8 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
 
     # ---- per-state distributions and fabric
     chosen = select_states(states, loaded, n_records, auto_states)
-    forces_states, radii_states, fabric_states, structure_states = [], [], [], []
-    t_structure = 0.0
+    forces_states, radii_states, fabric_states, structure_states, laguerre_states = [], [], [], [], []
+    t_structure = t_laguerre = 0.0
     for k in chosen:
         walls = {"die_radius": die_radius, "lower_z": float(obs["lower_punch_z"][k]),
                  "upper_z": float(obs["upper_punch_z"][k])}
@@ -246,6 +247,9 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
                                              eps_tol=eps_tol, gap_in_radii=gap_in_radii,
                                              neighbours=structure_neighbours, cutoff=cutoff)
         t_structure += time.perf_counter() - t0
+        t0 = time.perf_counter()
+        laguerre_states.append(_laguerre_state(rec, k, radii, walls, gap, sample))
+        t_laguerre += time.perf_counter() - t0
         sample.rho = float(curves["rho"][k])
         result.states.append(sample)
         head = {"record": k, "step": int(curves["step"][k]), "rho": sample.rho}
@@ -254,6 +258,7 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
         fabric_states.append({**head, "region": "bulk", **_fabric_json(sample.fabric),
                               "near_wall": _fabric_json(sample.fabric_near_wall)})
         structure_states.append({**head, **_structure_json(sample.structure)})
+        laguerre_states[-1] = {**head, **laguerre_states[-1]}
     t_states = time.perf_counter() - started - t_coordination - t_fits
 
     result.json = {
@@ -287,8 +292,11 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
                       "layered_bonds": "bulk non-zero pair contacts (both ends bulk) with polar angle from the "
                                        "die axis within 6 deg of 90 or 35.26 deg",
                       "states": structure_states},
+        "laguerre": {"facets": laguerre.DEFAULT_FACETS, "definitions": laguerre.DEFINITIONS,
+                     "states": laguerre_states},
         "timing": {"seconds": time.perf_counter() - started, "coordination_seconds": t_coordination,
-                   "fits_seconds": t_fits, "states_seconds": t_states, "structure_seconds": t_structure},
+                   "fits_seconds": t_fits, "states_seconds": t_states, "structure_seconds": t_structure,
+                   "laguerre_seconds": t_laguerre},
     }
     return result
 
@@ -327,6 +335,19 @@ def _state_statistics(rec, k, radii, eps_tol, m, bins, walls, gap) -> StateSampl
     near = pp & ~pp_bulk
     sample.fabric_near_wall = fabric.fabric_summary(pairs["normal"][near], pairs["force"][near], bins)
     return sample
+
+
+def _laguerre_state(rec, k, radii, walls, gap, sample) -> dict:
+    """The Laguerre-cell block of one state (laguerre.summary); an error text if the cells cannot be made."""
+    positions = rec.positions(k)
+    try:
+        cells = laguerre.LaguerreCells().compute(positions=positions, radii=radii, die_radius=walls["die_radius"],
+                                                 lower_z=walls["lower_z"], upper_z=walls["upper_z"])
+    except ValueError as err:      # InputError: e.g. a centre outside the die
+        return {"error": str(err)}
+    bulk = coordination.bulk_mask(positions, walls["die_radius"], walls["lower_z"], walls["upper_z"], gap)
+    sample.laguerre = laguerre.plot_samples(cells, bulk)
+    return _json_clean(laguerre.summary(cells, bulk=bulk))
 
 
 def _structure_json(summary: dict) -> dict:

@@ -32,7 +32,9 @@ class LaguerreCells:
     free_volume (cell volume not filled, V_i - V^in), violates (displaced > free, i.e. V_sphere > V_i),
     neighbours (i, j, area) of the shared faces (each once, i < j), wall_area (n, 3: lower punch, upper punch,
     die wall), pore_power / pore_radius / pore_centre (the orthospheres of the weighted Delaunay tetrahedra
-    inside the die; pore_radius is sqrt(power) of those with positive power), die_volume, seconds."""
+    inside the die; pore_radius is sqrt(power) of those with positive power; pore_hole the radius of the
+    largest sphere about the orthocentre that overlaps none of the four spheres, where positive), die_volume,
+    seconds."""
 
     def __init__(self, facets: int = DEFAULT_FACETS):
         if isinstance(facets, bool) or not isinstance(facets, (int, np.integer)) or not 8 <= facets <= 1 << 20:
@@ -84,10 +86,11 @@ class LaguerreCells:
         self.face_count = np.diff(start)
 
     def _pores(self):
-        power = self._raw["pore_power"]
+        power, hole = self._raw["pore_power"], self._raw["pore_hole"]
         self.pore_centre = self._raw["pore_centre"]
         self.pore_power = power
         self.pore_radius = np.sqrt(power[power > 0])
+        self.pore_hole = hole[hole > 0]
 
     def _need(self):
         if not self._computed:
@@ -153,21 +156,26 @@ def density_profiles(cells: LaguerreCells, bins: int = DEFAULT_PROFILE_BINS) -> 
     return out
 
 
-def fit_kgamma(volumes, v_min: float = 0.0) -> dict:
+def fit_kgamma(volumes, v_min: float | None = 0.0) -> dict:
     """The k-Gamma form of Aste & Di Matteo for cell volumes V > v_min, in the reduced variable
     x = (V - v_min) / (<V> - v_min): P(x) = k^k x^(k-1) e^(-k x) / Gamma(k).
 
     k_moments = (<V> - v_min)^2 / var(V) (their estimator); k_mle the maximum-likelihood shape of a Gamma with
-    location v_min (scipy.stats.gamma.fit); goodness of fit: the Kolmogorov-Smirnov distance of the sample from
-    the fitted form and its p-value (optimistic: the shape was fitted on the same sample)."""
+    location v_min (scipy.stats.gamma.fit); v_min=None fits v_min too (three-parameter maximum likelihood).
+    Goodness of fit: the Kolmogorov-Smirnov distance of the sample from the fitted form and its p-value
+    (optimistic: the parameters were fitted on the same sample)."""
     from scipy import stats as sps
     v = np.asarray(volumes, float)
     v = v[np.isfinite(v)]
     if v.size < 10:
         raise ValueError(f"a k-Gamma fit needs at least 10 cell volumes, got {v.size}")
-    if not np.all(v > v_min):
-        raise ValueError(f"every cell volume must exceed v_min = {v_min:g} (smallest {v.min():g})")
     mean = v.mean()
+    if v_min is None:
+        # in units of the mean, so the optimiser sees numbers of order one
+        _, loc, _ = sps.gamma.fit(v / mean)
+        v_min = min(loc * mean, v.min() * (1 - 1e-9))
+    elif not np.all(v > v_min):
+        raise ValueError(f"every cell volume must exceed v_min = {v_min:g} (smallest {v.min():g})")
     k_moments = (mean - v_min) ** 2 / v.var()
     x = (v - v_min) / (mean - v_min)
     k_mle, _, scale = sps.gamma.fit(x, floc=0.0)
@@ -175,6 +183,27 @@ def fit_kgamma(volumes, v_min: float = 0.0) -> dict:
     return {"n": int(v.size), "v_min": float(v_min), "mean_volume": float(mean), "k_moments": float(k_moments),
             "k_mle": float(k_mle), "scale_mle": float(scale), "ks_statistic": float(ks.statistic),
             "ks_p_value": float(ks.pvalue)}
+
+
+# The regular dodecahedron circumscribed about a sphere of radius R, the smallest Voronoi cell of equal hard
+# spheres: V = (15 + 7 sqrt 5)/4 a^3 with edge a = 2 R / sqrt((25 + 11 sqrt 5)/10) (5.5503 R^3); Aste and Di
+# Matteo's v_min.
+DODECAHEDRON_OVER_R3 = (15 + 7 * math.sqrt(5)) / 4 * (2 / math.sqrt((25 + 11 * math.sqrt(5)) / 10)) ** 3
+
+
+def volume_fits(volumes, mean_radius: float) -> dict:
+    """Both k-Gamma fits of (bulk) cell volumes: v_min at the dodecahedron of the mean radius (hard-sphere
+    packings; an error when a cell is smaller, as overlapping spheres make them) and v_min fitted."""
+    out = {}
+    for name, v_min in (("dodecahedron", DODECAHEDRON_OVER_R3 * mean_radius ** 3), ("free_v_min", None)):
+        try:
+            fit = fit_kgamma(volumes, v_min)
+            fit["v_min_over_R3"] = fit["v_min"] / mean_radius ** 3
+            fit["mean_volume_over_R3"] = fit["mean_volume"] / mean_radius ** 3
+            out[name] = fit
+        except ValueError as err:
+            out[name] = {"error": str(err)}
+    return out
 
 
 def summary(cells: LaguerreCells, bulk: np.ndarray | None = None, bins: int = DEFAULT_PROFILE_BINS) -> dict:
@@ -193,15 +222,11 @@ def summary(cells: LaguerreCells, bulk: np.ndarray | None = None, bins: int = DE
            "local_density": {"bulk": _quantiles(phi[bulk & visible]), "near_wall": _quantiles(phi[~bulk & visible])},
            "profiles": density_profiles(cells, bins),
            "seconds": cells.seconds}
-    bulk_volumes = cells.volume[bulk & visible]
-    try:
-        out["volume_fit"] = {"bulk_v_min_0": fit_kgamma(bulk_volumes, 0.0)}
-        out["volume_fit"]["bulk_v_min_0"]["mean_volume_over_R3"] = float(bulk_volumes.mean() / mean_radius ** 3)
-    except ValueError as err:
-        out["volume_fit"] = {"error": str(err)}
-    radius = cells.pore_radius
-    out["pores"] = {"tetrahedra_in_die": int(cells.pore_power.size), "open": int(radius.size),
-                    "orthoradius_over_R": _quantiles(radius / mean_radius) if n else _quantiles(radius)}
+    out["volume_fit"] = volume_fits(cells.volume[bulk & visible], mean_radius)
+    hole = cells.pore_hole
+    out["pores"] = {"tetrahedra_in_die": int(cells.pore_power.size), "open": int(hole.size),
+                    "hole_radius_over_R": _quantiles(hole / mean_radius),
+                    "orthoradius_over_R": _quantiles(cells.pore_radius / mean_radius)}
     violates = cells.violates
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio = cells.displaced_volume / cells.free_volume
@@ -213,3 +238,36 @@ def summary(cells: LaguerreCells, bulk: np.ndarray | None = None, bins: int = DE
         "displaced_over_free_median": float(np.median(ratio[visible])) if visible.any() else None,
     }
     return out
+
+
+def plot_samples(cells: LaguerreCells, bulk: np.ndarray) -> dict:
+    """What the figures of laguerre_plots.py need from one state: local densities, reduced bulk volumes, pore
+    radii over the mean radius, and the displaced/free volumes per particle."""
+    visible = ~cells.hidden
+    bulk = np.asarray(bulk, bool)
+    volumes = cells.volume[bulk & visible]
+    mean_radius = float(cells.radii.mean())
+    return {"local_density_bulk": cells.local_density[bulk & visible],
+            "local_density_near_wall": cells.local_density[~bulk & visible],
+            "reduced_volume": volumes / volumes.mean() if volumes.size else volumes,
+            "pore_hole": cells.pore_hole / mean_radius,
+            "displaced": (cells.displaced_volume / cells.sphere_volume)[visible],
+            "free": (cells.free_volume / cells.sphere_volume)[visible],
+            "profiles": density_profiles(cells)}
+
+
+DEFINITIONS = {
+    "cells": "Laguerre (power) cells of the centres weighted by R^2, bounded by the punch planes and the die wall "
+             "faceted with `facets` sides (they tile the prism of volume die_volume)",
+    "local_density": "volume of the sphere inside its own cell over the cell volume (the union of the spheres "
+                     "within the cell: overlaps are counted once)",
+    "solid_fraction": "sum of the spheres inside their cells over die_volume (the union of the spheres in the die)",
+    "volume_fit": "k-Gamma form of the bulk cell volumes, x = (V - v_min)/(<V> - v_min): v_min at the "
+                  "dodecahedron 5.5503 R^3 (dodecahedron) or fitted (free_v_min); k_moments = (<V> - v_min)^2 / "
+                  "var V, k_mle maximum likelihood, KS distance and p-value",
+    "pores": "orthocentres of the weighted Delaunay tetrahedra in the die; hole radius: the largest sphere about "
+             "the orthocentre overlapping none of the tetrahedron's four spheres (open: positive); orthoradius "
+             "sqrt(|c - x_i|^2 - R_i^2)",
+    "local_law": "a particle violates when the material its overlaps push out of its cell exceeds the room left "
+                 "in the cell: V_sphere - V_in > V_cell - V_in, i.e. V_sphere > V_cell",
+}

@@ -10,6 +10,9 @@ write_all(result, directory) writes
                                  contrast against rho; qbar6 histograms and g(r) of a few states
   layering.png                   number-density profiles from the lower punch, the upper punch and the die
                                  wall for a few states
+  laguerre.png                   local density (bulk, near wall), reduced cell volume and its k-Gamma fit,
+                                 pores, axial and radial density profiles, the local law's violating fraction
+                                 (laguerre_plots.py)
 and returns the list of paths.
 """
 from __future__ import annotations
@@ -41,6 +44,8 @@ def write_all(result, directory, max_state_figures: int = 4) -> list:
     if any(s.structure for s in result.states):
         paths.append(plot_structure(result, os.path.join(directory, "structure.png"), max_state_figures))
         paths.append(plot_layering(result, os.path.join(directory, "layering.png"), max_state_figures))
+    from .laguerre_plots import plot_laguerre
+    paths.append(plot_laguerre(result, os.path.join(directory, "laguerre.png"), max_state_figures))
     return [p for p in paths if p]
 
 

@@ -22,6 +22,9 @@ Version 2, top level:
   structure                  {neighbours, cutoff, solid_threshold, min_solid_bonds, states: [{record, step, rho,
                              crystalline_fraction_bulk, crystalline_fraction_wall, layered_bond_fraction,
                              q6bar_mean, ..., layering, g_r, q6bar_histogram}]} (structure.summary)
+  laguerre                   {facets, definitions, states: [{record, step, rho, die_volume, tiling_error,
+                             solid_fraction, hidden, local_density {bulk, near_wall}, profiles {axial, radial},
+                             volume_fit, pores, local_law, seconds}]} (laguerre.summary; added within version 2)
   timing                     {seconds, ...}
 Version 2 changed from 1: pp forces, radii and fabric are of bulk contacts (were the whole bed); the
 near-wall pair contacts are pp_near_wall; not-identifiable parameters and goodness of fit were added.
