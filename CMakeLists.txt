@@ -46,6 +46,7 @@ add_library(compacta_pkg STATIC
   pkg/topology/GridNeighbours.cpp
   pkg/topology/PeriodicNeighbours.cpp
   pkg/topology/ConvexCell.cpp
+  pkg/topology/PowerTriangulation.cpp
   pkg/topology/LaguerreCells.cpp
   pkg/relax/EnergyModel.cpp
   pkg/relax/ParticlePairIndex.cpp

@@ -137,6 +137,20 @@ double ConvexCell::faceArea(const Face& f) const {
     return 0.5 * std::abs(sum.dot(f.normal));
 }
 
+void ConvexCell::labelledAreas(double smallest, std::vector<std::pair<int, double>>& out) const {
+    out.clear();
+    for (const auto& f : faces_) {
+        const double area = faceArea(f);
+        auto it = std::find_if(out.begin(), out.end(), [&](const auto& e) { return e.first == f.label; });
+        if (it == out.end())
+            out.emplace_back(f.label, area);
+        else
+            it->second += area;
+    }
+    out.erase(std::remove_if(out.begin(), out.end(), [&](const auto& e) { return e.second <= smallest; }), out.end());
+    std::sort(out.begin(), out.end());
+}
+
 double ConvexCell::volume() const {
     double v = 0.0;
     for (const Face& f : faces_) {

@@ -1,6 +1,7 @@
 #pragma once
 #include <Eigen/Core>
 
+#include <utility>
 #include <vector>
 
 namespace compacta {
@@ -37,6 +38,10 @@ public:
     double faceArea(const Face& f) const;
     // Volume of the ball of radius r about the origin inside the cell (exact, signed cones over every face).
     double ballVolume(double r) const;
+
+    // The area per label (faces of one label, as the facets of a wall, add up), in label order, leaving out
+    // the labels whose area is at most `smallest`.
+    void labelledAreas(double smallest, std::vector<std::pair<int, double>>& out) const;
 
     // Every vertex of the cell (each face's, so shared vertices repeat).
     const std::vector<Eigen::Vector3d>& points() const { return points_; }

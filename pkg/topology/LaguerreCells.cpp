@@ -3,11 +3,8 @@
 #include "core/Errors.hpp"
 #include "pkg/relax/Threads.hpp"
 #include "pkg/topology/ConvexCell.hpp"
+#include "pkg/topology/PowerTriangulation.hpp"
 
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/Regular_triangulation_3.h>
-#include <CGAL/Regular_triangulation_vertex_base_3.h>
-#include <CGAL/Triangulation_vertex_base_with_info_3.h>
 
 #include <algorithm>
 #include <chrono>
@@ -19,15 +16,6 @@
 namespace compacta {
 
 namespace {
-// The same triangulation as the candidate search (TriangulationNeighbours.cpp): centres weighted by R^2.
-using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
-using VertexBase = CGAL::Triangulation_vertex_base_with_info_3<int, Kernel,
-                                                               CGAL::Regular_triangulation_vertex_base_3<Kernel>>;
-using CellBase = CGAL::Regular_triangulation_cell_base_3<Kernel>;
-using Tds = CGAL::Triangulation_data_structure_3<VertexBase, CellBase>;
-using Triangulation = CGAL::Regular_triangulation_3<Kernel, Tds>;
-using WeightedPoint = Triangulation::Weighted_point;
-using BarePoint = Kernel::Point_3;
 using Clock = std::chrono::steady_clock;
 
 constexpr double kPi = 3.14159265358979323846;
@@ -59,35 +47,76 @@ Eigen::Vector2d facetNormal(int k, int facets) {
     return {std::cos(angle), std::sin(angle)};
 }
 
-void checkSpheres(const std::vector<Sphere>& spheres, const LaguerreCells::Die& die) {
-    const double inradius = die.radius * std::cos(kPi / die.facets);
+void checkFinite(const std::vector<Sphere>& spheres) {
+    for (std::size_t i = 0; i < spheres.size(); ++i)
+        if (!spheres[i].position.allFinite() || !std::isfinite(spheres[i].radius) || spheres[i].radius < 0)
+            throw InputError("Laguerre cells: particle " + std::to_string(i) + " has a non-finite centre or a radius "
+                             "that is negative or not finite");
+}
+
+void checkDistinct(const std::vector<Sphere>& spheres) {
     std::map<std::tuple<double, double, double>, int> seen;
     for (std::size_t i = 0; i < spheres.size(); ++i) {
         const auto& p = spheres[i].position;
-        const double r = spheres[i].radius;
-        if (!p.allFinite() || !std::isfinite(r) || r < 0)
-            throw InputError("Laguerre cells: particle " + std::to_string(i) + " has a non-finite centre or a radius "
-                             "that is negative or not finite");
-        const Eigen::Vector2d radial(p.x() - die.axis.x(), p.y() - die.axis.y());
-        const int k = sectorOf(radial.x(), radial.y(), die.facets);
-        if (facetNormal(k, die.facets).dot(radial) > inradius || p.z() < die.lowerZ || p.z() > die.upperZ)
-            throw InputError("Laguerre cells: the centre of particle " + std::to_string(i) +
-                             " lies outside the die (faceted with " + std::to_string(die.facets) + " sides)");
         const auto [it, fresh] = seen.emplace(std::make_tuple(p.x(), p.y(), p.z()), static_cast<int>(i));
         if (!fresh)
             throw InputError("Laguerre cells: particles " + std::to_string(it->second) + " and " + std::to_string(i) +
                              " have the same centre, so their cells are not defined");
     }
 }
-}  // namespace
 
-double LaguerreCells::dieVolume() const {
-    return 0.5 * die_.facets * die_.radius * die_.radius * std::sin(2 * kPi / die_.facets) * (die_.upperZ - die_.lowerZ);
+void checkInDie(const std::vector<Sphere>& spheres, const LaguerreCells::Die& die) {
+    const double inradius = die.radius * std::cos(kPi / die.facets);
+    for (std::size_t i = 0; i < spheres.size(); ++i) {
+        const auto& p = spheres[i].position;
+        const Eigen::Vector2d radial(p.x() - die.axis.x(), p.y() - die.axis.y());
+        const int k = sectorOf(radial.x(), radial.y(), die.facets);
+        if (facetNormal(k, die.facets).dot(radial) > inradius || p.z() < die.lowerZ || p.z() > die.upperZ)
+            throw InputError("Laguerre cells: the centre of particle " + std::to_string(i) +
+                             " lies outside the die (faceted with " + std::to_string(die.facets) + " sides)");
+    }
 }
 
-LaguerreCells::LaguerreCells(const std::vector<Sphere>& spheres, const Die& die) : die_(die) {
+// The largest ball about v whose centres could cut a cell with vertex v: power pi(v) + R_max^2.
+bool insideExtendedBox(const Eigen::Vector3d& v, double power, double maxRadius, const Eigen::Vector3d& box,
+                       double margin) {
+    const double reach = std::sqrt(std::max(0.0, power + maxRadius * maxRadius));
+    for (int a = 0; a < 3; ++a)
+        if (v[a] - reach < -margin || v[a] + reach > box[a] + margin) return false;
+    return true;
+}
+}  // namespace
+
+void LaguerreCells::store(int i, const ConvexCell& cell, const Sphere& sphere,
+                          std::vector<std::pair<int, double>>& faces) {
+    volume_[i] = cell.volume();
+    centroid_[i] = cell.centroid() + sphere.position;
+    ballVolume_[i] = cell.ballVolume(sphere.radius);
+    cell.labelledAreas(1e-12 * std::pow(volume_[i], 2.0 / 3.0), faces);
+}
+
+void LaguerreCells::collectFaces(const std::vector<std::vector<std::pair<int, double>>>& faces) {
+    const int n = static_cast<int>(faces.size());
+    faceStart_.assign(n + 1, 0);
+    for (int i = 0; i < n; ++i) faceStart_[i + 1] = faceStart_[i] + static_cast<int>(faces[i].size());
+    faceLabel_.clear();
+    faceArea_.clear();
+    faceLabel_.reserve(faceStart_[n]);
+    faceArea_.reserve(faceStart_[n]);
+    for (const auto& list : faces)
+        for (const auto& [label, area] : list) {
+            faceLabel_.push_back(label);
+            faceArea_.push_back(area);
+        }
+}
+
+LaguerreCells::LaguerreCells(const std::vector<Sphere>& spheres, const Die& die) {
     checkDie(die);
-    checkSpheres(spheres, die);
+    checkFinite(spheres);
+    checkInDie(spheres, die);
+    checkDistinct(spheres);
+    domainVolume_ = 0.5 * die.facets * die.radius * die.radius * std::sin(2 * kPi / die.facets) *
+                    (die.upperZ - die.lowerZ);
     const int n = static_cast<int>(spheres.size());
     volume_.assign(n, 0.0);
     ballVolume_.assign(n, 0.0);
@@ -97,93 +126,52 @@ LaguerreCells::LaguerreCells(const std::vector<Sphere>& spheres, const Die& die)
     if (n == 0) return;
 
     const auto t0 = Clock::now();
-    std::vector<std::pair<WeightedPoint, int>> points;
-    points.reserve(n);
-    for (int i = 0; i < n; ++i) {
-        const auto& p = spheres[i].position;
-        const double r = spheres[i].radius;
-        points.emplace_back(WeightedPoint(BarePoint(p.x(), p.y(), p.z()), r * r), i);
-    }
-    Triangulation tri(points.begin(), points.end());
-    for (auto v = tri.finite_vertices_begin(); v != tri.finite_vertices_end(); ++v) hidden_[v->info()] = 0;
-
-    // Neighbour lists (compressed rows) from the finite edges.
-    std::vector<int> start(n + 1, 0), adjacent;
-    for (auto e = tri.finite_edges_begin(); e != tri.finite_edges_end(); ++e) {
-        ++start[e->first->vertex(e->second)->info() + 1];
-        ++start[e->first->vertex(e->third)->info() + 1];
-    }
-    for (int i = 0; i < n; ++i) start[i + 1] += start[i];
-    adjacent.resize(start[n]);
-    {
-        std::vector<int> fill(start.begin(), start.end() - 1);
-        for (auto e = tri.finite_edges_begin(); e != tri.finite_edges_end(); ++e) {
-            const int i = e->first->vertex(e->second)->info(), j = e->first->vertex(e->third)->info();
-            adjacent[fill[i]++] = j;
-            adjacent[fill[j]++] = i;
-        }
-    }
-
+    const PowerTriangulation tri(spheres);
+    for (int i = 0; i < n; ++i) hidden_[i] = tri.hidden(i);
     // Pores: orthocentres of the finite tetrahedra that lie inside the die (the true cylinder).
-    const auto orthocentre = tri.geom_traits().construct_weighted_circumcenter_3_object();
-    for (auto c = tri.finite_cells_begin(); c != tri.finite_cells_end(); ++c) {
-        const auto& p0 = c->vertex(0)->point();
-        const BarePoint o = orthocentre(p0, c->vertex(1)->point(), c->vertex(2)->point(), c->vertex(3)->point());
-        const Eigen::Vector3d centre(o.x(), o.y(), o.z());
-        if (!centre.allFinite() || centre.z() < die.lowerZ || centre.z() > die.upperZ ||
-            std::hypot(centre.x() - die.axis.x(), centre.y() - die.axis.y()) > die.radius)
+    for (const auto& t : tri.tetrahedra()) {
+        const auto& c = t.centre;
+        if (c.z() < die.lowerZ || c.z() > die.upperZ || std::hypot(c.x() - die.axis.x(), c.y() - die.axis.y()) > die.radius)
             continue;
-        const Eigen::Vector3d x0(p0.point().x(), p0.point().y(), p0.point().z());
-        poreCentre_.push_back(centre);
-        porePower_.push_back((centre - x0).squaredNorm() - p0.weight());
+        poreCentre_.push_back(c);
+        porePower_.push_back(t.power);
+        poreHole_.push_back(t.hole);
     }
     triangulationSeconds_ = secondsSince(t0);
 
     // Cells, each on its own: any thread count gives the same bits.
     const auto t1 = Clock::now();
     const double inradius = die.radius * std::cos(kPi / die.facets);
-    const double spacing = std::cbrt(dieVolume() / n);
-    const double tolerance = 1e-10 * spacing;
+    const double tolerance = 1e-10 * std::cbrt(domainVolume_ / n);
     const double halfBox = 1.01 * die.radius;  // strictly outside the polygon, so the facets remove its sides
+    const Eigen::Vector3d lo(die.axis.x() - halfBox, die.axis.y() - halfBox, die.lowerZ);
+    const Eigen::Vector3d hi(die.axis.x() + halfBox, die.axis.y() + halfBox, die.upperZ);
+    const int labels[6] = {kDieWall, kDieWall, kDieWall, kDieWall, kLowerPunch, kUpperPunch};
+    const std::vector<int> identity;
     std::vector<std::vector<std::pair<int, double>>> faces(n);
 #pragma omp parallel num_threads(threads())
     {
         ConvexCell cell;
-        std::vector<std::pair<double, int>> planes;
+        std::vector<std::pair<double, int>> scratch;
         std::vector<char> facetCut(die.facets);
 #pragma omp for schedule(dynamic, 64)
         for (int i = 0; i < n; ++i) {
             if (hidden_[i]) continue;
             const Eigen::Vector3d xi = spheres[i].position;
-            const double ri2 = spheres[i].radius * spheres[i].radius;
-            const Eigen::Vector3d lo(die.axis.x() - halfBox, die.axis.y() - halfBox, die.lowerZ);
-            const Eigen::Vector3d hi(die.axis.x() + halfBox, die.axis.y() + halfBox, die.upperZ);
-            const int labels[6] = {kDieWall, kDieWall, kDieWall, kDieWall, kLowerPunch, kUpperPunch};
             cell.resetBox(lo - xi, hi - xi, labels, tolerance);
-            // Radical plane with j, relative to x_i: 2 x.d = |d|^2 + R_i^2 - R_j^2.
-            planes.clear();
-            for (int k = start[i]; k < start[i + 1]; ++k) {
-                const int j = adjacent[k];
-                const Eigen::Vector3d d = spheres[j].position - xi;
-                const double len = d.norm();
-                planes.emplace_back((len * len + ri2 - spheres[j].radius * spheres[j].radius) / (2 * len), j);
-            }
-            std::sort(planes.begin(), planes.end());  // nearest first: later planes mostly miss the cell
-            for (const auto& [offset, j] : planes)
-                cell.cut((spheres[j].position - xi).normalized(), offset, j);
-
+            tri.cutByNeighbours(cell, i, spheres, identity, scratch);
             // The wall: every facet whose sector holds a vertex outside it, until none is left.
             std::fill(facetCut.begin(), facetCut.end(), 0);
+            const Eigen::Vector2d xr(xi.x() - die.axis.x(), xi.y() - die.axis.y());
             for (bool again = true; again && !cell.empty();) {
                 again = false;
                 for (const auto& p : cell.points()) {
-                    const Eigen::Vector2d radial(p.x() + xi.x() - die.axis.x(), p.y() + xi.y() - die.axis.y());
+                    const Eigen::Vector2d radial = xr + Eigen::Vector2d(p.x(), p.y());
                     if (radial.squaredNorm() <= inradius * inradius) continue;
                     const int k = sectorOf(radial.x(), radial.y(), die.facets);
                     const Eigen::Vector2d nk = facetNormal(k, die.facets);
                     if (facetCut[k] || nk.dot(radial) <= inradius + tolerance) continue;
                     facetCut[k] = 1;
-                    const Eigen::Vector2d xr(xi.x() - die.axis.x(), xi.y() - die.axis.y());
                     cell.cut(Eigen::Vector3d(nk.x(), nk.y(), 0.0), inradius - nk.dot(xr), kDieWall);
                     again = true;
                     break;  // the points moved
@@ -193,34 +181,108 @@ LaguerreCells::LaguerreCells(const std::vector<Sphere>& spheres, const Die& die)
                 hidden_[i] = 1;
                 continue;
             }
-            volume_[i] = cell.volume();
-            centroid_[i] = cell.centroid() + xi;
-            ballVolume_[i] = cell.ballVolume(spheres[i].radius);
-            const double smallest = 1e-12 * std::pow(volume_[i], 2.0 / 3.0);
-            // One entry per label (the facets of the wall add up to one die face).
-            auto& out = faces[i];
-            for (const auto& f : cell.faces()) {
-                const double area = cell.faceArea(f);
-                auto it = std::find_if(out.begin(), out.end(), [&](const auto& e) { return e.first == f.label; });
-                if (it == out.end())
-                    out.emplace_back(f.label, area);
-                else
-                    it->second += area;
-            }
-            out.erase(std::remove_if(out.begin(), out.end(), [&](const auto& e) { return e.second <= smallest; }),
-                      out.end());
-            std::sort(out.begin(), out.end());
+            store(i, cell, spheres[i], faces[i]);
         }
     }
-    for (int i = 0; i < n; ++i) faceStart_[i + 1] = faceStart_[i] + static_cast<int>(faces[i].size());
-    faceLabel_.reserve(faceStart_[n]);
-    faceArea_.reserve(faceStart_[n]);
-    for (const auto& list : faces)
-        for (const auto& [label, area] : list) {
-            faceLabel_.push_back(label);
-            faceArea_.push_back(area);
-        }
+    collectFaces(faces);
     cellSeconds_ = secondsSince(t1);
+}
+
+LaguerreCells::LaguerreCells(const std::vector<Sphere>& spheres, const Eigen::Vector3d& box) {
+    if (!box.allFinite() || !(box.minCoeff() > 0))
+        throw InputError("Laguerre cells: the periodic cell's lengths must be positive and finite");
+    checkFinite(spheres);
+    domainVolume_ = box.prod();
+    std::vector<Sphere> wrapped(spheres);
+    for (auto& s : wrapped)
+        for (int a = 0; a < 3; ++a) {
+            s.position[a] -= box[a] * std::floor(s.position[a] / box[a]);
+            if (s.position[a] >= box[a]) s.position[a] = 0.0;  // round-off of a centre just below 0
+        }
+    checkDistinct(wrapped);
+    const int n = static_cast<int>(spheres.size());
+    if (n == 0) {
+        faceStart_.assign(1, 0);
+        return;
+    }
+    double maxRadius = 0.0;
+    for (const auto& s : spheres) maxRadius = std::max(maxRadius, s.radius);
+    double margin = 3.0 * std::cbrt(domainVolume_ / n) + 2.0 * maxRadius;
+    for (int attempt = 0; !periodicAttempt(wrapped, box, margin); ++attempt) {
+        if (attempt == 6)
+            throw InputError("Laguerre cells: no margin of periodic images up to " + std::to_string(margin) +
+                             " m completes the cells (too few particles for the cell?)");
+        margin *= 2;
+    }
+}
+
+bool LaguerreCells::periodicAttempt(const std::vector<Sphere>& spheres, const Eigen::Vector3d& box, double margin) {
+    const auto t0 = Clock::now();
+    const int n = static_cast<int>(spheres.size());
+    std::vector<Sphere> all(spheres);
+    std::vector<int> original(n);
+    for (int i = 0; i < n; ++i) original[i] = i;
+    int reach[3];
+    for (int a = 0; a < 3; ++a) reach[a] = static_cast<int>(std::ceil(margin / box[a]));
+    for (int i = 0; i < n; ++i)
+        for (int ix = -reach[0]; ix <= reach[0]; ++ix)
+            for (int iy = -reach[1]; iy <= reach[1]; ++iy)
+                for (int iz = -reach[2]; iz <= reach[2]; ++iz) {
+                    if (ix == 0 && iy == 0 && iz == 0) continue;
+                    const Eigen::Vector3d p = spheres[i].position + Eigen::Vector3d(ix, iy, iz).cwiseProduct(box);
+                    if ((p.array() < -margin).any() || (p.array() > box.array() + margin).any()) continue;
+                    all.push_back({p, spheres[i].radius});
+                    original.push_back(i);
+                }
+    double maxRadius = 0.0;
+    for (const auto& s : spheres) maxRadius = std::max(maxRadius, s.radius);
+    const PowerTriangulation tri(all);
+    volume_.assign(n, 0.0);
+    ballVolume_.assign(n, 0.0);
+    centroid_.assign(n, Eigen::Vector3d::Zero());
+    hidden_.assign(n, 1);
+    poreCentre_.clear();
+    porePower_.clear();
+    poreHole_.clear();
+    for (const auto& t : tri.tetrahedra()) {
+        if ((t.centre.array() < 0).any() || (t.centre.array() >= box.array()).any()) continue;
+        if (!insideExtendedBox(t.centre, t.power, maxRadius, box, margin)) return false;
+        poreCentre_.push_back(t.centre);
+        porePower_.push_back(t.power);
+        poreHole_.push_back(t.hole);
+    }
+    triangulationSeconds_ = secondsSince(t0);
+
+    const auto t1 = Clock::now();
+    constexpr int kOutside = -4;  // the starting box: a face of it left over means the margin was short
+    const int labels[6] = {kOutside, kOutside, kOutside, kOutside, kOutside, kOutside};
+    const Eigen::Vector3d lo = Eigen::Vector3d::Constant(-margin), hi = box + Eigen::Vector3d::Constant(margin);
+    const double tolerance = 1e-10 * std::cbrt(domainVolume_ / n);
+    std::vector<std::vector<std::pair<int, double>>> faces(n);
+    bool complete = true;
+#pragma omp parallel num_threads(threads()) reduction(&& : complete)
+    {
+        ConvexCell cell;
+        std::vector<std::pair<double, int>> scratch;
+#pragma omp for schedule(dynamic, 64)
+        for (int i = 0; i < n; ++i) {
+            if (tri.hidden(i)) continue;
+            const Sphere& s = spheres[i];
+            cell.resetBox(lo - s.position, hi - s.position, labels, tolerance);
+            tri.cutByNeighbours(cell, i, all, original, scratch);
+            for (const auto& f : cell.faces()) complete = complete && f.label != kOutside;
+            for (const auto& v : cell.points())
+                complete = complete && insideExtendedBox(v + s.position, v.squaredNorm() - s.radius * s.radius,
+                                                         maxRadius, box, margin);
+            if (cell.empty()) continue;
+            hidden_[i] = 0;
+            store(i, cell, s, faces[i]);
+        }
+    }
+    if (!complete) return false;
+    collectFaces(faces);
+    cellSeconds_ = secondsSince(t1);
+    return true;
 }
 
 }  // namespace compacta

@@ -1,8 +1,10 @@
 #pragma once
 #include "core/Sphere.hpp"
+#include "pkg/topology/ConvexCell.hpp"
 
 #include <Eigen/Core>
 
+#include <utility>
 #include <vector>
 
 namespace compacta {
@@ -16,6 +18,11 @@ namespace compacta {
 // 1 - facets sin(2 pi / facets) / (2 pi) ~ 2 pi^2 / (3 facets^2) (6.3e-6 at the default 1024).
 // Each cell is the die's bounding box cut by the radical planes of its triangulation neighbours (nearest
 // first), then by the facets whose angular sector it reaches (doc/statistics.md, "Laguerre cells").
+//
+// In a periodic cell [0, L) (Scene::cell) the centres are wrapped in, their images within a margin of the
+// faces join the triangulation, and each sphere's cell is cut by its neighbours (an image's face labelled
+// with the sphere it is an image of); the margin doubles until every cell and pore is provably complete (no
+// missing sphere could cut it: all centres within sqrt(pi(v) + R_max^2) of each vertex v are present).
 class LaguerreCells {
 public:
     struct Die {
@@ -30,8 +37,10 @@ public:
     // Throws InputError for a bad die, a non-finite or negative radius, a centre outside the faceted die,
     // or two centres that coincide (their cells are not defined).
     LaguerreCells(const std::vector<Sphere>& spheres, const Die& die);
+    // A triply periodic orthorhombic cell of edge lengths `box`; centres anywhere (they are wrapped).
+    LaguerreCells(const std::vector<Sphere>& spheres, const Eigen::Vector3d& box);
 
-    double dieVolume() const;  // the faceted prism the cells tile
+    double dieVolume() const { return domainVolume_; }  // the faceted prism, or the periodic cell, they tile
 
     const std::vector<double>& volume() const { return volume_; }
     const std::vector<Eigen::Vector3d>& centroid() const { return centroid_; }
@@ -54,13 +63,23 @@ public:
     // negative where the four spheres overlap over the centre.
     const std::vector<Eigen::Vector3d>& poreCentre() const { return poreCentre_; }
     const std::vector<double>& porePower() const { return porePower_; }
+    // The hole: min over the four spheres of |c - x_i| - R_i, the largest sphere about the orthocentre that
+    // overlaps none of them (FCC: 0.225 R in a tetrahedral hole, 0.414 R in an octahedral one; negative when
+    // the centre lies inside one of them).
+    const std::vector<double>& poreHole() const { return poreHole_; }
 
     double triangulationSeconds() const { return triangulationSeconds_; }
     double cellSeconds() const { return cellSeconds_; }
 
 private:
-    Die die_;
-    std::vector<double> volume_, ballVolume_, faceArea_, porePower_;
+    // Volume, centroid, sphere volume and faces of cell i from its clipped polyhedron (relative to x_i).
+    void store(int i, const ConvexCell& cell, const Sphere& sphere, std::vector<std::pair<int, double>>& faces);
+    void collectFaces(const std::vector<std::vector<std::pair<int, double>>>& faces);
+    // One attempt of the periodic construction with images within `margin`; false when it was not enough.
+    bool periodicAttempt(const std::vector<Sphere>& spheres, const Eigen::Vector3d& box, double margin);
+
+    double domainVolume_ = 0.0;
+    std::vector<double> volume_, ballVolume_, faceArea_, porePower_, poreHole_;
     std::vector<Eigen::Vector3d> centroid_, poreCentre_;
     std::vector<char> hidden_;
     std::vector<int> faceStart_, faceLabel_;

@@ -9,6 +9,9 @@
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
+#include <array>
+#include <memory>
+
 namespace py = pybind11;
 using namespace compacta;
 
@@ -28,9 +31,7 @@ py::array_t<double> rowsOf(const std::vector<Eigen::Vector3d>& v) {
     return out;
 }
 
-// The cells as a dict of numpy arrays (py/compacta/stats/laguerre.py wraps it).
-py::dict laguerreCells(const DoubleArray& xyz, const DoubleArray& radii, double dieRadius, double lowerZ,
-                       double upperZ, int facets, std::pair<double, double> axis) {
+std::vector<Sphere> spheresOf(const DoubleArray& xyz, const DoubleArray& radii) {
     if (xyz.ndim() != 2 || xyz.shape(1) != 3) throw InputError("Laguerre cells: centres must have shape (N, 3)");
     const py::ssize_t n = xyz.shape(0);
     if (radii.ndim() != 1 || radii.shape(0) != n) throw InputError("Laguerre cells: radii must have shape (N,)");
@@ -38,6 +39,32 @@ py::dict laguerreCells(const DoubleArray& xyz, const DoubleArray& radii, double 
     auto r = radii.unchecked<1>();
     std::vector<Sphere> spheres(n);
     for (py::ssize_t i = 0; i < n; ++i) spheres[i] = {Eigen::Vector3d(v(i, 0), v(i, 1), v(i, 2)), r(i)};
+    return spheres;
+}
+
+// The cells as a dict of numpy arrays (py/compacta/stats/laguerre.py wraps it).
+py::dict dictOf(const LaguerreCells& cells) {
+    const std::vector<char>& hidden = cells.hidden();
+    py::dict d;
+    d["volume"] = arrayOf(cells.volume());
+    d["ball_volume"] = arrayOf(cells.ballVolume());
+    d["centroid"] = rowsOf(cells.centroid());
+    d["hidden"] = arrayOf(std::vector<std::uint8_t>(hidden.begin(), hidden.end()));
+    d["face_start"] = arrayOf(cells.faceStart());
+    d["face_label"] = arrayOf(cells.faceLabel());
+    d["face_area"] = arrayOf(cells.faceArea());
+    d["pore_centre"] = rowsOf(cells.poreCentre());
+    d["pore_power"] = arrayOf(cells.porePower());
+    d["pore_hole"] = arrayOf(cells.poreHole());
+    d["die_volume"] = cells.dieVolume();
+    d["triangulation_seconds"] = cells.triangulationSeconds();
+    d["cell_seconds"] = cells.cellSeconds();
+    return d;
+}
+
+py::dict laguerreCells(const DoubleArray& xyz, const DoubleArray& radii, double dieRadius, double lowerZ,
+                       double upperZ, int facets, std::pair<double, double> axis) {
+    const std::vector<Sphere> spheres = spheresOf(xyz, radii);
     LaguerreCells::Die die;
     die.axis = {axis.first, axis.second};
     die.radius = dieRadius;
@@ -49,22 +76,17 @@ py::dict laguerreCells(const DoubleArray& xyz, const DoubleArray& radii, double 
         py::gil_scoped_release release;
         cells = std::make_unique<LaguerreCells>(spheres, die);
     }
-    std::vector<char> hidden = cells->hidden();
-    py::dict d;
-    d["volume"] = arrayOf(cells->volume());
-    d["ball_volume"] = arrayOf(cells->ballVolume());
-    d["centroid"] = rowsOf(cells->centroid());
-    d["hidden"] = arrayOf(std::vector<std::uint8_t>(hidden.begin(), hidden.end()));
-    d["face_start"] = arrayOf(cells->faceStart());
-    d["face_label"] = arrayOf(cells->faceLabel());
-    d["face_area"] = arrayOf(cells->faceArea());
-    d["pore_centre"] = rowsOf(cells->poreCentre());
-    d["pore_power"] = arrayOf(cells->porePower());
-    d["pore_hole"] = arrayOf(cells->poreHole());
-    d["die_volume"] = cells->dieVolume();
-    d["triangulation_seconds"] = cells->triangulationSeconds();
-    d["cell_seconds"] = cells->cellSeconds();
-    return d;
+    return dictOf(*cells);
+}
+
+py::dict periodicLaguerreCells(const DoubleArray& xyz, const DoubleArray& radii, std::array<double, 3> box) {
+    const std::vector<Sphere> spheres = spheresOf(xyz, radii);
+    std::unique_ptr<LaguerreCells> cells;
+    {
+        py::gil_scoped_release release;
+        cells = std::make_unique<LaguerreCells>(spheres, Eigen::Vector3d(box[0], box[1], box[2]));
+    }
+    return dictOf(*cells);
 }
 }  // namespace
 
@@ -76,6 +98,8 @@ void bind_topology(py::module_& m) {
           py::arg("lower_z"), py::arg("upper_z"), py::arg("facets") = 1024,
           py::arg("axis") = std::make_pair(0.0, 0.0),
           "Laguerre cells of spheres in a die faceted with `facets` sides (pkg/topology/LaguerreCells.hpp)");
+    m.def("laguerre_cells_periodic", &periodicLaguerreCells, py::arg("positions"), py::arg("radii"), py::arg("box"),
+          "Laguerre cells of spheres in the periodic cell [0, box) (pkg/topology/LaguerreCells.hpp)");
 
     using C = NeighbourCollider;
     // Params bound once by field name (as the solvers' in bind_relax.cpp); py/compacta/engines.py forwards

@@ -317,3 +317,59 @@ TEST(LaguerreCells, BadInput) {
     LaguerreCells none({}, die);
     EXPECT_TRUE(none.volume().empty());
 }
+
+// The periodic cell: tiling on random, compacted and crystalline states; one sphere owns the whole cell; the
+// FCC cells of a cell of 4 x 4 x 4 unit cells are all exact.
+TEST(LaguerreCellsPeriodic, TilesTheCell) {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    const Eigen::Vector3d box(5.0, 6.0, 7.0);
+    for (double nominal : {0.3, 0.95}) {
+        const int n = 2000;
+        const double r = std::cbrt(nominal * box.prod() / n / (4.0 / 3.0 * kPi));
+        std::vector<Sphere> s;
+        // centres also outside [0, L): they are wrapped
+        for (int i = 0; i < n; ++i)
+            s.push_back({Vector3d(box.x() * (2 * u(rng) - 0.5), box.y() * u(rng), box.z() * u(rng)),
+                         r * (0.9 + 0.2 * u(rng))});
+        LaguerreCells cells(s, box);
+        EXPECT_NEAR(sum(cells.volume()) / box.prod(), 1.0, 1e-9) << nominal;
+        expectSymmetricFaces(cells);
+        double ball = 0;
+        for (double b : cells.ballVolume()) ball += b;
+        EXPECT_LE(ball, box.prod()) << nominal;
+        for (const auto& c : cells.poreCentre()) {
+            ASSERT_GE(c.minCoeff(), 0.0);
+            ASSERT_TRUE(c.x() < box.x() && c.y() < box.y() && c.z() < box.z());
+        }
+    }
+}
+
+TEST(LaguerreCellsPeriodic, OneSphereAndFcc) {
+    const Eigen::Vector3d box(2.0, 3.0, 4.0);
+    LaguerreCells one({{Vector3d(0.3, -1.0, 9.0), 0.5}}, box);
+    EXPECT_NEAR(one.volume()[0], 24.0, 1e-12);
+    EXPECT_NEAR(one.ballVolume()[0], ballVolume(0.5), 1e-13);
+
+    const auto fcc = lattices()[0];
+    std::vector<Vector3d> centres;
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j)
+            for (int k = 0; k < 4; ++k)
+                for (const auto& b : fcc.basis) centres.push_back(Vector3d(i, j, k) + b + Vector3d(0.1, 0.2, 0.3));
+    LaguerreCells cells(spheresOf(centres, fcc.radius), Eigen::Vector3d(4, 4, 4));
+    for (std::size_t i = 0; i < centres.size(); ++i) {
+        EXPECT_NEAR(cells.volume()[i], fcc.cellVolume, 1e-12) << i;
+        EXPECT_EQ(cells.faceStart()[i + 1] - cells.faceStart()[i], fcc.faces) << i;
+    }
+    int tetrahedral = 0, octahedral = 0;
+    for (double p : cells.porePower()) {
+        if (std::abs(p - 1.0 / 16) < 1e-12) ++tetrahedral;
+        if (std::abs(p - 1.0 / 8) < 1e-12) ++octahedral;
+    }
+    EXPECT_EQ(tetrahedral, 2 * 256);               // two tetrahedral holes per sphere
+    EXPECT_EQ(tetrahedral + octahedral, static_cast<int>(cells.porePower().size()));
+    EXPECT_THROW(LaguerreCells({{Vector3d(0, 0, 0), 0.5}}, Eigen::Vector3d(1, 0, 1)), InputError);
+    EXPECT_THROW(LaguerreCells({{Vector3d(0, 0, 0), 0.5}, {Vector3d(2, 0, 0), 0.5}}, Eigen::Vector3d(2, 2, 2)),
+                 InputError);  // the same centre once wrapped
+}

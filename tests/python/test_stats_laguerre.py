@@ -44,10 +44,18 @@ def test_poisson_voronoi_small():
 
 
 def test_poisson_voronoi_1e5_points():
-    """The issue's check: k within 2 % of 5.586 on 1e5 points (~50 000 interior cells: 3 sigma ~ 2 %)."""
+    """The issue's check: k within 2 % of 5.586 on 1e5 points, in the die (~60 000 interior cells: 3 sigma
+    ~ 2 %) and in a periodic cell (every cell typical)."""
     fit, n = poisson_voronoi_k(100_000, seed=2)
     assert n > 45_000
     assert fit["k_moments"] == pytest.approx(laguerre.POISSON_VORONOI_K, rel=0.02)
+    rng = np.random.default_rng(3)
+    box = np.array([1.0, 2.0, 1.5])
+    cells = laguerre.LaguerreCells().compute(positions=rng.uniform(0, 1, (100_000, 3)) * box,
+                                            radii=np.zeros(100_000), box=box)
+    assert cells.volume.sum() == pytest.approx(box.prod(), rel=1e-9)
+    periodic = laguerre.fit_kgamma(cells.volume, 0.0)
+    assert periodic["k_moments"] == pytest.approx(laguerre.POISSON_VORONOI_K, rel=0.02)
     # the Poisson-Voronoi volume is close to, not exactly, a Gamma: the maximum-likelihood shape agrees to 3 %
     assert fit["k_mle"] == pytest.approx(laguerre.POISSON_VORONOI_K, rel=0.03)
     assert fit["ks_statistic"] < 0.01
@@ -115,6 +123,24 @@ def test_profiles_of_a_crystal_are_flat():
     assert cells.local_density[inner] == pytest.approx(np.full(inner.sum(), math.pi / 6), rel=1e-12)
     profile = laguerre.density_profiles(cells, bins=8)["axial"]["density"]
     assert np.allclose(profile, profile[0], rtol=1e-12)
+
+
+def test_periodic_cells_tile_the_box_and_know_no_walls():
+    rng = np.random.default_rng(6)
+    box = (3.0, 4.0, 5.0)
+    n = 500
+    cells = laguerre.LaguerreCells().compute(positions=rng.uniform(-1, 6, (n, 3)), radii=rng.uniform(0.3, 0.5, n),
+                                            box=box)
+    assert cells.volume.sum() == pytest.approx(60.0, rel=1e-9)
+    assert not cells.wall_area.any()
+    block = laguerre.summary(cells)
+    assert block["profiles"] is None and abs(block["tiling_error"]) < 1e-9
+    with pytest.raises(ValueError, match="not both"):
+        laguerre.LaguerreCells().compute(positions=np.zeros((1, 3)), radii=[0.1], box=box, die_radius=1.0)
+    with pytest.raises(ValueError, match="positive and finite"):
+        laguerre.LaguerreCells().compute(positions=np.zeros((1, 3)), radii=[0.1], box=(1.0, -1.0, 1.0))
+    with pytest.raises(ValueError, match="periodic box"):
+        laguerre.density_profiles(cells)
 
 
 def test_kgamma_fit_recovers_a_gamma():

@@ -30,8 +30,8 @@ class LaguerreCells:
     leave no cell), local_density (V_i^in / V_i, NaN for a hidden sphere), sphere_volume (4/3 pi R_i^3),
     displaced_volume (sphere material outside its own cell: overlap caps and wall caps, V_sphere - V^in),
     free_volume (cell volume not filled, V_i - V^in), violates (displaced > free, i.e. V_sphere > V_i),
-    neighbours (i, j, area) of the shared faces (each once, i < j), wall_area (n, 3: lower punch, upper punch,
-    die wall), pore_power / pore_radius / pore_centre (the orthospheres of the weighted Delaunay tetrahedra
+    neighbours (i, j, area) of the shared faces (each once, i < j; in a periodic box a face with a sphere's
+    own image is i == j and is left out), wall_area (n, 3: lower punch, upper punch, die wall; zero in a box), pore_power / pore_radius / pore_centre (the orthospheres of the weighted Delaunay tetrahedra
     inside the die; pore_radius is sqrt(power) of those with positive power; pore_hole the radius of the
     largest sphere about the orthocentre that overlaps none of the four spheres, where positive), die_volume,
     seconds."""
@@ -42,25 +42,38 @@ class LaguerreCells:
         self.facets = int(facets)
         self._computed = False
 
-    def compute(self, state=None, *, positions=None, radii=None, die_radius=None, lower_z=None, upper_z=None):
-        """Cells of a State (compacta.inspection) or of explicit arrays and die; returns self."""
+    def compute(self, state=None, *, positions=None, radii=None, die_radius=None, lower_z=None, upper_z=None,
+                box=None):
+        """Cells of a State (compacta.inspection) or of explicit arrays, in a die (die_radius, lower_z,
+        upper_z; axis x = y = 0) or in the periodic cell [0, box) (box = (Lx, Ly, Lz)); returns self."""
         import _compacta
         if state is not None:
             positions, radii = state.positions, state.radii
             die_radius, lower_z, upper_z = state.die_radius, state.lower_z, state.upper_z
-        for name, value in (("positions", positions), ("radii", radii), ("die_radius", die_radius),
-                            ("lower_z", lower_z), ("upper_z", upper_z)):
+        die = {"die_radius": die_radius, "lower_z": lower_z, "upper_z": upper_z}
+        if box is not None and any(v is not None for v in die.values()):
+            raise ValueError("LaguerreCells.compute: give a die (die_radius, lower_z, upper_z) or a periodic box, "
+                             "not both")
+        for name, value in [("positions", positions), ("radii", radii)] + ([] if box is not None else list(die.items())):
             if value is None:
                 raise ValueError(f"LaguerreCells.compute needs a state or {name}")
         positions = np.ascontiguousarray(positions, float)
         radii = np.ascontiguousarray(radii, float).reshape(-1)
         if positions.ndim != 2 or positions.shape[1] != 3 or positions.shape[0] != radii.size:
             raise ValueError(f"positions must have shape (N, 3) with N = {radii.size} radii, got {positions.shape}")
-        raw = _compacta.laguerre_cells(positions, radii, float(die_radius), float(lower_z), float(upper_z),
-                                       self.facets)
+        if box is not None:
+            box = np.asarray(box, float).reshape(-1)
+            if box.size != 3:
+                raise ValueError(f"box must hold three lengths, got {box.size}")
+            raw = _compacta.laguerre_cells_periodic(positions, radii, box.tolist())
+            self.die_radius = self.lower_z = self.upper_z = None
+        else:
+            raw = _compacta.laguerre_cells(positions, radii, float(die_radius), float(lower_z), float(upper_z),
+                                           self.facets)
+            self.die_radius, self.lower_z, self.upper_z = float(die_radius), float(lower_z), float(upper_z)
+        self.box = box
         self._raw = raw
         self.positions, self.radii = positions, radii
-        self.die_radius, self.lower_z, self.upper_z = float(die_radius), float(lower_z), float(upper_z)
         self.volume = raw["volume"]
         self.ball_volume = raw["ball_volume"]
         self.centroid = raw["centroid"]
@@ -138,6 +151,8 @@ def density_profiles(cells: LaguerreCells, bins: int = DEFAULT_PROFILE_BINS) -> 
     in each bin, sum V^in / sum V over the cells whose centroid lies in it. A cell is binned whole, so a
     profile is smoothed over a cell's size (about one diameter)."""
     cells._need()
+    if cells.box is not None:
+        raise ValueError("density profiles are of a die (the cells were computed in a periodic box)")
     if not (isinstance(bins, (int, np.integer)) and bins >= 1):
         raise ValueError(f"bins must be a positive integer, got {bins!r}")
     c = cells.centroid
@@ -220,7 +235,7 @@ def summary(cells: LaguerreCells, bulk: np.ndarray | None = None, bins: int = DE
            "solid_fraction": float(cells.ball_volume.sum() / cells.die_volume) if n else None,
            "hidden": int(cells.hidden.sum()),
            "local_density": {"bulk": _quantiles(phi[bulk & visible]), "near_wall": _quantiles(phi[~bulk & visible])},
-           "profiles": density_profiles(cells, bins),
+           "profiles": density_profiles(cells, bins) if cells.box is None else None,
            "seconds": cells.seconds}
     out["volume_fit"] = volume_fits(cells.volume[bulk & visible], mean_radius)
     hole = cells.pore_hole
@@ -253,7 +268,7 @@ def plot_samples(cells: LaguerreCells, bulk: np.ndarray) -> dict:
             "pore_hole": cells.pore_hole / mean_radius,
             "displaced": (cells.displaced_volume / cells.sphere_volume)[visible],
             "free": (cells.free_volume / cells.sphere_volume)[visible],
-            "profiles": density_profiles(cells)}
+            "profiles": density_profiles(cells) if cells.box is None else None}
 
 
 DEFINITIONS = {
