@@ -1,9 +1,6 @@
 #include "pkg/topology/PowerTriangulation.hpp"
 
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/Regular_triangulation_3.h>
-#include <CGAL/Regular_triangulation_vertex_base_3.h>
-#include <CGAL/Triangulation_vertex_base_with_info_3.h>
+#include "pkg/topology/RegularTriangulation.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -11,14 +8,9 @@
 namespace compacta {
 
 namespace {
-using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
-using VertexBase = CGAL::Triangulation_vertex_base_with_info_3<int, Kernel,
-                                                               CGAL::Regular_triangulation_vertex_base_3<Kernel>>;
-using CellBase = CGAL::Regular_triangulation_cell_base_3<Kernel>;
-using Tds = CGAL::Triangulation_data_structure_3<VertexBase, CellBase>;
-using Triangulation = CGAL::Regular_triangulation_3<Kernel, Tds>;
-using WeightedPoint = Triangulation::Weighted_point;
-using BarePoint = Kernel::Point_3;
+using regular::BarePoint;
+using regular::Triangulation;
+using regular::WeightedPoint;
 }  // namespace
 
 PowerTriangulation::PowerTriangulation(const std::vector<Sphere>& spheres) {
@@ -80,8 +72,17 @@ void PowerTriangulation::cutByNeighbours(ConvexCell& cell, int i, const std::vec
         scratch.emplace_back((len * len + ri2 - spheres[j].radius * spheres[j].radius) / (2 * len), j);
     }
     std::sort(scratch.begin(), scratch.end());
-    for (const auto& [offset, j] : scratch)
-        cell.cut((spheres[j].position - xi).normalized(), offset, label.empty() ? j : label[j]);
+    // A plane farther than every vertex cannot cut, nor can any after it (the offsets ascend).
+    auto farthest = [&] {
+        double m = 0.0;
+        for (const auto& p : cell.points()) m = std::max(m, p.squaredNorm());
+        return std::sqrt(m);
+    };
+    double reach = farthest();
+    for (const auto& [offset, j] : scratch) {
+        if (offset > reach) break;
+        if (cell.cut((spheres[j].position - xi).normalized(), offset, label.empty() ? j : label[j])) reach = farthest();
+    }
 }
 
 }  // namespace compacta

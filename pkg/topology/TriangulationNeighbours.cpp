@@ -1,9 +1,6 @@
 #include "pkg/topology/TriangulationNeighbours.hpp"
 
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/Regular_triangulation_3.h>
-#include <CGAL/Regular_triangulation_vertex_base_3.h>
-#include <CGAL/Triangulation_vertex_base_with_info_3.h>
+#include "pkg/topology/RegularTriangulation.hpp"
 
 #include <algorithm>
 #include <unordered_map>
@@ -11,14 +8,9 @@
 namespace compacta {
 
 namespace {
-using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
-using VertexBase = CGAL::Triangulation_vertex_base_with_info_3<int, Kernel,
-                                                               CGAL::Regular_triangulation_vertex_base_3<Kernel>>;
-using CellBase = CGAL::Regular_triangulation_cell_base_3<Kernel>;
-using Tds = CGAL::Triangulation_data_structure_3<VertexBase, CellBase>;
-using Triangulation = CGAL::Regular_triangulation_3<Kernel, Tds>;
-using WeightedPoint = Triangulation::Weighted_point;
-using BarePoint = Kernel::Point_3;
+using regular::BarePoint;
+using regular::Triangulation;
+using regular::WeightedPoint;
 
 struct PointKey {
     double x, y, z;

@@ -48,6 +48,11 @@ class _View:
         return f"<{type(self).__name__}: {len(self)} {self._what} of {self._state.label}>"
 
 
+def _laguerre_column(name: str, doc: str) -> property:
+    """A per-particle column of the state's Laguerre cells (compacta.stats.laguerre.LaguerreCells)."""
+    return property(lambda self: getattr(self._state.laguerre, name)[self.index], doc=doc)
+
+
 class Particles(_View):
     """Particles of a state. Columns: position (n, 3), x, y, z, radius, r_perp (distance from the die
     axis), contacts (non-zero contacts, pairs and walls, SPEC section 5's eps_tol), overlap_sum (sum of
@@ -111,29 +116,14 @@ class Particles(_View):
         return self._state.q6[self.index]
 
     # ---- Laguerre cells (state.laguerre, computed on first use)
-    @property
-    def cell_volume(self):
-        """Volume of the particle's Laguerre (power) cell in the die (m^3); 0 for a hidden particle."""
-        return self._state.laguerre.volume[self.index]
-
-    @property
-    def cell_centroid(self):
-        return self._state.laguerre.centroid[self.index]
-
-    @property
-    def local_density(self):
-        """Volume of the sphere inside its own cell over the cell's volume (NaN for a hidden particle)."""
-        return self._state.laguerre.local_density[self.index]
-
-    @property
-    def displaced_volume(self):
-        """Sphere material outside its own cell (overlap and wall caps), m^3."""
-        return self._state.laguerre.displaced_volume[self.index]
-
-    @property
-    def free_volume(self):
-        """Cell volume the sphere leaves empty, m^3."""
-        return self._state.laguerre.free_volume[self.index]
+    cell_volume = _laguerre_column("volume", "Volume of the particle's Laguerre (power) cell in the die (m^3); 0 "
+                                             "for a hidden particle.")
+    cell_centroid = _laguerre_column("centroid", "Centroid of the particle's cell (n, 3).")
+    local_density = _laguerre_column("local_density", "Volume of the sphere inside its own cell over the cell's "
+                                                      "volume (NaN for a hidden particle).")
+    displaced_volume = _laguerre_column("displaced_volume", "Sphere material outside its own cell (overlap and "
+                                                            "wall caps), m^3.")
+    free_volume = _laguerre_column("free_volume", "Cell volume the sphere leaves empty, m^3.")
 
 
 class Pairs(_View):
