@@ -8,8 +8,9 @@ Per record k (files named by k):
 - particles_k.vtp: one vertex per particle with point data radius [m], contacts (non-zero contacts, SPEC
   section 5's eps_tol), overlap_sum [m] (sum of the contacts' overlap gamma), force_sum [N] (sum of contact
   force magnitudes), net_force [N] (magnitude of the vector sum of the contact forces: the equilibrium
-  residual), q6 (Steinhardt q6 over geometric neighbours, compacta.stats.structure), bulk and rattler
-  (0/1; compacta.stats.coordination's definitions). Show them as spheres with ParaView's Glyph filter
+  residual), q6 (Steinhardt q6 over geometric neighbours, compacta.stats.structure), local_density and
+  cell_volume [m^3] (the Laguerre cell, compacta.stats.laguerre; local_density NaN for a hidden sphere), bulk
+  and rattler (0/1; compacta.stats.coordination's definitions). Show them as spheres with ParaView's Glyph filter
   (Sphere, scale array radius, scale factor 2: the glyph source has radius 0.5).
 - contacts_k.vtp: the pair contacts as lines between particle centres, cell data force [N],
   contact_radius [m], overlap [m], strong (0/1: force above the mean non-zero force).
@@ -70,7 +71,7 @@ def _field_data(numpy_support, poly, state):
         poly.GetFieldData().AddArray(_array(numpy_support, np.array([value], float), name))
 
 
-def particles_polydata(state, order: bool = True):
+def particles_polydata(state, order: bool = True, cells: bool = True):
     """The particles of a State as vtkPolyData (vertices with the point data listed in the module doc)."""
     vtk, ns = _vtk()
     poly = vtk.vtkPolyData()
@@ -85,6 +86,9 @@ def particles_polydata(state, order: bool = True):
         data.AddArray(_array(ns, values, name))
     if order:
         data.AddArray(_array(ns, state.q6, "q6"))
+    if cells:
+        data.AddArray(_array(ns, p.local_density, "local_density"))
+        data.AddArray(_array(ns, p.cell_volume, "cell_volume"))
     _field_data(ns, poly, state)
     return poly
 
@@ -193,7 +197,7 @@ def parse_records(text: str | None, n_records: int) -> list[int]:
     return chosen
 
 
-def export(rec, directory, records=None, order: bool = True, name: str | None = None) -> str:
+def export(rec, directory, records=None, order: bool = True, name: str | None = None, cells: bool = True) -> str:
     """Write the VTK files of the chosen records (list of indices; None: all) into directory and the
     .pvd collection that names them; returns the .pvd path. rec: an open Recording or a path."""
     from . import recording as recording_module
@@ -213,7 +217,7 @@ def export(rec, directory, records=None, order: bool = True, name: str | None = 
         collection = ElementTree.SubElement(root, "Collection")
         for k in chosen:
             state = rec[k]
-            polys = (particles_polydata(state, order=order), contacts_polydata(state),
+            polys = (particles_polydata(state, order=order, cells=cells), contacts_polydata(state),
                      walls_polydata(state, rec.wall_kinds))
             for part, (label, poly) in enumerate(zip(PARTS, polys)):
                 filename = f"{label}_{k:05d}.vtp"

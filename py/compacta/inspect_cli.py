@@ -5,12 +5,14 @@ from __future__ import annotations
 def add_parsers(sub):
     p = sub.add_parser("export", help="write a recording as VTK files (ParaView) with one .pvd time series",
                        description="Per recorded step: the particles (radius, contacts, summed overlap, force sum, "
-                                   "net force, q6, bulk and rattler flags), the contact network as lines (force, "
+                                   "net force, q6, local density, cell volume, bulk and rattler flags), the contact network as lines (force, "
                                    "contact radius) and the walls as surfaces; RUN.pvd opens them as a time series.")
     p.add_argument("recording", help="RUN.h5 written by compacta compact or an Hdf5Recorder")
     p.add_argument("--vtk", metavar="DIR", required=True, help="directory for the .vtp files and the .pvd")
     p.add_argument("--records", default="all", help="'all' (default), a:b[:c], or a comma list of record indices")
     p.add_argument("--no-order", action="store_true", help="leave out the q6 order field (saves its cost)")
+    p.add_argument("--no-cells", action="store_true",
+                   help="leave out the Laguerre-cell fields local_density and cell_volume (saves their cost)")
     p.set_defaults(func=_export)
     add_render_parser(sub)
     add_view_parser(sub)
@@ -20,7 +22,7 @@ def _export(args) -> int:
     from . import export_vtk, recording
     with recording.open(args.recording) as rec:
         records = export_vtk.parse_records(args.records, len(rec))
-        pvd = export_vtk.export(rec, args.vtk, records=records, order=not args.no_order)
+        pvd = export_vtk.export(rec, args.vtk, records=records, order=not args.no_order, cells=not args.no_cells)
     print(f"wrote {len(records)} records ({3 * len(records)} .vtp files) and {pvd}")
     return 0
 

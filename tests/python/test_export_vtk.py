@@ -61,6 +61,8 @@ def test_particles_contacts_walls_match_the_recording(exported):
             np.testing.assert_allclose(point_array(particles, "force_sum"), state.particles.force_sum)
             assert point_array(particles, "bulk").sum() == state.bulk.sum()
             assert point_array(particles, "q6").shape == (rec.n_particles,)
+            np.testing.assert_allclose(point_array(particles, "local_density"), state.particles.local_density)
+            assert point_array(particles, "cell_volume").sum() == pytest.approx(state.laguerre.die_volume, rel=1e-9)
             rho = vtk_to_numpy(particles.GetFieldData().GetArray("rho"))[0]
             assert rho == pytest.approx(rec.observables["density"][k])
 
