@@ -143,6 +143,43 @@ def test_periodic_cells_tile_the_box_and_know_no_walls():
         laguerre.density_profiles(cells)
 
 
+def test_threads_give_the_same_cells():
+    """The cells are computed one by one: any thread count gives the same bits."""
+    rng = np.random.default_rng(8)
+    p = random_in_die(rng, 3000, 1.0, 1.0)
+    args = dict(positions=p, radii=rng.uniform(0.02, 0.05, 3000), die_radius=1.0, lower_z=0.0, upper_z=1.0)
+    one = laguerre.LaguerreCells().compute(**args)
+    compacta.set_threads(2)
+    try:
+        two = laguerre.LaguerreCells().compute(**args)
+    finally:
+        compacta.set_threads(1)
+    for name in ("volume", "ball_volume", "centroid", "pore_power"):
+        np.testing.assert_array_equal(getattr(one, name), getattr(two, name))
+    np.testing.assert_array_equal(one.neighbours["area"], two.neighbours["area"])
+
+
+def test_a_state_without_a_die_says_so():
+    from compacta.inspection.state import State
+    s = State(np.zeros((1, 3)), [0.1], {}, {}, observables={}, wall_names=[], die_radius=0.0, lower_z=-1.0,
+              upper_z=1.0, step=0)
+    with pytest.raises(ValueError, match="need its die"):
+        s.particles.local_density
+
+
+def test_analysis_keeps_going_when_cells_cannot_be_made():
+    from compacta.stats import analysis
+
+    class Outside:                       # a recording whose centre lies outside its die
+        def positions(self, k):
+            return np.array([[2.0, 0.0, 0.5]])
+
+    sample = analysis.StateSamples(record=0, rho=0.5)
+    block = analysis._laguerre_state(Outside(), 0, np.array([0.1]),
+                                     {"die_radius": 1.0, "lower_z": 0.0, "upper_z": 1.0}, 0.4, sample)
+    assert "outside the die" in block["error"] and sample.laguerre is None
+
+
 def test_kgamma_fit_recovers_a_gamma():
     rng = np.random.default_rng(5)
     v = 2.0 + rng.gamma(12.0, 1.0 / 12.0, 20_000)

@@ -192,6 +192,10 @@ class State:
         """The Laguerre (power) cells of the state in its die (compacta.stats.laguerre.LaguerreCells, the wall
         faceted with 1024 sides): cell volumes, local density, pores."""
         from ..stats.laguerre import LaguerreCells
+        if not self.die_radius > 0:
+            raise ValueError(f"{self.label}: the Laguerre cells of a State need its die (no die radius here); for a "
+                             "periodic cell use compacta.stats.LaguerreCells().compute(positions=..., radii=..., "
+                             "box=...)")
         return LaguerreCells().compute(self)
 
     def __repr__(self):
