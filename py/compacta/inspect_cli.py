@@ -57,7 +57,7 @@ def add_render_parser(sub):
     p.add_argument("--out", default="bed.png", help="PNG to write (default bed.png)")
     p.add_argument("--color", choices=list(COLORINGS), default="force",
                    help="force (sum of contact forces), overlap (summed overlap / R), coordination (non-zero "
-                        "contacts), order (q6), height (z)")
+                        "contacts), order (q6), height (z), density (local density in the Laguerre cell)")
     p.add_argument("--cut", action="store_true", help="remove the particles at y > 0: look at the cut face")
     p.add_argument("--force-network", action="store_true",
                    help="draw the contacts of the slice |y| < R as lines whose width follows the force")

@@ -35,6 +35,7 @@ COLORINGS = {
     "coordination": ("non-zero contacts", "turbo"),
     "order": ("local order q6", "viridis"),
     "height": ("height z [mm]", "cividis"),
+    "density": ("local density: sphere in its Laguerre cell / cell", "magma"),
 }
 BACKGROUND = np.array([1.0, 1.0, 1.0])
 LIGHT = np.array([-0.45, 0.55, 0.70])          # camera frame: right, up, towards the viewer
@@ -54,6 +55,8 @@ def colour_values(state, color: str) -> np.ndarray:
         return state.q6
     if color == "height":
         return p.z * 1e3
+    if color == "density":
+        return p.local_density
     raise ValueError(f"unknown colouring {color!r}: choose one of {', '.join(COLORINGS)}")
 
 

@@ -36,7 +36,7 @@ def test_render_draws_a_shaded_bed(recording, tmp_path):
     assert bed[bed_pixels(bed)].std(axis=0).max() > 0.1            # coloured and shaded, not flat
 
 
-@pytest.mark.parametrize("color", ["overlap", "coordination", "order", "height"])
+@pytest.mark.parametrize("color", ["overlap", "coordination", "order", "height", "density"])
 def test_every_colouring_renders(recording, tmp_path, color):
     out = tmp_path / f"{color}.png"
     assert cli.main(["render", recording, "--out", str(out), "--color", color, "--width", "240"]) == 0
