@@ -5,12 +5,12 @@
 #include "pkg/topology/ConvexCell.hpp"
 #include "pkg/topology/PowerTriangulation.hpp"
 
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <map>
 #include <string>
+#include <tuple>
 #include <utility>
 
 namespace compacta {
