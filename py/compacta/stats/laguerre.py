@@ -26,8 +26,8 @@ class LaguerreCells:
     """Compute object in freud's style: configure, `compute(...)`, then read the arrays.
 
     After compute: volume (cell volume V_i), ball_volume (V_i^in: sphere i inside its own cell, which in a
-    power diagram is the union of all spheres within the cell), centroid (n, 3), hidden (spheres the weights
-    leave no cell), local_density (V_i^in / V_i, NaN for a hidden sphere), sphere_volume (4/3 pi R_i^3),
+    power diagram is the union of all spheres within the cell), centroid (n, 3), hidden (no cell: the weights
+    hide the sphere, or its power cell lies beyond a wall), local_density (V_i^in / V_i, NaN for a hidden sphere), sphere_volume (4/3 pi R_i^3),
     displaced_volume (sphere material outside its own cell: overlap caps and wall caps, V_sphere - V^in),
     free_volume (cell volume not filled, V_i - V^in), violates (displaced > free, i.e. V_sphere > V_i),
     neighbours (i, j, area) of the shared faces (each once, i < j; in a periodic box a face with a sphere's
