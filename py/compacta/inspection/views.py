@@ -48,12 +48,18 @@ class _View:
         return f"<{type(self).__name__}: {len(self)} {self._what} of {self._state.label}>"
 
 
+def _laguerre_column(name: str, doc: str) -> property:
+    """A per-particle column of the state's Laguerre cells (compacta.stats.laguerre.LaguerreCells)."""
+    return property(lambda self: getattr(self._state.laguerre, name)[self.index], doc=doc)
+
+
 class Particles(_View):
     """Particles of a state. Columns: position (n, 3), x, y, z, radius, r_perp (distance from the die
     axis), contacts (non-zero contacts, pairs and walls, SPEC section 5's eps_tol), overlap_sum (sum of
     the contacts' overlap gamma), force_sum (sum of contact force magnitudes: the load a particle carries),
     net_force (vector sum of its contact forces, the equilibrium residual) and net_force_magnitude, q6
-    (Steinhardt q6 over geometric neighbours, compacta.stats.structure)."""
+    (Steinhardt q6 over geometric neighbours, compacta.stats.structure); from the Laguerre cells
+    (state.laguerre): cell_volume, cell_centroid, local_density, displaced_volume and free_volume."""
 
     _columns = ("position", "radius", "contacts", "overlap_sum", "force_sum", "net_force_magnitude")
     _what = "particles"
@@ -108,6 +114,16 @@ class Particles(_View):
     @property
     def q6(self):
         return self._state.q6[self.index]
+
+    # ---- Laguerre cells (state.laguerre, computed on first use)
+    cell_volume = _laguerre_column("volume", "Volume of the particle's Laguerre (power) cell in the die (m^3); 0 "
+                                             "for a hidden particle.")
+    cell_centroid = _laguerre_column("centroid", "Centroid of the particle's cell (n, 3).")
+    local_density = _laguerre_column("local_density", "Volume of the sphere inside its own cell over the cell's "
+                                                      "volume (NaN for a hidden particle).")
+    displaced_volume = _laguerre_column("displaced_volume", "Sphere material outside its own cell (overlap and "
+                                                            "wall caps), m^3.")
+    free_volume = _laguerre_column("free_volume", "Cell volume the sphere leaves empty, m^3.")
 
 
 class Pairs(_View):
