@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import runpy
 import sys
 
@@ -12,24 +13,36 @@ DEFAULT_N, DEFAULT_DIAMETER, DEFAULT_RADIUS = 1000, 5.4e-3, 220e-6  # the 6k die
 def _run(args) -> int:
     from . import validation
     validation.input_file(args.scene, "scene script")
+    validation.protect(args.scene, "the scene script being run")
     sys.argv = [args.scene, *args.scene_args]
     try:
         runpy.run_path(args.scene, run_name="__main__")
-    except (ValueError, TypeError, KeyError, RuntimeError, OSError, MemoryError) as err:
+    except Exception as err:  # noqa: BLE001 - any error of the script is one line (KeyboardInterrupt passes)
+        if os.environ.get(DEBUG_VARIABLE):
+            raise
         raise ScriptError(args.scene, err) from None
     return 0
 
 
+DEBUG_VARIABLE = "COMPACTA_DEBUG"  # set (to anything) to get a scene script's full traceback instead
+
+
 class ScriptError(Exception):
-    """An error raised inside a scene script: reported as one line with the script's line number."""
+    """An error raised inside a scene script: reported as one line with the script's line number (the
+    deepest frame in the script; a SyntaxError's own line)."""
 
     def __init__(self, script, error):
         import traceback
         frames = [f for f in traceback.extract_tb(error.__traceback__)
                   if os.path.abspath(f.filename) == os.path.abspath(script)]
-        where = f"{script}:{frames[-1].lineno}" if frames else script
-        first = str(error).splitlines()[0] if str(error) else ""
-        super().__init__(f"{where}: {type(error).__name__}: {first}")
+        line = frames[-1].lineno if frames else None
+        if isinstance(error, SyntaxError) and error.lineno and error.filename \
+                and os.path.abspath(error.filename) == os.path.abspath(script):
+            line = error.lineno
+        where = f"{script}:{line}" if line else script
+        text = error.msg if isinstance(error, SyntaxError) and error.msg else str(error)
+        first = text.splitlines()[0] if text else ""
+        super().__init__(f"{where}: {type(error).__name__}: {first}" if first else f"{where}: {type(error).__name__}")
         self.error = error
 
 
@@ -39,13 +52,15 @@ def add_compact_parser(sub):
                                    "the target density, print the compaction curve and write an HDF5 recording.")
     p.add_argument("--preset", choices=["6k", "20k", "40k"], help="the study's bed (overrides --n/--diameter/--radius)")
     p.add_argument("--bed", metavar="BED.h5", help="start from a bed file written by 'compacta deposit'")
-    p.add_argument("--n", type=int, default=DEFAULT_N, help=f"number of spheres (default {DEFAULT_N})")
-    p.add_argument("--diameter", type=float, default=DEFAULT_DIAMETER, help="die diameter D [m]")
-    p.add_argument("--radius", type=float, default=DEFAULT_RADIUS, help="sphere radius R [m]")
+    # --n, --diameter, --radius and --seed default to None, so that giving one with --bed or --preset (which name
+    # the bed themselves) is refused rather than ignored; bed_options fills in the defaults shown here.
+    p.add_argument("--n", type=int, help=f"number of spheres (default {DEFAULT_N})")
+    p.add_argument("--diameter", type=float, help=f"die diameter D [m] (default {DEFAULT_DIAMETER:g})")
+    p.add_argument("--radius", type=float, help=f"sphere radius R [m] (default {DEFAULT_RADIUS:g})")
     # Defaults are read from where they are written: the deposition's Params, law_from, CompactionSettings.
     settings, law = compaction_defaults(), law_defaults()
     seed = engine_default(lambda engine: engine.BallisticDeposition.Params().seed)
-    p.add_argument("--seed", type=int, default=seed, help="deposition seed" + _shown(seed))
+    p.add_argument("--seed", type=int, help="deposition seed" + _shown(seed) + " (with --preset: its seed)")
     p.add_argument("--law", choices=["hertz", "storakers"], default="storakers")
     p.add_argument("--m", type=float, default=law.get("m"),
                    help="Storakers hardening exponent m >= 1" + _shown(law.get("m")))
@@ -81,7 +96,9 @@ def add_compact_parser(sub):
     p.add_argument("--tol", type=float, default=settings.get("tol"),
                    help="equilibrium tolerance |r|_inf / f_mean" + _shown(settings.get("tol")))
     p.add_argument("--linear-solver", choices=["cholmod", "cg"], default=settings.get("linear_solver"),
-                   help="Newton's linear solver" + _shown(settings.get("linear_solver")))
+                   help="Newton's linear solver" + _shown(settings.get("linear_solver")) + "; cg is for experiments: "
+                        "its incomplete-Cholesky preconditioner leaves tens of thousands of iterations per solve on "
+                        "a jammed bed, so a run takes many times longer than with cholmod")
     p.add_argument("--relaxation", choices=["fire", "lbfgs", "newton", "gradient_flow"],
                    default=settings.get("relaxation"),
                    help="static solver: L-BFGS, FIRE, Newton (FIRE finishes the solves it crawls through) or the "
@@ -132,6 +149,23 @@ def _shown(default) -> str:
     return f" (default {default:g})" if isinstance(default, float) else f" (default {default})"
 
 
+def bed_options(args) -> None:
+    """ValueError when --n, --diameter, --radius (or --seed, with --bed) are given along with the --bed or
+    --preset that names the bed; otherwise fills in their defaults."""
+    given = [f"--{name}" for name in ("n", "diameter", "radius") if getattr(args, name) is not None]
+    if args.bed and args.seed is not None:
+        given.append("--seed")
+    source = "--bed" if args.bed else "--preset" if args.preset else None
+    if source and given:
+        raise ValueError(f"{source} names the bed, so {', '.join(given)} cannot be given with it: "
+                         f"{'the bed file holds its own N, D and R' if args.bed else 'the preset fixes N, D and R'}")
+    for name, default in (("n", DEFAULT_N), ("diameter", DEFAULT_DIAMETER), ("radius", DEFAULT_RADIUS)):
+        if getattr(args, name) is None:
+            setattr(args, name, default)
+    if args.seed is None:
+        args.seed = engine_default(lambda engine: engine.BallisticDeposition.Params().seed)
+
+
 def bed_for(args):
     """The bed a compact-like command names: a bed file, a preset or explicit N, D, R (cached)."""
     from . import presets
@@ -147,6 +181,7 @@ def _compact(args) -> int:
     # Everything the run needs is checked before the bed is deposited or the output touched.
     if args.bed and args.preset:
         raise ValueError("give either --bed or --preset, not both: both name the bed")
+    bed_options(args)
     if args.bed:
         validation.input_file(args.bed, "--bed")
     validation.output_path(args.out, "--out", inputs=[args.bed])
@@ -181,7 +216,16 @@ def _compact(args) -> int:
     final = summary["final"]
     print(f"done: {summary['steps']} steps in {summary['seconds']:.1f} s, rho = {final['density']:.4f}, "
           f"sigma_up = {final['sigma_upper']:.4e} Pa; recording: {args.out}")
+    print_overlap_warning(summary)
     return 0
+
+
+def print_overlap_warning(summary) -> None:
+    """After a run: a warning when its largest overlap left the range of the small-overlap contact laws."""
+    from . import validation
+    warning = validation.overlap_warning(summary.get("max_overlap_ratio", 0.0), summary.get("max_overlap_density"))
+    if warning:
+        print(warning, file=sys.stderr)
 
 
 def main(argv=None) -> int:
@@ -193,9 +237,20 @@ def main(argv=None) -> int:
     return _guarded(args)
 
 
+# argparse takes "-3e-3" or "-inf" for an option (its own pattern knows only -3 and -.003), and then says
+# "expected one argument": with this pattern such values reach the option, whose check names the problem.
+NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)(e[-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
+
+
+class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE_NUMBER
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="compacta", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = _Parser(prog="compacta", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     run = sub.add_parser("run", help="run a Python scene script")
     run.add_argument("scene", help="scene script, e.g. scenes/die_compaction.py")
     run.add_argument("scene_args", nargs=argparse.REMAINDER, help="arguments passed to the script")
@@ -236,7 +291,7 @@ def _guarded(args) -> int:
     except MemoryError:
         print(f"{command}: error: out of memory; use a smaller bed (--n, --diameter, --radius)", file=sys.stderr)
         return 1
-    except (ValueError, OSError) as err:  # bad input: a clear message, not a traceback
+    except (ValueError, OSError, ArithmeticError) as err:  # bad input: a clear message, not a traceback
         print(f"{command}: error: {_one_line(err)}", file=sys.stderr)
         return 2
     except RuntimeError as err:  # compacta.CompactaError, ConvergenceError (step and residual in the text)

@@ -11,6 +11,7 @@ from .bed import Bed
 from .engines import (FireRelaxation, GradientFlowRelaxation, Hdf5Recorder, LbfgsRelaxation, PunchController,
                       NewtonRelaxation, NeighbourCollider, density)
 from .scene import Scene
+from .validation import OVERLAP_MODEL_LIMIT
 
 CURVE_HEADER = (f"{'step':>5} {'rho':>7} {'sigma_up[Pa]':>12} {'sigma_low[Pa]':>13} {'die_p[Pa]':>10} "
                 f"{'iter':>4} {'residual':>9} {'time[s]':>8}")
@@ -172,9 +173,15 @@ def run_compaction(scene: Scene, *, echo=sys.stdout, max_steps: int = 1_000_000)
     work = SolverWork()
     punch = scene["punch"]
     cut_reported = punch.schedule_cut_at > 0  # a resumed run reported its cut before
+    largest = {"max_overlap_ratio": 0.0, "max_overlap_density": None}
     for _ in punch_steps(scene, max_steps=max_steps):
         steps += 1
         work.add(scene.relaxation)
+        overlap = scene.relaxation["max_overlap_ratio"]
+        if overlap > largest["max_overlap_ratio"]:
+            if largest["max_overlap_density"] is None and overlap > OVERLAP_MODEL_LIMIT:
+                largest["max_overlap_density"] = scene.measure()["density"]
+            largest["max_overlap_ratio"] = overlap
         if echo:
             m, r = scene.measure(), scene.relaxation
             print(f"{scene.step:5d} {m['density']:7.4f} {m['sigma_upper']:12.4e} {m['sigma_lower']:13.4e} "
@@ -187,4 +194,5 @@ def run_compaction(scene: Scene, *, echo=sys.stdout, max_steps: int = 1_000_000)
                       f"the schedule ends there, and this run's jamming onset and theta are the uniform path's "
                       f"(studies/accuracy.md)", file=echo, flush=True)
     return {"steps": steps, "seconds": time.perf_counter() - start, "final": scene.measure(),
-            "collider": scene["collider"].stats, "solver": dict(work.totals, worst_iterations=work.worst_iterations)}
+            "collider": scene["collider"].stats, "solver": dict(work.totals, worst_iterations=work.worst_iterations),
+            **largest}

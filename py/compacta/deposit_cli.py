@@ -106,7 +106,7 @@ def summary(bed, name, wall_seconds, out=None) -> str:
                 f"{bed.radii.max() / r:.4f} R)" if bed.polydisperse else ""),
              f"  bed height        H = {bed.top * 1e3:.4f} mm = {bed.top / r:.2f} R",
              f"  relative density  global {packing.global_relative_density(bed):.4f}, "
-             f"bulk {packing.bulk_solid_fraction(bed):.4f} (centres >= 4R from wall and floor, 4R below H)",
+             f"bulk {_bulk(bed)} (centres >= 4R from wall and floor, 4R below H)",
              f"  coordination      {coord['z_mean']:.3f} mean, {coord['z_bulk']:.3f} bulk "
              f"(pairs within (R_i+R_j)(1+1e-6)); "
              f"floor contacts {coord['floor_contacts']}, wall contacts {coord['wall_contacts']}"]
@@ -118,6 +118,15 @@ def summary(bed, name, wall_seconds, out=None) -> str:
     if out:
         lines.append(f"  written to        {out}")
     return "\n".join(lines)
+
+
+def _bulk(bed) -> str:
+    """The bulk solid fraction, or why a small bed (a few spheres, a short bed) has no bulk region."""
+    from . import packing
+    try:
+        return f"{packing.bulk_solid_fraction(bed):.4f}"
+    except ValueError:
+        return "none: the bed is too small to have a bulk region"
 
 
 if __name__ == "__main__":

@@ -11,6 +11,8 @@ import numbers
 
 import _compacta
 
+from . import writelock
+
 FIELDS = list(_compacta.RECORDER_FIELDS)
 
 
@@ -227,6 +229,8 @@ class Hdf5Recorder(_compacta.Hdf5Recorder):
         if not fields:
             raise ValueError(f"Hdf5Recorder: fields is empty; record at least one of {FIELDS}")
         validation.output_path(path, "Hdf5Recorder: path")
+        if not append:
+            validation.not_foreign(path, "Hdf5Recorder: path")
         key = os.path.realpath(os.fspath(path))
         other = _RECORDING.get(key)
         if other is not None and other() is not None and not other()._closed:
@@ -243,15 +247,24 @@ class Hdf5Recorder(_compacta.Hdf5Recorder):
         params = _params(_compacta.Hdf5Recorder,
                          dict(path=os.fspath(path), fields=fields, numbers=numbers_, texts=texts,
                               append=bool(append)))
-        super().__init__(params, int(every), _label(label))
+        # The write lock is held from here until close() (or until this recorder is collected, or the
+        # process ends): another process's recorder or `compacta resume` of the same file is refused.
+        lock = writelock.acquire(path, "Hdf5Recorder: path")
+        try:
+            super().__init__(params, int(every), _label(label))
+        except BaseException:
+            lock.release()
+            raise
         import weakref
         self._closed = False
+        self._release_lock = weakref.finalize(self, lock.release)
         _RECORDING[key] = weakref.ref(self)
 
     def close(self):
         """Closes the file (a later run would start it anew); another recorder may then write the path."""
         self._closed = True
         super().close()
+        self._release_lock()
 
 
 _RECORDING = {}  # realpath -> weakref of the recorder writing it, so that two recorders never share a file

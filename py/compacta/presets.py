@@ -109,7 +109,7 @@ def cached_deposit(n, die_diameter, radius, seed=None, cache_dir=None, radius_sp
     n, die_diameter, radius, seed = packing.validate(n, die_diameter, radius, seed)
     path = cache_path(n, die_diameter, radius, seed, cache_dir, radius_spread, radius_distribution)
     spread, distribution = packing.validate_spread(radius_spread, radius_distribution)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    _cache_folder(path.parent)
     with _locked(path.with_name(path.name + ".lock")):
         if path.exists():
             try:
@@ -123,6 +123,19 @@ def cached_deposit(n, die_diameter, radius, seed=None, cache_dir=None, radius_sp
         bed_file_save(built, path)
         built.info["cache"] = "built"
         return built
+
+
+def _cache_folder(folder: Path) -> None:
+    """Creates the cache folder if need be; ValueError naming it (and how to choose another) if it cannot be."""
+    hint = "give --cache-dir (or set $COMPACTA_CACHE to) a writable folder, or --no-cache"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise ValueError(f"bed cache {folder} exists and is not a folder; {hint}") from None
+    except OSError as err:
+        raise ValueError(f"bed cache {folder}: cannot create it ({err.strerror or err}); {hint}") from None
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ValueError(f"bed cache {folder} is not writable; {hint}")
 
 
 def _matches(b: Bed, n, die_diameter, radius, seed, spread=0.0, distribution="uniform") -> bool:
@@ -207,6 +220,10 @@ def bed_file_load(path) -> Bed:
         missing = [k for k in ("radius", "die_diameter", "seed", "method") if k not in meta.attrs]
         if missing:
             raise BedFileError(f"{path}: /compacta lacks attribute(s) {', '.join(missing)}")
+        for key in ("radius", "die_diameter", "seed", "n"):
+            value = _scalar(meta.attrs[key]) if key in meta.attrs else 0
+            if isinstance(value, (str, bool)) or not isinstance(value, (int, float)):
+                raise BedFileError(f"{path}: /compacta@{key} is {value!r}, not a number (damaged file)")
         data = f.get("positions")
         if not isinstance(data, h5py.Dataset):
             raise BedFileError(f"{path}: no /positions dataset")

@@ -63,6 +63,13 @@ def _marked_open_for_write(path) -> bool:
     return len(head) == 12 and head[:8] == b"\x89HDF\r\n\x1a\n" and head[8] in (2, 3) and bool(head[11] & 1)
 
 
+# /parameters attributes that compacta writes as numbers (pkg/record/Hdf5Recorder.cpp, compaction.build_scene):
+# read back as anything else, the file was damaged or edited.
+NUMERIC_PARAMETERS = ("m", "kappa", "youngs_modulus", "poisson_ratio", "radius", "die_diameter", "die_radius",
+                      "n_particles", "strain_increment", "jamming_increment", "jamming_span", "jamming_from",
+                      "jamming_ramp", "jamming_restart", "unjammed_fraction", "rho_max", "tolerance",
+                      "initial_density", "seed", "max_iterations", "double_ended")
+
 # What h5py raises on a damaged file (truncated, bit-flipped, a dataset of the wrong type or shape).
 _DAMAGE = (OSError, KeyError, ValueError, TypeError, RuntimeError, IndexError, AttributeError)
 
@@ -110,6 +117,9 @@ class Recording:
         for key, value in self.parameters.items():
             if isinstance(value, float) and not np.isfinite(value):
                 raise RecordingError(f"{self.path}: /parameters@{key} is {value} (damaged file)")
+            if key in NUMERIC_PARAMETERS and (isinstance(value, (str, bool)) or not isinstance(value, (int, float))):
+                raise RecordingError(f"{self.path}: /parameters@{key} is {value!r}, not a number (damaged file, or "
+                                     f"not written by compacta)")
         params = self._file["parameters"]
         self.wall_names = [_text(v) for v in params["wall_names"][()]] if "wall_names" in params else []
         self.wall_kinds = [_text(v) for v in params["wall_kinds"][()]] if "wall_kinds" in params else []
@@ -117,6 +127,7 @@ class Recording:
         if self.radii.ndim != 1 or not np.all(np.isfinite(self.radii)) or np.any(self.radii <= 0):
             raise RecordingError(f"{self.path}: /particles/all/radius is not a list of positive finite radii")
         self._check_lengths()
+        self._check_offsets()
         self.observables = {}
         if "observables" in self._file:
             for name, group in self._file["observables"].items():
@@ -141,6 +152,59 @@ class Recording:
             if path in self._file and self._file[path].shape[0] < self._records:
                 raise RecordingError(f"{self.path}: /compacta@records = {self._records} but /{path} has only "
                                      f"{self._file[path].shape[0]} rows (damaged or truncated file)")
+
+    def _check_offsets(self):
+        """Each record's contacts follow the previous record's: start[0] = 0, start[k] = start[k-1] + count[k-1],
+        and the last record ends inside the columns. A start or count that says otherwise (a damaged file) would
+        read another record's contacts, or none, without complaint."""
+        for kind in ("pair", "wall"):
+            group = self._file.get(f"contacts/{kind}")
+            if not isinstance(group, h5py.Group) or "start" not in group or "count" not in group or not self._records:
+                continue
+            start = np.asarray(group["start"][: self._records], dtype=np.int64)
+            count = np.asarray(group["count"][: self._records], dtype=np.int64)
+            expected = np.concatenate(([0], np.cumsum(count)[:-1]))
+            bad = np.flatnonzero((count < 0) | (start != expected))
+            if bad.size:
+                k = int(bad[0])
+                what = f"count[{k}] = {count[k]}" if count[k] < 0 else \
+                    f"start[{k}] = {start[k]}, where record {k - 1} ends at row {expected[k]}" if k else \
+                    f"start[0] = {start[0]}, not 0"
+                raise RecordingError(f"{self.path}: /contacts/{kind}/{what.split('[')[0]}: {what} (damaged file)")
+            rows = int(start[-1] + count[-1])
+            for name, column in group.items():
+                if name not in ("step", "start", "count") and isinstance(column, h5py.Dataset) \
+                        and column.shape[0] < rows:
+                    raise RecordingError(f"{self.path}: /contacts/{kind}/{name} has {column.shape[0]} rows, but the "
+                                         f"records' counts add up to {rows} (damaged or truncated file)")
+
+    def _check_state(self, k: int, x: np.ndarray) -> None:
+        """Record k's centres lie inside the die and between its punches (validation.inside_die): a bit flip
+        in a coordinate puts a sphere metres away, which nothing else would notice."""
+        if "die" not in self.wall_names or "die_radius" not in self.parameters:
+            return
+        from . import validation
+        bounds = [self.observables[name][k] if name in self.observables else None
+                  for name in ("lower_punch_z", "upper_punch_z")]
+        try:
+            validation.inside_die(x, float(self.parameters["die_radius"]), "", *bounds)
+        except ValueError as err:
+            raise RecordingError(f"{self.path}: record {k} of /particles/all/position/value{err} (damaged "
+                                 f"file)") from None
+
+    def _check_indices(self, kind: str, k: int, out: dict) -> None:
+        """Record k's particle and wall indices name particles and walls of this recording."""
+        limits = {"i": self.n_particles, "j": self.n_particles, "particle": self.n_particles}
+        if self.wall_names:
+            limits["wall"] = len(self.wall_names)
+        for name, limit in limits.items():
+            if name not in out or not len(out[name]):
+                continue
+            v = out[name]
+            bad = np.flatnonzero((v < 0) | (v >= limit))
+            if bad.size:
+                raise RecordingError(f"{self.path}: /contacts/{kind}/{name} of record {k} holds {int(v[bad[0]])}, "
+                                     f"outside 0..{limit - 1} ({bad.size} such entries; damaged file)")
 
     # -- context manager / cleanup
     def close(self):
@@ -216,6 +280,7 @@ class Recording:
         if x.shape != (self.n_particles, 3) or not np.all(np.isfinite(x)):
             raise RecordingError(f"{self.path}: record {k} of /particles/all/position is not {self.n_particles} "
                                  f"finite positions (damaged file)")
+        self._check_state(k, x)
         return x
 
     def pair_contacts(self, k: int) -> dict:
@@ -272,6 +337,7 @@ class Recording:
             if v.dtype.kind == "f" and not np.all(np.isfinite(v)):
                 raise RecordingError(f"{self.path}: /contacts/{kind}/{name} of record {k} holds NaN or inf "
                                      f"(damaged file)")
+        self._check_indices(kind, k, out)
         return out
 
 

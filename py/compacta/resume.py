@@ -14,6 +14,7 @@ import os
 import h5py
 import numpy as np
 
+from . import validation, writelock
 from .bed import Bed
 from .compaction import CompactionSettings, build_scene, law_from
 from .recording import Recording, RecordingError, _open_hdf5
@@ -133,6 +134,21 @@ def resume_scene(path, *, out=None, rho_max: float | None = None, max_iterations
     live process any more). rho_max: a new target density (to compact a finished run further)."""
     path = os.fspath(path)
     out = path if out is None else os.fspath(out)
+    writer = writelock.holder(path)
+    if writer is not None and writer != os.getpid():
+        raise ValueError(f"{path} is being written by process {writer} (lock {writelock.lock_path(path)}): resume "
+                         f"only a run whose process has ended")
+    # Held from before the copy until the recorder that appends to `out` takes it over (and releases it when
+    # it closes): nobody else writes `out` meanwhile.
+    lock = writelock.acquire(out, "recording")
+    try:
+        scene = _resumed_scene(path, out, rho_max, max_iterations)
+    finally:
+        lock.release()
+    return scene
+
+
+def _resumed_scene(path: str, out: str, rho_max, max_iterations) -> Scene:
     with Recording(path) as rec:
         settings = settings_of(rec, rho_max=rho_max, max_iterations=max_iterations)
         law = law_of(rec)
@@ -153,6 +169,11 @@ def resume_scene(path, *, out=None, rho_max: float | None = None, max_iterations
         retries = rec.observable("step_retries").astype(int)
         positions = rec.positions(n - 1)
         upper, lower = rec.observable("upper_punch_z")[-1], rec.observable("lower_punch_z")[-1]
+        try:
+            validation.state(positions, rec.radii, float(p["die_diameter"]) / 2,
+                             f"{path}: the last record ({n - 1})", lower=float(lower), upper=float(upper))
+        except ValueError as err:
+            raise RecordingError(f"{err}; the recording is damaged, so it cannot be resumed") from None
         bed = Bed(positions=positions, radius=float(p["radius"]), die_diameter=float(p["die_diameter"]),
                   seed=int(p["seed"]) if "seed" in p else None, method=str(p.get("bed_method", "unknown")),
                   radii=rec.radii)

@@ -26,8 +26,8 @@ def _resume(args) -> int:
         validation.output_path(args.out, "--out", inputs=[args.recording])
     if args.rho_max is not None and not 0 < args.rho_max < 1:
         raise ValueError(f"--rho-max must lie in (0, 1), got {args.rho_max}")
-    if args.max_iterations is not None and args.max_iterations < 1:
-        raise ValueError(f"--max-iterations must be >= 1, got {args.max_iterations}")
+    if args.max_iterations is not None:
+        validation.integer("--max-iterations", args.max_iterations, 1, validation.MAX_ITERATIONS)
     from .compaction import run_compaction
     from .resume import resume_scene
     scene = resume_scene(args.recording, out=args.out, rho_max=args.rho_max, max_iterations=args.max_iterations)
@@ -39,4 +39,6 @@ def _resume(args) -> int:
     final = summary["final"]
     print(f"done: {summary['steps']} more steps in {summary['seconds']:.1f} s, rho = {final['density']:.4f}, "
           f"sigma_up = {final['sigma_upper']:.4e} Pa; recording: {out}")
+    from .cli import print_overlap_warning
+    print_overlap_warning(summary)
     return 0

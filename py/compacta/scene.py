@@ -9,6 +9,8 @@ import _compacta
 
 from .bed import Bed
 
+MAX_RUN_STEPS = 2 ** 63 - 1  # Scene::run counts in a 64-bit integer
+
 
 class Scene(_compacta.Scene):
     """A simulation. Build one with Scene.die(bed, law) or add spheres and walls yourself."""
@@ -25,6 +27,9 @@ class Scene(_compacta.Scene):
         the top of the bed; each sphere with its radius in bed.radii."""
         if not isinstance(bed, Bed):
             raise TypeError(f"Scene.die takes a compacta.Bed, got {type(bed).__name__}")
+        from . import validation
+        if bed.n:
+            validation.state(bed.positions, bed.radii, bed.die_diameter / 2, "Scene.die: the bed")
         scene = cls()
         scene.set_law(law, die_curvature=die_curvature)
         if bed.n:
@@ -52,6 +57,21 @@ class Scene(_compacta.Scene):
         if positions.size:
             scene.add_spheres(positions, np.atleast_1d(np.asarray(radii, float)))
         return scene
+
+    def add_spheres(self, centres, radii) -> None:
+        """Adds spheres (centres (N, 3), radii (N,) or one radius). In a die, each centre must lie inside it and
+        at least R from every other centre (validation.state), as Scene.die requires of a bed."""
+        die = [w for w in self.walls if w["kind"] == "cylinder" and w["name"] == "die"]
+        if die:
+            from . import validation
+            x = np.asarray(centres, dtype=float)
+            r = np.atleast_1d(np.asarray(radii, dtype=float))
+            if x.ndim == 2 and x.shape[1:] == (3,) and r.size and np.all(np.isfinite(r)):
+                validation.state(x, r, die[0]["radius"], "add_spheres")
+                if self.n_particles:
+                    validation.centres_apart(self.positions, float(min(r.min(), self.radii.min())),
+                                             "add_spheres", others=x)
+        super().add_spheres(centres, radii)
 
     def set_law(self, law, die_curvature: bool = False):
         if not isinstance(law, (_compacta.HertzElastic, _compacta.StorakersPlastic)):
@@ -86,6 +106,26 @@ class Scene(_compacta.Scene):
                              "a relaxation (and a recorder)")
         if self.step == 0:
             self._check_punches()
+            self._check_relaxation()
+
+    def _check_relaxation(self):
+        """Before the first step: a punch moves the walls and maps the centres, but only a relaxation finds the
+        equilibrium, and a relaxation needs a collider's candidate pairs. Without them every recorded state
+        would be an affine map of the bed with no contact forces, which reads like a result. A Python engine
+        may do either job, so a list with one is not judged."""
+        kinds = [type(e) for e in self._engine_list]
+        if any(not k.__module__.startswith(("_compacta", "compacta.")) for k in kinds):
+            return
+        punch = [k for k in kinds if issubclass(k, _compacta.PunchController)]
+        relax = [k for k in kinds if issubclass(k, RELAXATIONS)]
+        collider = [k for k in kinds if issubclass(k, _compacta.NeighbourCollider)]
+        if punch and not relax:
+            raise ValueError("scene.engines has a PunchController but no relaxation engine (LbfgsRelaxation, "
+                             "FireRelaxation, NewtonRelaxation, GradientFlowRelaxation): no state would be brought "
+                             "to equilibrium; add a NeighbourCollider and a relaxation after the punch")
+        if relax and not collider:
+            raise ValueError("scene.engines has a relaxation engine but no NeighbourCollider: the relaxation has no "
+                             "candidate pairs to find contacts in; add a NeighbourCollider before it")
 
     def _check_punches(self):
         """Before the first step: every sphere centre lies between the punches (Scene.die(upper_punch_z=) below
@@ -111,6 +151,9 @@ class Scene(_compacta.Scene):
 
     def run(self, steps: int) -> None:
         """Run `steps` passes of the engine list (fewer if an engine stops the run)."""
+        if isinstance(steps, int) and steps > MAX_RUN_STEPS:
+            raise ValueError(f"run(steps): steps = {steps} is more than {MAX_RUN_STEPS} (2**63 - 1); give a smaller "
+                             f"count, or run_until(predicate)")
         if isinstance(steps, int) and steps > 0:  # bad counts get the engine's own message
             self._require_engines()
         super().run(steps)
@@ -152,6 +195,10 @@ class Scene(_compacta.Scene):
         raise KeyError(f"no wall named {name!r}")
 
 
+RELAXATIONS = (_compacta.LbfgsRelaxation, _compacta.FireRelaxation, _compacta.NewtonRelaxation,
+               _compacta.GradientFlowRelaxation)
+
+
 class EngineList(MutableSequence):
     """scene.engines: a list whose every change is checked and handed to the compiled scene at once, so
     scene.engines.append(engine) runs the engine from the next step on."""
@@ -165,6 +212,11 @@ class EngineList(MutableSequence):
         for e in engines:
             if not isinstance(e, _compacta.Engine):
                 raise TypeError(f"scene.engines takes compacta engines, got {type(e).__name__}")
+        for k, e in enumerate(engines):
+            first = next(i for i, other in enumerate(engines) if other is e)
+            if first != k:
+                raise ValueError(f"scene.engines holds the same {type(e).__name__} twice (positions {first} and {k}): "
+                                 f"it would run twice per step; an engine appears once in the list")
         labels = [e.label for e in engines if e.label]
         if len(labels) != len(set(labels)):
             raise ValueError(f"engine labels must be unique, got {labels}")

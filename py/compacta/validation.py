@@ -21,6 +21,16 @@ MAX_STEPS = 1_000_000
 # Above this target density the overlaps grow to gamma/R ~ 0.3 and more: the contact laws of SPEC 1 are
 # small-overlap laws, and the relative density counts the overlapping lenses twice.
 DENSITY_MODEL_LIMIT = 0.95
+# The solvers count their iterations per step in a C++ int.
+MAX_ITERATIONS = 2 ** 31 - 1
+# Beyond this largest overlap gamma/R (a pair's, or a wall's mirrored one) the run is far outside the
+# small-overlap contact laws, whatever its density: a single sphere squeezed to rho = 0.05 reaches 1.43. The
+# 200-sphere bed of a 3 mm die reaches 0.37 at rho = 0.69 (its wall contacts), so the warning is kept for overlaps
+# of more than half the radius rather than printed on every small run.
+OVERLAP_MODEL_LIMIT = 0.5
+# The recorder builds a file under `.NAME.creating-PID` and locks it as `.NAME.lock`: the longest name the
+# folder takes, less this, is the longest output name.
+TEMPORARY_NAME_EXTRA = len("..creating-") + 10
 
 
 def finite(name: str, value, low=None, high=None, *, low_open=True, high_open=True) -> float:
@@ -57,15 +67,29 @@ def _same_file(a: str, b: str) -> bool:
         return os.path.realpath(a) == os.path.realpath(b)
 
 
+# Files this process reads and must never write, whoever asks: the scene script `compacta run` runs (a
+# script's Hdf5Recorder(sys.argv[1]) with `compacta run die.py die.py`, or Hdf5Recorder(__file__)).
+_PROTECTED: dict[str, str] = {}
+
+
+def protect(path, what: str) -> None:
+    """From now on output_path refuses `path` (`what` names it in the message)."""
+    _PROTECTED[os.path.realpath(os.fspath(path))] = what
+
+
 def output_path(path, what: str = "--out", inputs=()) -> str:
     """A path compacta may create or overwrite: a regular file (or none yet) in a writable folder, and not
-    one of `inputs`. Creates nothing that stays: the folder is probed with a temporary file."""
+    one of `inputs` (nor a file protect() named). Creates nothing that stays: the folder is probed with a
+    temporary file."""
     if path is None or str(path) == "":
         raise ValueError(f"{what}: give a file name")
     path = os.fspath(path)
     for source in inputs:
         if source is not None and os.path.exists(path) and _same_file(path, os.fspath(source)):
             raise ValueError(f"{what} {path} is also the input {source}: writing it would destroy the input")
+    protected = _PROTECTED.get(os.path.realpath(path))
+    if protected is not None:
+        raise ValueError(f"{what} {path} is {protected}: writing it would destroy it")
     if os.path.isdir(path):
         raise ValueError(f"{what} {path} is a directory; give a file name")
     if os.path.exists(path) and not os.path.isfile(path):
@@ -73,10 +97,41 @@ def output_path(path, what: str = "--out", inputs=()) -> str:
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder):
         raise ValueError(f"{what} {path}: folder {folder} does not exist")
+    name = os.path.basename(path).encode()
+    try:
+        longest = os.pathconf(folder, "PC_NAME_MAX") - TEMPORARY_NAME_EXTRA
+    except (OSError, ValueError):
+        longest = 255 - TEMPORARY_NAME_EXTRA
+    if len(name) > longest:
+        raise ValueError(f"{what}: the file name is {len(name)} bytes long, more than the {longest} this folder "
+                         f"allows for it (with the temporary name it is built under); give a shorter name")
     if os.path.exists(path) and not os.access(path, os.W_OK):
         raise ValueError(f"{what} {path} is not writable")
     _probe_writable(folder, f"{what} {path}: cannot write in folder {folder}")
     return path
+
+
+HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+
+
+def not_foreign(path, what: str) -> None:
+    """ValueError if `path` holds something other than an HDF5 file (a script, notes): a recorder would
+    replace it. An empty file or a missing one is fine. HDF5 finds its signature at offset 0 or after a user
+    block of 512, 1024, 2048, ... bytes."""
+    try:
+        size = os.path.getsize(path)
+        with open(path, "rb") as f:
+            offset = 0
+            while offset + 8 <= size:
+                f.seek(offset)
+                if f.read(8) == HDF5_SIGNATURE:
+                    return
+                offset = 512 if offset == 0 else 2 * offset
+    except OSError:
+        return
+    if size:
+        raise ValueError(f"{what} {path} exists and is not an HDF5 file: refusing to overwrite it with a recording "
+                         f"(remove it first if it is no longer needed)")
 
 
 def output_folder(path, what: str = "--plots") -> str:
@@ -135,8 +190,55 @@ def bed(b, source: str = "bed") -> None:
         i = int(below[np.argmin(x[below, 2])])
         raise ValueError(f"{source}: sphere {i} at z = {x[i, 2]:.4g} m reaches below the lower punch (z = 0); "
                          f"{below.size} sphere(s) below")
+    centres_apart(x, float(np.min(radii)), source)
+
+
+def state(positions, radii, die_radius: float, source: str, lower=None, upper=None) -> None:
+    """A state in the die, compressed or not (a resumed record, the spheres of Scene.die or add_spheres):
+    ValueError unless every centre lies inside the die and between the punches, and no two centres are closer
+    than the smaller radius. Compression presses spheres into the walls and into each other, but a centre on
+    the far side of a wall, or an overlap beyond R, is no state any law describes: it is a damaged or
+    mistyped input."""
+    x = np.asarray(positions, dtype=float)
+    if x.ndim != 2 or x.shape[1] != 3 or not np.all(np.isfinite(x)):
+        raise ValueError(f"{source}: positions must be finite (N, 3) coordinates")
+    inside_die(x, die_radius, source, lower, upper)
+    centres_apart(x, float(np.min(radii)), source)
+
+
+def inside_die(x, die_radius: float, source: str, lower=None, upper=None) -> None:
+    """The cheap half of state() (what the reader checks on every record): every centre inside the die and
+    between the punches that are given."""
+    radial = np.hypot(x[:, 0], x[:, 1])
+    outside = np.flatnonzero(~(radial < die_radius))
+    if outside.size:
+        i = int(outside[np.argmax(radial[outside])])
+        raise ValueError(f"{source}: sphere {i} has its centre at r = {radial[i]:.4g} m from the axis, outside "
+                         f"the die (radius {die_radius:.4g} m); {outside.size} sphere(s) outside")
+    for bound, name, beyond in ((lower, "lower", x[:, 2] <= (lower or 0.0)),
+                                (upper, "upper", x[:, 2] >= (upper or 0.0))):
+        bad = np.flatnonzero(beyond) if bound is not None else np.zeros(0, int)
+        if bad.size:
+            i = int(bad[0])
+            raise ValueError(f"{source}: sphere {i} has its centre at z = {x[i, 2]:.4g} m, beyond the {name} punch "
+                             f"(z = {bound:.4g} m); {bad.size} sphere(s) beyond it")
+
+
+def centres_apart(x, r: float, source: str, others=None) -> None:
+    """ValueError if two centres of x (or one of x and one of `others`) are closer than r."""
+    if len(x) == 0:
+        return
     from scipy.spatial import cKDTree
-    pairs = cKDTree(x).query_pairs(r, output_type="ndarray")  # centres closer than R: overlap > R
+    tree = cKDTree(x)
+    if others is not None and len(others):
+        near = cKDTree(others).query_ball_tree(tree, r)
+        for j, hits in enumerate(near):
+            if hits:
+                i = hits[0]
+                d = float(np.linalg.norm(np.asarray(others)[j] - x[i]))
+                raise ValueError(f"{source}: the new sphere {j} has its centre {d:.3g} m from sphere {i}, less "
+                                 f"than R = {r:.3g} m (coincident or overlapping by more than R)")
+    pairs = tree.query_pairs(r, output_type="ndarray")  # centres closer than R: overlap > R
     if len(pairs):
         i, j = (int(v) for v in pairs[0])
         d = float(np.linalg.norm(x[i] - x[j]))
@@ -183,15 +285,21 @@ BYTES_PER_CELL = 24       # one empty std::vector<int> per cell of the depositio
 def memory_estimate(n: int, die_diameter: float, radius: float, density: float = 0.55) -> float:
     """Bytes a deposition and compaction of n spheres needs, roughly: per-sphere state plus the cell grids
     (cells of 2R over the die cross-section, one layer per 2R of bed height)."""
-    side = die_diameter / (2 * radius) + 1
-    height = max(n * (4 / 3) * radius ** 3 / ((die_diameter / 2) ** 2 * density), 2 * radius)
-    layers = height / (2 * radius) + 1
-    return float(n) * BYTES_PER_SPHERE + 2 * BYTES_PER_CELL * side * side * layers
+    try:
+        side = die_diameter / (2 * radius) + 1
+        height = max(n * (4 / 3) * radius ** 3 / ((die_diameter / 2) ** 2 * density), 2 * radius)
+        layers = height / (2 * radius) + 1
+        return float(n) * BYTES_PER_SPHERE + 2 * BYTES_PER_CELL * side * side * layers
+    except (OverflowError, ZeroDivisionError):  # lengths near the limits of double precision: no machine has it
+        return math.inf
 
 
 def memory(n: int, die_diameter: float, radius: float, what: str = "the scene") -> None:
     need = memory_estimate(n, die_diameter, radius)
     have = available_memory()
+    if not math.isfinite(need):
+        raise ValueError(f"{what} (N = {n}, D = {die_diameter:g} m, R = {radius:g} m) would need more memory than "
+                         f"any machine has (GB beyond double precision); check --n, --diameter and --radius")
     if need > 0.8 * have:
         raise ValueError(f"{what} (N = {n}, D = {die_diameter:g} m, R = {radius:g} m) needs about "
                          f"{need / 1e9:.3g} GB, more than the {have / 1e9:.3g} GB available; check --n, "
@@ -233,8 +341,18 @@ def compaction(settings, rho0: float) -> list[str]:
     finite("--unjammed-fraction", settings.unjammed_fraction, 0.0, 0.5, low_open=False, high_open=False)
     finite("--tol", settings.tol, 0.0, 1.0)
     if settings.max_iterations is not None:
-        integer("--max-iterations", settings.max_iterations, 1)
+        integer("--max-iterations", settings.max_iterations, 1, MAX_ITERATIONS)
     return warnings
+
+
+def overlap_warning(max_overlap_ratio: float, density=None) -> str | None:
+    """The warning for a run whose largest overlap gamma/R passed OVERLAP_MODEL_LIMIT, whatever its density."""
+    if not max_overlap_ratio > OVERLAP_MODEL_LIMIT:
+        return None
+    at = f" (first at rho = {density:.4f})" if density is not None else ""
+    return (f"warning: the largest overlap reached gamma/R = {max_overlap_ratio:.3g}{at}, beyond "
+            f"{OVERLAP_MODEL_LIMIT}: the small-overlap contact laws no longer hold there, so the stresses past that "
+            f"point are outside the model")
 
 
 def law(name: str, *, m, kappa, E, nu, radius: float) -> None:

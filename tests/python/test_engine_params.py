@@ -130,6 +130,7 @@ def test_defaults_are_written_once_in_cpp():
         assert getattr(args, name) == getattr(settings, name), name
     law = inspect.signature(law_from).parameters
     assert (args.m, args.kappa, args.E, args.nu) == tuple(law[k].default for k in ("m", "kappa", "E", "nu"))
+    cli.bed_options(args)  # --seed (as --n, --diameter, --radius) gets its default once no bed is named
     assert args.seed == compacta._compacta.BallisticDeposition.Params().seed
     text = " ".join(parser._subparsers._group_actions[0].choices["compact"].format_help().split())
     assert f"(default {settings.strain_increment:g})" in text and f"(default {settings.relaxation})" in text
