@@ -17,9 +17,16 @@ def add_parsers(sub):
 
 
 def _export(args) -> int:
-    from . import export_vtk, recording
+    from . import export_vtk, recording, validation
+    validation.output_folder(args.vtk, "--vtk")
     with recording.open(args.recording) as rec:
-        records = export_vtk.parse_records(args.records, len(rec))
+        try:
+            records = export_vtk.parse_records(args.records, len(rec))
+        except ValueError as err:
+            if "invalid literal" not in str(err):
+                raise
+            raise ValueError(f"--records {args.records!r}: give 'all', a:b[:c] or a comma list of record indices "
+                             f"(integers)") from None
         pvd = export_vtk.export(rec, args.vtk, records=records, order=not args.no_order)
     print(f"wrote {len(records)} records ({3 * len(records)} .vtp files) and {pvd}")
     return 0
@@ -65,9 +72,18 @@ def add_render_parser(sub):
     p.set_defaults(func=_render)
 
 
+MAX_RENDER_WIDTH = 20_000  # pixels: the ray caster holds a few arrays of width x height doubles
+
+
 def _render(args) -> int:
-    from . import recording
+    from . import recording, validation
     from .render import render
+    validation.output_path(args.out, "--out", inputs=[args.recording])
+    if not args.out.lower().endswith(".png"):
+        raise ValueError(f"--out {args.out}: give a file name ending in .png (the image is a PNG)")
+    validation.integer("--width", args.width, 16, MAX_RENDER_WIDTH)
+    if args.elevation is not None:
+        validation.finite("--elevation", args.elevation, -90.0, 90.0, low_open=False, high_open=False)
     with recording.open(args.recording) as rec:
         state = chosen_state(rec, args)
         info = render(state, args.out, color=args.color, cut=args.cut, force_network=args.force_network,
@@ -83,13 +99,16 @@ def add_view_parser(sub):
                                    "slider, a colouring choice, the compaction curve and Z(rho). States are sent "
                                    "one at a time on request.")
     p.add_argument("recording", help="RUN.h5")
-    p.add_argument("--port", type=int, default=8765, help="port on localhost (default 8765; 0 picks a free one)")
+    p.add_argument("--port", type=int, default=8765,
+                   help="port on localhost, 0 to 65535 (default 8765; 0 picks a free one)")
     p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1: this machine only)")
     p.set_defaults(func=_view)
 
 
 def _view(args) -> int:
+    from . import validation
     from .viewer import ViewerServer
+    validation.integer("--port", args.port, 0, 65535)
     server = ViewerServer(args.recording, port=args.port, host=args.host)
     print(f"compacta view: {args.recording} at {server.url} (Ctrl-C stops)", flush=True)
     try:

@@ -11,6 +11,10 @@ FORMAT_NAME = "compacta-recording"
 FORMAT_VERSION = 1
 
 
+# rec.at(rho=) takes the nearest record for a density inside the recorded range, or this close to its ends.
+RHO_MATCH = 1e-3
+
+
 class RecordingError(ValueError):
     """A file that is not a readable compacta recording, or lacks what the caller asked for."""
 
@@ -81,6 +85,8 @@ class Recording:
         self.path = os.fspath(path)
         if not os.path.exists(self.path):
             raise RecordingError(f"{self.path}: no such file")
+        if os.path.isdir(self.path):
+            raise RecordingError(f"{self.path} is a directory, not a recording")
         try:
             self._file = _open_hdf5(self.path)
         except OSError as err:
@@ -232,6 +238,7 @@ class Recording:
     def __getitem__(self, k):
         """Record k as a compacta.inspection.State (negative k counts from the end); a slice gives a list."""
         from .inspection import state_of_record
+        self._require_open()
         if isinstance(k, slice):
             return [state_of_record(self, i) for i in range(*k.indices(self._records))]
         if not isinstance(k, (int, np.integer)) or isinstance(k, bool):
@@ -248,11 +255,18 @@ class Recording:
         from .inspection import state_of_record
         if (rho is None) == (step is None):
             raise ValueError("give exactly one of rho= or step=")
+        self._require_open()
         if self._records == 0:
             raise RecordingError(f"{self.path}: the recording has no complete records")
         if rho is not None:
             density = self.observable("density")
-            return state_of_record(self, int(np.argmin(np.abs(density - float(rho)))), **options)
+            from .validation import finite
+            target = finite("rho", rho)
+            low, high = float(density.min()), float(density.max())
+            if not low - RHO_MATCH <= target <= high + RHO_MATCH:
+                raise ValueError(f"rho = {rho!r} lies outside the densities recorded in {self.path} "
+                                 f"({low:.4f} to {high:.4f})")
+            return state_of_record(self, int(np.argmin(np.abs(density - target))), **options)
         found = np.flatnonzero(np.asarray(self.steps) == int(step))
         if found.size == 0:
             raise KeyError(f"step {step} was not recorded (recorded steps {int(self.steps[0])}..{int(self.steps[-1])})")
@@ -296,18 +310,23 @@ class Recording:
         return self.observables[name]
 
     # -- internals
+    def _require_open(self):
+        if self._file is None:
+            raise RecordingError(f"{self.path}: the recording was closed; open it again (compacta.open) to read it")
+
     def _require(self, path: str, field: str | None = None):
+        self._require_open()
         if path not in self._file:
             what = f" (record it with the '{field}' field)" if field else ""
             raise RecordingError(f"{self.path}: missing /{path}{what}")
         return self._file[path]
 
     def _index(self, k: int) -> int:
-        if k < 0:
-            k += self._records
-        if not 0 <= k < self._records:
-            raise IndexError(f"record {k} out of range: the recording has {self._records} records")
-        return k
+        index = k + self._records if k < 0 else k
+        if not 0 <= index < self._records:
+            raise IndexError(f"record {k} out of range: the recording has {self._records} records "
+                             f"(0 to {self._records - 1}, or -{self._records} to -1 from the end)")
+        return index
 
     def _find_steps(self) -> np.ndarray:
         for path in ("observables/density/step", "particles/all/position/step", "contacts/pair/step",

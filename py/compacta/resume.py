@@ -128,10 +128,13 @@ def _copy_group(src: h5py.Group, dst: h5py.Group) -> None:
             src.copy(obj, dst, name=key)
 
 
-def resume_scene(path, *, out=None, rho_max: float | None = None, max_iterations: int | None = None) -> Scene:
+def resume_scene(path, *, out=None, rho_max: float | None = None, max_iterations: int | None = None,
+                 finished: bool = False) -> Scene:
     """The scene that continues the recording at `path` from its last complete record, recording into `out`
     (default: `path` itself, replaced by a copy of its complete records; the source must not be written by a
-    live process any more). rho_max: a new target density (to compact a finished run further)."""
+    live process any more). rho_max: a new target density (to compact a finished run further). finished: a
+    recording already at rho_max is no error; its scene's punch is done at once (the campaign then analyses
+    the copy instead of compacting again)."""
     path = os.fspath(path)
     out = path if out is None else os.fspath(out)
     writer = writelock.holder(path)
@@ -142,19 +145,19 @@ def resume_scene(path, *, out=None, rho_max: float | None = None, max_iterations
     # it closes): nobody else writes `out` meanwhile.
     lock = writelock.acquire(out, "recording")
     try:
-        scene = _resumed_scene(path, out, rho_max, max_iterations)
+        scene = _resumed_scene(path, out, rho_max, max_iterations, finished)
     finally:
         lock.release()
     return scene
 
 
-def _resumed_scene(path: str, out: str, rho_max, max_iterations) -> Scene:
+def _resumed_scene(path: str, out: str, rho_max, max_iterations, finished: bool) -> Scene:
     with Recording(path) as rec:
         settings = settings_of(rec, rho_max=rho_max, max_iterations=max_iterations)
         law = law_of(rec)
         n = check_steps(rec)
         density = rec.observable("density")
-        if not density[-1] < settings.rho_max * (1 - 1e-12):
+        if not finished and not density[-1] < settings.rho_max * (1 - 1e-12):
             raise ValueError(f"{path}: the last record is at rho = {density[-1]:.6f}, already at rho_max = "
                              f"{settings.rho_max:g}; give a higher --rho-max to compact further")
         p = rec.parameters

@@ -306,7 +306,7 @@ def memory(n: int, die_diameter: float, radius: float, what: str = "the scene") 
                          f"--diameter and --radius")
 
 
-def _punch_increment(name: str, value, rho0: float, rho_max: float, zero: str | None = None) -> None:
+def _punch_increment(name: str, value, rho0: float | None, rho_max: float, zero: str | None = None) -> None:
     """A punch strain per step in (0, 0.5) (or exactly 0 when `zero` says what 0 means), at least MIN_INCREMENT,
     and reaching rho_max from rho0 in at most MAX_STEPS steps."""
     increment = finite(name, value, 0.0, 0.5, low_open=zero is None)
@@ -314,34 +314,42 @@ def _punch_increment(name: str, value, rho0: float, rho_max: float, zero: str | 
         return
     if increment < MIN_INCREMENT:
         raise ValueError(f"{name} {increment:g} is below {MIN_INCREMENT:g}" + (f" (0: {zero})" if zero else ""))
-    steps = steps_estimate(rho0, rho_max, increment)
+    steps = steps_estimate(rho0, rho_max, increment) if rho0 is not None else 0.0
     if steps > MAX_STEPS:
         raise ValueError(f"{name} {increment:g}: reaching rho = {rho_max:g} from {rho0:.4f} would take "
                          f"{steps:.3g} steps, more than {MAX_STEPS}")
 
 
-def compaction(settings, rho0: float) -> list[str]:
-    """Checks a CompactionSettings against the bed's initial density; returns the warnings to print."""
+def cli_name(key: str) -> str:
+    """A setting's name in a message: its command-line option (rho_max -> --rho-max)."""
+    return "--" + key.replace("_", "-")
+
+
+def compaction(settings, rho0: float | None, name=cli_name) -> list[str]:
+    """Checks a CompactionSettings against the bed's initial density (None: not known yet, as when a campaign
+    table is read; the checks against it wait for the bed); returns the warnings to print. name(key) names
+    a setting in the messages (the CLI's options; a campaign table's keys)."""
     warnings = []
-    rho_max = finite("--rho-max", settings.rho_max, 0.0, 2.0)
-    if rho_max <= rho0:
-        raise ValueError(f"--rho-max {rho_max:g} is not above the bed's initial density rho0 = {rho0:.4f}: "
+    rho_max = finite(name("rho_max"), settings.rho_max, 0.0, 2.0)
+    if rho0 is not None and rho_max <= rho0:
+        raise ValueError(f"{name('rho_max')} {rho_max:g} is not above the bed's initial density rho0 = {rho0:.4f}: "
                          f"there is nothing to compact")
     if rho_max > DENSITY_MODEL_LIMIT:
-        warnings.append(f"warning: --rho-max {rho_max:g} is beyond {DENSITY_MODEL_LIMIT}: overlaps grow past "
+        warnings.append(f"warning: {name('rho_max')} {rho_max:g} is beyond {DENSITY_MODEL_LIMIT}: overlaps grow past "
                         f"gamma/R ~ 0.3, where the small-overlap contact laws no longer hold"
                         + (" and a density above 1 means spheres overlap more than the die holds"
                            if rho_max > 1 else ""))
-    _punch_increment("--strain-increment", settings.strain_increment, rho0, rho_max)
+    _punch_increment(name("strain_increment"), settings.strain_increment, rho0, rho_max)
     # The schedule lasts until jamming, which is not known in advance: at worst to rho_max.
-    _punch_increment("--jamming-increment", settings.jamming_increment, rho0, rho_max, zero="no jamming schedule")
-    finite("--jamming-span", settings.jamming_span, 0.0, 1.0, low_open=False)
-    finite("--jamming-from", settings.jamming_from, 0.0, 2.0, low_open=False)
-    finite("--jamming-ramp", settings.jamming_ramp, 1.0, 16.0, low_open=False, high_open=False)
-    finite("--unjammed-fraction", settings.unjammed_fraction, 0.0, 0.5, low_open=False, high_open=False)
-    finite("--tol", settings.tol, 0.0, 1.0)
+    _punch_increment(name("jamming_increment"), settings.jamming_increment, rho0, rho_max,
+                     zero="no jamming schedule")
+    finite(name("jamming_span"), settings.jamming_span, 0.0, 1.0, low_open=False)
+    finite(name("jamming_from"), settings.jamming_from, 0.0, 2.0, low_open=False)
+    finite(name("jamming_ramp"), settings.jamming_ramp, 1.0, 16.0, low_open=False, high_open=False)
+    finite(name("unjammed_fraction"), settings.unjammed_fraction, 0.0, 0.5, low_open=False, high_open=False)
+    finite(name("tol"), settings.tol, 0.0, 1.0)
     if settings.max_iterations is not None:
-        integer("--max-iterations", settings.max_iterations, 1, MAX_ITERATIONS)
+        integer(name("max_iterations"), settings.max_iterations, 1, MAX_ITERATIONS)
     return warnings
 
 
@@ -366,11 +374,24 @@ def law(name: str, *, m, kappa, E, nu, radius: float) -> None:
 
 # ---- analysis --------------------------------------------------------------------------------------
 
+# Bonds of the bond-order statistics reach cutoff (R_i + R_j): past 2 they take in the second neighbour shell
+# and beyond, and every state reads as crystalline.
+MAX_CUTOFF = 2.0
+
+
+def analysis_settings(eps_tol, gap_in_radii, bins, cutoff, name=lambda key: key) -> None:
+    """The numeric settings of stats.analyze, checked the same for the API, `compacta analyze` and a campaign
+    table's [analysis]; name(key) names a setting in the messages."""
+    finite(name("eps_tol"), eps_tol, 0.0, 0.5, low_open=False)
+    finite(name("gap_in_radii"), gap_in_radii, 0.0, 1e4, low_open=False)
+    integer(name("bins"), bins, 4, 10_000)  # the order-3 fabric fit has three coefficients
+    finite(name("cutoff"), cutoff, 0.0, MAX_CUTOFF, high_open=False)
+
+
 def analysis_options(args) -> None:
     """The numeric options of `compacta analyze`."""
-    finite("--eps-tol", args.eps_tol, 0.0, 0.5, low_open=False)
-    finite("--gap", args.gap, 0.0, 1e4, low_open=False)
-    integer("--bins", args.bins, 4, 10_000)  # the order-3 fabric fit has three coefficients
+    names = {"gap_in_radii": "--gap"}
+    analysis_settings(args.eps_tol, args.gap, args.bins, args.cutoff, lambda key: names.get(key, cli_name(key)))
     integer("--state-figures", args.state_figures, 0)
     if isinstance(args.states, list) and not args.states:
         raise ValueError("--states: give 'auto', 'all' or at least one record index")

@@ -47,6 +47,11 @@ def _guard(action):
 
 def _run(args) -> int:
     from . import runner
+    from .. import validation
+    if args.workers is not None:
+        validation.integer("--workers", args.workers, 1)
+    if not args.dry_run:
+        validation.output_folder(args.out, "--out")
 
     def action():
         counts = runner.run(args.table, args.out, beds=args.beds, scheduler=args.scheduler, workers=args.workers,

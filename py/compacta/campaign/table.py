@@ -99,6 +99,9 @@ def load(path) -> Campaign:
         text = path.read_text()
     except OSError as err:
         raise CampaignError(f"{path}: cannot read the campaign table ({err.strerror})") from None
+    except UnicodeDecodeError as err:
+        raise CampaignError(f"{path}: the campaign table is not UTF-8 text (byte {err.start}); TOML is UTF-8") \
+            from None
     return parse(text, name=path.stem)
 
 
@@ -158,7 +161,27 @@ def parse(text: str, name: str = "campaign") -> Campaign:
                          entry.get("compaction", {}), entry.get("analysis", {})))
     if not runs:
         raise CampaignError("the campaign has no runs: give [campaign] beds and m, or [[run]] tables")
+    for spec in runs:
+        _check_ranges(spec)
     return Campaign(name=str(head.get("name", name)), runs=runs, source=text)
+
+
+def _check_ranges(spec: RunSpec) -> None:
+    """The run's settings through the checks `compacta compact` and `compacta analyze` make
+    (compacta.validation), so a value out of range stops the table rather than failing on the workers. The
+    checks against the bed's initial density wait for the bed (the worker makes them)."""
+    from .. import validation
+    from ..compaction import CompactionSettings
+    where = f"run {spec.bed['name']} m={spec.law['m']:g} seed={spec.bed['seed']}"
+    try:
+        values = dict(spec.compaction)
+        values["fields"] = tuple(values["fields"])
+        validation.compaction(CompactionSettings(**values), None, lambda key: f"[compaction] {key}")
+        a = spec.analysis
+        validation.analysis_settings(a["eps_tol"], a["gap_in_radii"], a["bins"], a["cutoff"],
+                                     lambda key: f"[analysis] {key}")
+    except ValueError as err:
+        raise CampaignError(f"{where}: {err}") from None
 
 
 def restrict(campaign: Campaign, beds) -> Campaign:

@@ -106,10 +106,14 @@ def _bed(spec):
 
 
 def _scene(spec, bed, name, recording):
+    from .. import validation
     from ..compaction import CompactionSettings, build_scene, law_from
     values = dict(spec.compaction)
     values["fields"] = tuple(values["fields"])
     settings = CompactionSettings(**values)
+    # The table's checks (table._check_ranges) again, now with the bed's rho0: rho_max below it is refused
+    # here, naming the setting, rather than recording nothing.
+    validation.compaction(settings, bed.relative_density(), lambda key: f"[compaction] {key}")
     law = law_from(spec.law["name"], m=spec.law["m"], kappa=spec.law["kappa"])
     return build_scene(bed, law, settings, out=recording,
                        parameters={"preset": spec.bed["name"], "campaign_run": name})
@@ -117,12 +121,13 @@ def _scene(spec, bed, name, recording):
 
 def _resumed(partial, recording, result):
     """The scene that continues the partial recording into `recording` (its settings are the run's: the
-    partial's name carries the run's compaction hash), or None when it cannot be resumed (say, it reached
-    rho_max before its client was killed): the run then compacts from the start, and the result says why."""
+    partial's name carries the run's compaction hash), or None when it cannot be resumed (a damaged one): the
+    run then compacts from the start, and the result says why. A partial that reached rho_max (its client
+    was killed during the analysis) is complete: its scene's punch is done at once, and the run analyses it."""
     from ..recording import RecordingError
     from ..resume import resume_scene
     try:
-        return resume_scene(partial, out=recording)
+        return resume_scene(partial, out=recording, finished=True)
     except (RecordingError, ValueError) as err:
         result["partial_refused"] = str(err)
         return None

@@ -100,12 +100,11 @@ def select_states(states, loaded: np.ndarray, n_records: int, auto: int = DEFAUL
     if states == "all":
         return [int(k) for k in loaded_records]
     chosen = []
-    for k in states:
-        k = int(k)
-        if k < 0:
-            k += n_records
+    for given in states:
+        k = int(given) + n_records if int(given) < 0 else int(given)
         if not 0 <= k < n_records:
-            raise ValueError(f"state {k} out of range: the recording has {n_records} records")
+            raise ValueError(f"state {given} out of range: the recording has {n_records} records "
+                             f"(0 to {n_records - 1}, or -{n_records} to -1 from the end)")
         chosen.append(k)
     return sorted(set(chosen))
 
@@ -123,8 +122,8 @@ def analyze(source, eps_tol: float = DEFAULT_EPS_TOL, gap_in_radii: float = DEFA
     """
     if structure_neighbours not in ("cutoff", "contacts"):
         raise ValueError(f"structure_neighbours must be 'cutoff' or 'contacts', got {structure_neighbours!r}")
-    if not cutoff > 0:
-        raise ValueError(f"cutoff must be positive, got {cutoff}")
+    from ..validation import analysis_settings
+    analysis_settings(eps_tol, gap_in_radii, bins, cutoff)
     if rho_c_mode not in ("jamming", "free"):
         raise ValueError(f"rho_c_mode must be 'jamming' or 'free', got {rho_c_mode!r}")
     if pressure not in PRESSURES:

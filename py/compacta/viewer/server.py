@@ -70,9 +70,13 @@ class RecordingSource:
             if self._summary is None:
                 rec = self.rec
                 obs = rec.observables
-                z_bulk = []
+                z_bulk, damaged = [], []
                 for k in range(len(rec)):
-                    z = rec[k].z_bulk
+                    try:
+                        z = rec[k].z_bulk
+                    except ValueError:  # a damaged record (RecordingError): the page says so when it is chosen
+                        damaged.append(k)
+                        z = np.nan
                     z_bulk.append(None if np.isnan(z) else z)
                 curves = {name: [float(v) for v in obs[name]] for name in
                           ("density", "sigma_upper", "sigma_lower", "die_pressure") if name in obs}
@@ -84,7 +88,8 @@ class RecordingSource:
                     "lower_z": [float(v) for v in obs["lower_punch_z"]],
                     "upper_z": [float(v) for v in obs["upper_punch_z"]],
                     "law": rec.parameters.get("law"), "m": rec.parameters.get("m"),
-                    "colourings": list(COLOURINGS), "state_fields": list(STATE_FIELDS), "curves": curves}
+                    "colourings": list(COLOURINGS), "state_fields": list(STATE_FIELDS), "curves": curves,
+                    "damaged_records": damaged}
             return self._summary
 
     def state(self, k: int) -> bytes:
@@ -104,8 +109,22 @@ class RecordingSource:
             return data
 
 
-def make_handler(source: RecordingSource, bundle: str):
+LOCAL_NAMES = ("localhost", "127.0.0.1", "::1")
+SOCKET_TIMEOUT = 30.0  # seconds a connection may stay silent: a half-open one must not hold its thread for ever
+
+
+def host_name(header: str) -> str:
+    """The name of a Host header, without its port ('[::1]:8765' -> '::1')."""
+    header = header.strip().lower()
+    if header.startswith("["):
+        return header[1:].split("]", 1)[0]
+    return header.rsplit(":", 1)[0] if header.count(":") == 1 else header
+
+
+def make_handler(source: RecordingSource, bundle: str, allowed_hosts=LOCAL_NAMES):
     class Handler(BaseHTTPRequestHandler):
+        timeout = SOCKET_TIMEOUT
+
         def log_message(self, *args):      # quiet: the page polls nothing, but keep the terminal clean
             pass
 
@@ -122,6 +141,13 @@ def make_handler(source: RecordingSource, bundle: str):
 
         def do_GET(self):  # noqa: N802 - the http.server API
             url = urlparse(self.path)
+            # A page on another site can reach this server through a DNS name that resolves to 127.0.0.1 (DNS
+            # rebinding); its requests carry that name in Host. Only this machine's own names are served, as
+            # Jupyter does.
+            host = host_name(self.headers.get("Host", ""))
+            if host not in allowed_hosts:
+                return self._error(HTTPStatus.FORBIDDEN, f"Host {host!r} is not this viewer's "
+                                                         f"(it answers {', '.join(allowed_hosts)})")
             try:
                 if url.path in ("/", "/index.html"):
                     with open(os.path.join(WEB, "index.html"), "rb") as f:
@@ -143,6 +169,8 @@ def make_handler(source: RecordingSource, bundle: str):
                         data = source.state(k)
                     except IndexError as err:
                         return self._error(HTTPStatus.NOT_FOUND, str(err))
+                    except ValueError as err:  # RecordingError: a damaged record
+                        return self._error(HTTPStatus.UNPROCESSABLE_ENTITY, str(err))
                     self._send(data, "application/octet-stream")
                 elif url.path == "/favicon.ico":
                     self._send(b"", "image/x-icon", HTTPStatus.NO_CONTENT)
@@ -162,11 +190,12 @@ class ViewerServer:
             raise FileNotFoundError("the viewer's script bundle is not built: run scripts/build_viewer.sh "
                                     "(npm install + esbuild into build/viewer/viewer.js; scripts/setup.sh does it)")
         self.source = RecordingSource(path)
+        allowed = LOCAL_NAMES if host in ("", "0.0.0.0", "::") else tuple(dict.fromkeys((*LOCAL_NAMES, host.lower())))
         try:
-            self.httpd = ThreadingHTTPServer((host, port), make_handler(self.source, bundle))
-        except OSError:
+            self.httpd = ThreadingHTTPServer((host, port), make_handler(self.source, bundle, allowed))
+        except OSError as err:
             self.source.close()
-            raise
+            raise OSError(f"--host {host} --port {port}: cannot listen there ({err.strerror or err})") from None
         self.httpd.daemon_threads = True
         self._thread = None
 
