@@ -97,8 +97,8 @@ def add_compact_parser(sub):
                    help="equilibrium tolerance |r|_inf / f_mean" + _shown(settings.get("tol")))
     p.add_argument("--linear-solver", choices=["cholmod", "cg"], default=settings.get("linear_solver"),
                    help="Newton's linear solver" + _shown(settings.get("linear_solver")) + "; cg is for experiments: "
-                        "its incomplete-Cholesky preconditioner leaves tens of thousands of iterations per solve on "
-                        "a jammed bed, so a run takes many times longer than with cholmod")
+                        "with its incomplete-Cholesky preconditioner a punch step still takes thousands to tens of "
+                        "thousands of CG iterations, so a run takes many times longer than with cholmod")
     p.add_argument("--relaxation", choices=["fire", "lbfgs", "newton", "gradient_flow"],
                    default=settings.get("relaxation"),
                    help="static solver: L-BFGS, FIRE, Newton (FIRE finishes the solves it crawls through) or the "
@@ -186,6 +186,9 @@ def _compact(args) -> int:
         validation.input_file(args.bed, "--bed")
     validation.output_path(args.out, "--out", inputs=[args.bed])
     validation.integer("--threads", args.threads, 1, 4096)
+    if args.linear_solver == "cg" and args.relaxation != "newton":
+        raise ValueError(f"--linear-solver cg is Newton's linear solver, and --relaxation {args.relaxation} solves no "
+                         f"linear systems: give --relaxation newton, or leave --linear-solver out")
     if not args.bed and not args.preset:
         from .packing import validate
         validate(args.n, args.diameter, args.radius, args.seed)
@@ -209,6 +212,9 @@ def _compact(args) -> int:
           f"law {law!r}")
     for warning in validation.compaction(settings, bed.relative_density()):
         print(warning, file=sys.stderr)
+    if args.linear_solver == "cg":
+        print("warning: --linear-solver cg is for experiments: a punch step takes thousands to tens of thousands "
+              "of CG iterations, many times the time of the default cholmod", file=sys.stderr)
     scene = build_scene(bed, law, settings, out=args.out, parameters={"preset": args.preset or "custom"})
     _compacta.set_threads(args.threads)
     args.interrupt_note = f": the recording {args.out} keeps every completed step"

@@ -7,6 +7,7 @@ which raises compacta.InputError (a ValueError) naming the parameter."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 import numbers
 
 import _compacta
@@ -100,6 +101,10 @@ class PunchController(_compacta.PunchController):
             params["target_density" if t.kind == "density" else "target_pressure"] = t.value
         if step is not None:
             params["step"] = step
+        for key in ("step", "strain_increment"):  # NaN would otherwise read as "not given" in the C++ check
+            value = params.get(key)
+            if isinstance(value, numbers.Real) and not math.isfinite(value):
+                raise ValueError(f"PunchController: {key} must be finite, got {value!r}")
         super().__init__(_params(_compacta.PunchController, params), _label(label))
 
 
