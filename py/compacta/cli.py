@@ -24,7 +24,7 @@ def _run(args) -> int:
     return 0
 
 
-DEBUG_VARIABLE = "COMPACTA_DEBUG"  # set (to anything) to get a scene script's full traceback instead
+DEBUG_VARIABLE = "COMPACTA_DEBUG"  # set (non-empty): a failure of any command raises with its full traceback
 
 
 class ScriptError(Exception):
@@ -287,6 +287,8 @@ def stop_on_signals():
 def _guarded(args) -> int:
     """Runs the command; every failure a user can cause ends in one line on stderr and a non-zero exit."""
     command = f"compacta {args.command}"
+    if os.environ.get(DEBUG_VARIABLE):  # a developer's view: every failure with its traceback
+        return args.func(args) or 0
     try:
         return args.func(args) or 0
     except KeyboardInterrupt as stop:

@@ -110,22 +110,18 @@ class Scene(_compacta.Scene):
 
     def _check_relaxation(self):
         """Before the first step: a punch moves the walls and maps the centres, but only a relaxation finds the
-        equilibrium, and a relaxation needs a collider's candidate pairs. Without them every recorded state
-        would be an affine map of the bed with no contact forces, which reads like a result. A Python engine
-        may do either job, so a list with one is not judged."""
+        equilibrium. Without one every recorded state would be an affine map of the bed with no contact forces,
+        which reads like a result. (A relaxation without a collider is refused by the solver itself.) A Python
+        engine may do the relaxation's job, so a list with one is not judged."""
         kinds = [type(e) for e in self._engine_list]
         if any(not k.__module__.startswith(("_compacta", "compacta.")) for k in kinds):
             return
         punch = [k for k in kinds if issubclass(k, _compacta.PunchController)]
         relax = [k for k in kinds if issubclass(k, RELAXATIONS)]
-        collider = [k for k in kinds if issubclass(k, _compacta.NeighbourCollider)]
         if punch and not relax:
             raise ValueError("scene.engines has a PunchController but no relaxation engine (LbfgsRelaxation, "
                              "FireRelaxation, NewtonRelaxation, GradientFlowRelaxation): no state would be brought "
                              "to equilibrium; add a NeighbourCollider and a relaxation after the punch")
-        if relax and not collider:
-            raise ValueError("scene.engines has a relaxation engine but no NeighbourCollider: the relaxation has no "
-                             "candidate pairs to find contacts in; add a NeighbourCollider before it")
 
     def _check_punches(self):
         """Before the first step: every sphere centre lies between the punches (Scene.die(upper_punch_z=) below

@@ -1,6 +1,7 @@
 """A campaign whose client and worker are killed in the middle of a compaction resumes that compaction from its
 last complete record (runs/NAME.partial.h5) instead of starting it again, and its recording equals the one an
-uninterrupted campaign writes, bit for bit. A partial recording that cannot be resumed is compacted again."""
+uninterrupted campaign writes, bit for bit. A partial recording that already reached rho_max is analysed as it is;
+one that cannot be resumed is compacted again."""
 import json
 import os
 import signal
@@ -75,19 +76,42 @@ def test_killed_compaction_resumes_from_its_last_record(reference, tmp_path):
     assert record["steps"] == len(full)
 
 
-def test_a_partial_that_cannot_be_resumed_is_compacted_again(reference, tmp_path):
-    """A partial recording already at rho_max (its client killed after the last record, before the rename) is
-    refused by resume; the run then compacts from the start and says why."""
-    table, env, finished, name, full = reference
-    out = tmp_path / "out"
+def _as_partial(finished, out, name):
+    """The finished campaign copied to `out` with its run's recording left as a partial and its results gone,
+    as a client killed during the analysis leaves it."""
     shutil.copytree(finished, out)
     for suffix in (".json", ".compaction.json", ".curve.txt"):
         (out / "runs" / f"{name}{suffix}").unlink()
     (out / "runs" / f"{name}.h5").rename(out / "runs" / f"{name}.partial.h5")
+
+
+def test_a_complete_partial_is_analysed_not_compacted_again(reference, tmp_path):
+    """A partial recording already at rho_max (its client killed during the analysis, before the rename) is
+    complete: the run takes it as its recording, runs no step, and analyses it."""
+    table, env, finished, name, full = reference
+    out = tmp_path / "out"
+    _as_partial(finished, out, name)
     result = compacta_cli(["campaign", "run", str(table), "--out", str(out), "--workers", "1", "--no-report"],
                           env, timeout=600)
     assert result.returncode == 0, result.stderr
     record = json.loads((out / "runs" / f"{name}.compaction.json").read_text())["compaction"]
-    assert "already at rho_max" in record["partial_refused"] and record["resumed_at_step"] == 0
+    assert "partial_refused" not in record
+    assert record["resumed_at_step"] == record["steps"] == len(full)
+    assert comparable_records(out / "runs" / f"{name}.h5") == full
+    assert (out / "runs" / f"{name}.json").exists()
+    assert not (out / "runs" / f"{name}.partial.h5").exists()
+
+
+def test_a_partial_that_cannot_be_resumed_is_compacted_again(reference, tmp_path):
+    """A damaged partial recording is refused by resume; the run then compacts from the start and says why."""
+    table, env, finished, name, full = reference
+    out = tmp_path / "out"
+    _as_partial(finished, out, name)
+    (out / "runs" / f"{name}.partial.h5").write_bytes(b"not a recording\n")
+    result = compacta_cli(["campaign", "run", str(table), "--out", str(out), "--workers", "1", "--no-report"],
+                          env, timeout=600)
+    assert result.returncode == 0, result.stderr
+    record = json.loads((out / "runs" / f"{name}.compaction.json").read_text())["compaction"]
+    assert "not an HDF5 file" in record["partial_refused"] and record["resumed_at_step"] == 0
     assert comparable_records(out / "runs" / f"{name}.h5") == full
     assert not (out / "runs" / f"{name}.partial.h5").exists()
