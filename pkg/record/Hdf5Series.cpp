@@ -28,6 +28,11 @@ Hdf5Series::Hdf5Series(Hdf5File& file, const std::string& path, Type type, std::
     const hid_t space = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), maxDims.data());
     const hid_t props = H5Pcreate(H5P_DATASET_CREATE);
     H5Pset_chunk(props, static_cast<int>(chunk.size()), chunk.data());
+    // A Fletcher-32 checksum per chunk, which HDF5 verifies on every read: the file format checksums only its
+    // metadata, and a flipped bit in the data would read as a number. Only for one-row chunks (a record's
+    // positions), which are written once: a chunk shared by several records is rewritten in place at every
+    // record, and a SWMR reader polling the live file would catch it half written and fail its checksum.
+    if (rowsPerChunk == 1) H5Pset_fletcher32(props);
     id_ = H5Dcreate2(file.id(), path.c_str(), fileType, space, H5P_DEFAULT, props, H5P_DEFAULT);
     H5Pclose(props);
     H5Sclose(space);

@@ -108,7 +108,7 @@ def remove_stale_temporaries(path: str) -> list[str]:
     for kind in ("creating", "resuming"):
         for leftover in glob.glob(os.path.join(glob.escape(folder), f".{glob.escape(name)}.{kind}-*")):
             pid = leftover.rsplit("-", 1)[-1]
-            if pid.isdigit() and not _alive(int(pid)):
+            if pid.isdigit() and not process_alive(int(pid)):
                 try:
                     os.unlink(leftover)
                     removed.append(leftover)
@@ -117,9 +117,10 @@ def remove_stale_temporaries(path: str) -> list[str]:
     return removed
 
 
-def _alive(pid: int) -> bool:
-    if pid == os.getpid():
-        return True
+def process_alive(pid: int) -> bool:
+    """True while a process of this PID runs on this machine (also when it is another user's)."""
+    if pid <= 0:
+        return False
     try:
         os.kill(pid, 0)
     except ProcessLookupError:

@@ -466,3 +466,22 @@ def test_view_host_that_cannot_be_listened_on(files):
         pytest.skip("the viewer bundle is not built")
     code, _, err = run_cli(["view", files["rec"], "--port", "0", "--host", "256.1.1.1"])
     check_failure(code, err, ["--host 256.1.1.1", "cannot listen"], files, {}, [])
+
+
+def test_flipped_bit_in_a_record_fails_its_checksum(files, tmp_path):
+    """A raw bit flip in a record's positions (no HDF5 call to recompute the checksum) fails the Fletcher-32
+    check of that record's chunk; the other records read as before."""
+    path = tmp_path / "flipped.h5"
+    shutil.copy(files["rec"], path)
+    with h5py.File(path, "r", locking=False) as f:
+        d = f["particles/all/position/value"]
+        assert d.fletcher32
+        chunk = d.id.get_chunk_info(2)
+        assert chunk.chunk_offset[0] == 2  # one record per chunk
+    blob = bytearray(path.read_bytes())
+    blob[chunk.byte_offset + chunk.size // 2] ^= 0x10
+    path.write_bytes(bytes(blob))
+    with compacta.open(path) as rec, compacta.open(files["rec"]) as clean:
+        with pytest.raises(ValueError, match=r"flipped.h5: record 2 of /particles/all/position.*Fletcher32"):
+            rec.positions(2)
+        assert np.array_equal(rec.positions(3), clean.positions(3))

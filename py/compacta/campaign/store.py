@@ -32,6 +32,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from ..writelock import process_alive as _alive
 from .table import CampaignError
 
 PLAN_FORMAT = "compacta-campaign-plan"
@@ -283,15 +284,3 @@ def _records(path: Path) -> int:
             return len(rec)
     except (RecordingError, OSError):
         return 0
-
-
-def _alive(pid: int) -> bool:
-    if pid <= 0:
-        return False
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
