@@ -267,7 +267,9 @@ class Recording:
                 raise ValueError(f"rho = {rho!r} lies outside the densities recorded in {self.path} "
                                  f"({low:.4f} to {high:.4f})")
             return state_of_record(self, int(np.argmin(np.abs(density - target))), **options)
-        found = np.flatnonzero(np.asarray(self.steps) == int(step))
+        from .validation import integer
+        step = integer("step", step)
+        found = np.flatnonzero(np.asarray(self.steps) == step)
         if found.size == 0:
             raise KeyError(f"step {step} was not recorded (recorded steps {int(self.steps[0])}..{int(self.steps[-1])})")
         return state_of_record(self, int(found[0]), **options)

@@ -333,6 +333,7 @@ API = [  # (case id, call(files), exception type, words)
     ("at-rho-nan", lambda f: compacta.open(f["rec"]).at(rho=float("nan")), ValueError, ["rho", "finite"]),
     ("at-rho-five", lambda f: compacta.open(f["rec"]).at(rho=5), ValueError, ["rho = 5", "outside"]),
     ("at-rho-zero", lambda f: compacta.open(f["rec"]).at(rho=0.0), ValueError, ["outside"]),
+    ("at-step-nan", lambda f: compacta.open(f["rec"]).at(step=float("nan")), ValueError, ["step", "integer"]),
     ("record-far-negative", lambda f: compacta.open(f["rec"])[-10 ** 4], IndexError, ["record -10000"]),
     ("use-after-close", lambda f: _closed(f["rec"])[0], ValueError, ["closed"]),
     ("open-directory", lambda f: compacta.open(f["dir"]), ValueError, ["adir", "directory"]),
