@@ -486,3 +486,11 @@ def test_flipped_bit_in_a_record_fails_its_checksum(files, tmp_path):
         with pytest.raises(ValueError, match=r"flipped.h5: record 2 of /particles/all/position.*Fletcher32"):
             rec.positions(2)
         assert np.array_equal(rec.positions(3), clean.positions(3))
+
+
+def test_cg_linear_solver_warns_that_it_is_for_experiments(files, tmp_path):
+    """The warning comes before the run; an iteration budget of 1 ends the run at once."""
+    code, _, err = run_cli(["compact", "--quiet", "--bed", files["bed"], "--relaxation", "newton",
+                            "--linear-solver", "cg", "--max-iterations", "1", "--out", str(tmp_path / "cg.h5")])
+    assert err.splitlines()[0].startswith("warning: --linear-solver cg is for experiments"), err
+    assert code == 1 and "Traceback" not in err
