@@ -39,10 +39,9 @@ RHO = 0.62
 
 # ---- shared files ----------------------------------------------------------------------------------
 
-@pytest.fixture(scope="module")
-def files(tmp_path_factory):
-    """A bed file, a short recording of it, and damaged, foreign and NaN-holding variants of both."""
-    root = tmp_path_factory.mktemp("bad_input")
+def bed_and_recording(root) -> dict:
+    """In folder root: a folder adir, a bed file bed.h5, a short recording rec.h5 of it and a text file
+    notes.txt; their paths by name (and root's as "tmp")."""
     bed = packing.deposit(N, D, R, seed=2)
     paths = {"tmp": str(root), "dir": str(root / "adir")}
     os.mkdir(paths["dir"])
@@ -56,6 +55,14 @@ def files(tmp_path_factory):
     paths["text"] = str(root / "notes.txt")
     with open(paths["text"], "w") as f:
         f.write("not hdf5\n")
+    return paths
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    """A bed file, a short recording of it, and damaged, foreign and NaN-holding variants of both."""
+    root = tmp_path_factory.mktemp("bad_input")
+    paths = bed_and_recording(root)
     paths["empty"] = str(root / "empty.h5")
     open(paths["empty"], "w").close()
     paths["foreign"] = str(root / "foreign.h5")
@@ -123,7 +130,7 @@ def files(tmp_path_factory):
                 f["compacta"].attrs[key] = value
         paths[name] = path
 
-    x0 = bed.positions
+    x0 = presets.bed_file_load(paths["bed"]).positions
 
     def coincident(x):
         x[1] = x[0]
@@ -145,7 +152,7 @@ def files(tmp_path_factory):
     bed_variant("bed_version", format_version=7)
     bed_variant("bed_format", format="compacta-recording")
     bed_variant("bed_n_wrong", n=N + 3)
-    assert np.array_equal(x0, bed.positions)
+    assert np.array_equal(x0, presets.bed_file_load(paths["bed"]).positions)
 
     # Truncated and bit-flipped copies of both kinds of file.
     for source in ("rec", "bed"):

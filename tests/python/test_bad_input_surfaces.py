@@ -23,34 +23,15 @@ if compacta._compacta is None:
     pytest.skip("the compiled module _compacta is not built", allow_module_level=True)
 import h5py  # noqa: E402
 
-from compacta import packing, presets, validation  # noqa: E402
-from compacta.compaction import CompactionSettings, build_scene, run_compaction  # noqa: E402
-from test_bad_input import _case_paths, check_failure, digest, run_cli  # noqa: E402
-
-R = 220e-6
-D = 12 * R
-N = 80
-RHO = 0.62
+from compacta import presets, validation  # noqa: E402
+from test_bad_input import D, N, R, RHO, _case_paths, bed_and_recording, check_failure, digest, run_cli  # noqa: E402
 
 
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
     """A bed file and a recording of it, with damaged variants that only range checks catch."""
     root = tmp_path_factory.mktemp("bad_surfaces")
-    bed = packing.deposit(N, D, R, seed=2)
-    paths = {"tmp": str(root), "dir": str(root / "adir")}
-    os.mkdir(paths["dir"])
-    paths["bed"] = str(root / "bed.h5")
-    presets.bed_file_save(bed, paths["bed"])
-    paths["rec"] = str(root / "rec.h5")
-    scene = build_scene(bed, compacta.StorakersPlastic(kappa=245e9, m=5),
-                        CompactionSettings(strain_increment=2e-2, jamming_increment=0.0, rho_max=RHO),
-                        out=paths["rec"])
-    run_compaction(scene, echo=None)
-    scene["recorder"].close()
-    paths["text"] = str(root / "notes.txt")
-    with open(paths["text"], "w") as f:
-        f.write("not hdf5\n")
+    paths = bed_and_recording(root)
     paths["afile"] = str(root / "afile")
     with open(paths["afile"], "w") as f:
         f.write("x\n")
