@@ -45,7 +45,8 @@ def holder(path) -> int | None:
 
 
 class WriterLock:
-    """The lock of one recording, taken with `acquire(path)`; `release()` once per acquire."""
+    """The lock of one recording, taken with `acquire(path)`; `release()` once per acquire. fd -1: a lock that
+    holds nothing (the filesystem has no flock)."""
 
     def __init__(self, path: str, fd: int):
         self.path, self.fd, self.count = path, fd, 1
@@ -55,10 +56,7 @@ class WriterLock:
         if self.count > 0 or self.fd < 0:
             return
         _HELD.pop(self.path, None)
-        try:
-            os.unlink(lock_path(self.path))  # while still locked: nobody holds a lock on a removed name
-        except OSError:
-            pass
+        _remove(lock_path(self.path))  # while still locked: nobody holds a lock on a removed name
         os.close(self.fd)
         self.fd = -1
 
@@ -85,7 +83,11 @@ def acquire(path, what: str = "the recording") -> WriterLock:
             pid = _read_pid(fd)
             os.close(fd)
             if err.errno not in (errno.EWOULDBLOCK, errno.EAGAIN):
-                raise ValueError(f"{what} {path}: cannot lock {name} ({err.strerror or err})") from None
+                # A filesystem without flock (some network mounts): no lock can be had there, and refusing
+                # every run on it would be worse than the guard is worth.
+                if pid is None:
+                    _remove(name)
+                return WriterLock(key, -1)
             who = f"process {pid}" if pid else "another process"
             raise ValueError(f"{what} {path} is being written by {who} (lock {name}): wait until that run "
                              f"has ended, or stop it, before writing this file") from None
@@ -99,6 +101,13 @@ def acquire(path, what: str = "the recording") -> WriterLock:
     lock = _HELD[key] = WriterLock(key, fd)
     remove_stale_temporaries(key)
     return lock
+
+
+def _remove(name: str) -> None:
+    try:
+        os.unlink(name)
+    except OSError:
+        pass
 
 
 def remove_stale_temporaries(path: str) -> list[str]:

@@ -136,3 +136,17 @@ def test_stale_temporaries_of_dead_writers_are_removed(tmp_path):
     writelock.acquire(path).release()
     assert not any(p.exists() for p in stale)
     assert live.exists() and other.exists()
+
+
+def test_filesystem_without_flock_is_not_refused(tmp_path, monkeypatch):
+    """Where flock is not supported (ENOLCK on some network mounts) a writer runs unguarded, leaving nothing."""
+    import errno
+    import fcntl
+
+    def no_locks(fd, operation):
+        raise OSError(errno.ENOLCK, "No locks available")
+    monkeypatch.setattr(fcntl, "flock", no_locks)
+    path = tmp_path / "r.h5"
+    lock = writelock.acquire(path)
+    lock.release()
+    assert not os.path.exists(writelock.lock_path(path))
