@@ -25,8 +25,9 @@ DENSITY_MODEL_LIMIT = 0.95
 MAX_ITERATIONS = 2 ** 31 - 1
 # Beyond this largest overlap gamma/R (a pair's, or a wall's mirrored one) the run is far outside the
 # small-overlap contact laws, whatever its density: a single sphere squeezed to rho = 0.05 reaches 1.43. The
-# 200-sphere bed of a 3 mm die reaches 0.37 at rho = 0.69 (its wall contacts), so the warning is kept for overlaps
-# of more than half the radius rather than printed on every small run.
+# 200-sphere bed of a 3 mm die reaches 0.37 by rho = 0.70 and 0.68 by 0.90 (`compacta compact --n 200 --diameter
+# 3e-3 --radius 220e-6 --rho-max 0.7`), so the warning is kept for overlaps of more than half the radius rather
+# than printed on every small run.
 OVERLAP_MODEL_LIMIT = 0.5
 # The recorder builds a file under `.NAME.creating-PID` and locks it as `.NAME.lock`: the longest name the
 # folder takes, less this, is the longest output name.
