@@ -11,6 +11,10 @@ FORMAT_NAME = "compacta-recording"
 FORMAT_VERSION = 1
 
 
+# rec.at(rho=) takes the nearest record for a density inside the recorded range, or this close to its ends.
+RHO_MATCH = 1e-3
+
+
 class RecordingError(ValueError):
     """A file that is not a readable compacta recording, or lacks what the caller asked for."""
 
@@ -63,6 +67,13 @@ def _marked_open_for_write(path) -> bool:
     return len(head) == 12 and head[:8] == b"\x89HDF\r\n\x1a\n" and head[8] in (2, 3) and bool(head[11] & 1)
 
 
+# /parameters attributes that compacta writes as numbers (pkg/record/Hdf5Recorder.cpp, compaction.build_scene):
+# read back as anything else, the file was damaged or edited.
+NUMERIC_PARAMETERS = ("m", "kappa", "youngs_modulus", "poisson_ratio", "radius", "die_diameter", "die_radius",
+                      "n_particles", "strain_increment", "jamming_increment", "jamming_span", "jamming_from",
+                      "jamming_ramp", "jamming_restart", "unjammed_fraction", "rho_max", "tolerance",
+                      "initial_density", "seed", "max_iterations", "double_ended")
+
 # What h5py raises on a damaged file (truncated, bit-flipped, a dataset of the wrong type or shape).
 _DAMAGE = (OSError, KeyError, ValueError, TypeError, RuntimeError, IndexError, AttributeError)
 
@@ -74,6 +85,8 @@ class Recording:
         self.path = os.fspath(path)
         if not os.path.exists(self.path):
             raise RecordingError(f"{self.path}: no such file")
+        if os.path.isdir(self.path):
+            raise RecordingError(f"{self.path} is a directory, not a recording")
         try:
             self._file = _open_hdf5(self.path)
         except OSError as err:
@@ -110,6 +123,9 @@ class Recording:
         for key, value in self.parameters.items():
             if isinstance(value, float) and not np.isfinite(value):
                 raise RecordingError(f"{self.path}: /parameters@{key} is {value} (damaged file)")
+            if key in NUMERIC_PARAMETERS and (isinstance(value, (str, bool)) or not isinstance(value, (int, float))):
+                raise RecordingError(f"{self.path}: /parameters@{key} is {value!r}, not a number (damaged file, or "
+                                     f"not written by compacta)")
         params = self._file["parameters"]
         self.wall_names = [_text(v) for v in params["wall_names"][()]] if "wall_names" in params else []
         self.wall_kinds = [_text(v) for v in params["wall_kinds"][()]] if "wall_kinds" in params else []
@@ -117,6 +133,7 @@ class Recording:
         if self.radii.ndim != 1 or not np.all(np.isfinite(self.radii)) or np.any(self.radii <= 0):
             raise RecordingError(f"{self.path}: /particles/all/radius is not a list of positive finite radii")
         self._check_lengths()
+        self._check_offsets()
         self.observables = {}
         if "observables" in self._file:
             for name, group in self._file["observables"].items():
@@ -141,6 +158,59 @@ class Recording:
             if path in self._file and self._file[path].shape[0] < self._records:
                 raise RecordingError(f"{self.path}: /compacta@records = {self._records} but /{path} has only "
                                      f"{self._file[path].shape[0]} rows (damaged or truncated file)")
+
+    def _check_offsets(self):
+        """Each record's contacts follow the previous record's: start[0] = 0, start[k] = start[k-1] + count[k-1],
+        and the last record ends inside the columns. A start or count that says otherwise (a damaged file) would
+        read another record's contacts, or none, without complaint."""
+        for kind in ("pair", "wall"):
+            group = self._file.get(f"contacts/{kind}")
+            if not isinstance(group, h5py.Group) or "start" not in group or "count" not in group or not self._records:
+                continue
+            start = np.asarray(group["start"][: self._records], dtype=np.int64)
+            count = np.asarray(group["count"][: self._records], dtype=np.int64)
+            expected = np.concatenate(([0], np.cumsum(count)[:-1]))
+            bad = np.flatnonzero((count < 0) | (start != expected))
+            if bad.size:
+                k = int(bad[0])
+                what = f"count[{k}] = {count[k]}" if count[k] < 0 else \
+                    f"start[{k}] = {start[k]}, where record {k - 1} ends at row {expected[k]}" if k else \
+                    f"start[0] = {start[0]}, not 0"
+                raise RecordingError(f"{self.path}: /contacts/{kind}/{what.split('[')[0]}: {what} (damaged file)")
+            rows = int(start[-1] + count[-1])
+            for name, column in group.items():
+                if name not in ("step", "start", "count") and isinstance(column, h5py.Dataset) \
+                        and column.shape[0] < rows:
+                    raise RecordingError(f"{self.path}: /contacts/{kind}/{name} has {column.shape[0]} rows, but the "
+                                         f"records' counts add up to {rows} (damaged or truncated file)")
+
+    def _check_state(self, k: int, x: np.ndarray) -> None:
+        """Record k's centres lie inside the die and between its punches (validation.inside_die): a bit flip
+        in a coordinate puts a sphere metres away, which nothing else would notice."""
+        if "die" not in self.wall_names or "die_radius" not in self.parameters:
+            return
+        from . import validation
+        bounds = [self.observables[name][k] if name in self.observables else None
+                  for name in ("lower_punch_z", "upper_punch_z")]
+        try:
+            validation.inside_die(x, float(self.parameters["die_radius"]), "", *bounds)
+        except ValueError as err:
+            raise RecordingError(f"{self.path}: record {k} of /particles/all/position/value{err} (damaged "
+                                 f"file)") from None
+
+    def _check_indices(self, kind: str, k: int, out: dict) -> None:
+        """Record k's particle and wall indices name particles and walls of this recording."""
+        limits = {"i": self.n_particles, "j": self.n_particles, "particle": self.n_particles}
+        if self.wall_names:
+            limits["wall"] = len(self.wall_names)
+        for name, limit in limits.items():
+            if name not in out or not len(out[name]):
+                continue
+            v = out[name]
+            bad = np.flatnonzero((v < 0) | (v >= limit))
+            if bad.size:
+                raise RecordingError(f"{self.path}: /contacts/{kind}/{name} of record {k} holds {int(v[bad[0]])}, "
+                                     f"outside 0..{limit - 1} ({bad.size} such entries; damaged file)")
 
     # -- context manager / cleanup
     def close(self):
@@ -168,6 +238,7 @@ class Recording:
     def __getitem__(self, k):
         """Record k as a compacta.inspection.State (negative k counts from the end); a slice gives a list."""
         from .inspection import state_of_record
+        self._require_open()
         if isinstance(k, slice):
             return [state_of_record(self, i) for i in range(*k.indices(self._records))]
         if not isinstance(k, (int, np.integer)) or isinstance(k, bool):
@@ -184,12 +255,21 @@ class Recording:
         from .inspection import state_of_record
         if (rho is None) == (step is None):
             raise ValueError("give exactly one of rho= or step=")
+        self._require_open()
         if self._records == 0:
             raise RecordingError(f"{self.path}: the recording has no complete records")
         if rho is not None:
             density = self.observable("density")
-            return state_of_record(self, int(np.argmin(np.abs(density - float(rho)))), **options)
-        found = np.flatnonzero(np.asarray(self.steps) == int(step))
+            from .validation import finite
+            target = finite("rho", rho)
+            low, high = float(density.min()), float(density.max())
+            if not low - RHO_MATCH <= target <= high + RHO_MATCH:
+                raise ValueError(f"rho = {rho!r} lies outside the densities recorded in {self.path} "
+                                 f"({low:.4f} to {high:.4f})")
+            return state_of_record(self, int(np.argmin(np.abs(density - target))), **options)
+        from .validation import integer
+        step = integer("step", step)
+        found = np.flatnonzero(np.asarray(self.steps) == step)
         if found.size == 0:
             raise KeyError(f"step {step} was not recorded (recorded steps {int(self.steps[0])}..{int(self.steps[-1])})")
         return state_of_record(self, int(found[0]), **options)
@@ -216,6 +296,7 @@ class Recording:
         if x.shape != (self.n_particles, 3) or not np.all(np.isfinite(x)):
             raise RecordingError(f"{self.path}: record {k} of /particles/all/position is not {self.n_particles} "
                                  f"finite positions (damaged file)")
+        self._check_state(k, x)
         return x
 
     def pair_contacts(self, k: int) -> dict:
@@ -231,18 +312,23 @@ class Recording:
         return self.observables[name]
 
     # -- internals
+    def _require_open(self):
+        if self._file is None:
+            raise RecordingError(f"{self.path}: the recording was closed; open it again (compacta.open) to read it")
+
     def _require(self, path: str, field: str | None = None):
+        self._require_open()
         if path not in self._file:
             what = f" (record it with the '{field}' field)" if field else ""
             raise RecordingError(f"{self.path}: missing /{path}{what}")
         return self._file[path]
 
     def _index(self, k: int) -> int:
-        if k < 0:
-            k += self._records
-        if not 0 <= k < self._records:
-            raise IndexError(f"record {k} out of range: the recording has {self._records} records")
-        return k
+        index = k + self._records if k < 0 else k
+        if not 0 <= index < self._records:
+            raise IndexError(f"record {k} out of range: the recording has {self._records} records "
+                             f"(0 to {self._records - 1}, or -{self._records} to -1 from the end)")
+        return index
 
     def _find_steps(self) -> np.ndarray:
         for path in ("observables/density/step", "particles/all/position/step", "contacts/pair/step",
@@ -272,6 +358,7 @@ class Recording:
             if v.dtype.kind == "f" and not np.all(np.isfinite(v)):
                 raise RecordingError(f"{self.path}: /contacts/{kind}/{name} of record {k} holds NaN or inf "
                                      f"(damaged file)")
+        self._check_indices(kind, k, out)
         return out
 
 
