@@ -16,7 +16,7 @@ void Scene::runEngines() {
 
 bool Scene::advance() {
     if (interrupted_)
-        throw InputError("Scene: an interrupt stopped step " + std::to_string(step_ + 1) +
+        throw InputError("Scene: an interrupt stopped step " + std::to_string(step_) +
                          " before it finished, so the scene is not at an equilibrium any more; build it again "
                          "(or continue its recording with `compacta resume`)");
     for (const auto& e : engines) {

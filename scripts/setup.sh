@@ -7,7 +7,8 @@ PACKAGES=(cmake g++ make libcgal-dev libeigen3-dev libboost-dev libhdf5-dev libs
           libgtest-dev googletest pybind11-dev python3-dev python3-pybind11 python3-numpy python3-scipy
           python3-h5py python3-pytest python3-matplotlib python3-distributed python3-tqdm
           libopenblas0-pthread  # OpenBLAS: CHOLMOD's supernodal factorization is 5x faster than with reference BLAS
-          python3-vtk9 chromium chromium-driver python3-selenium)  # VTK export (ParaView); the viewer's browser test
+          python3-vtk9 chromium chromium-driver python3-selenium  # VTK export (ParaView); the viewer's browser test
+          python3-ase python3-gsd)  # extended XYZ and GSD export (OVITO, HOOMD-blue)
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

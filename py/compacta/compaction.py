@@ -128,6 +128,14 @@ def build_scene(bed: Bed, law, settings: CompactionSettings | None = None, out: 
     return scene
 
 
+def last_step(scene: Scene) -> int:
+    """The number of the step the scene completed last, as every output numbers it: steps count from 0.
+    The recorder writes a step's record during the step, while scene.step still counts the steps before it,
+    and errors name the step they stop; so after k steps scene.step == k and the last one was step k - 1
+    (-1 before the first)."""
+    return int(scene.step) - 1
+
+
 def punch_steps(scene: Scene, *, max_steps: int = 1_000_000):
     """Advances the scene one step at a time until the engine labelled "punch" is done, an engine stops the
     run or max_steps have run; yields the scene after each step, whose relaxation and measure() are then that
@@ -177,12 +185,12 @@ def run_compaction(scene: Scene, *, echo=sys.stdout, max_steps: int = 1_000_000)
         work.add(scene.relaxation)
         if echo:
             m, r = scene.measure(), scene.relaxation
-            print(f"{scene.step:5d} {m['density']:7.4f} {m['sigma_upper']:12.4e} {m['sigma_lower']:13.4e} "
+            print(f"{last_step(scene):5d} {m['density']:7.4f} {m['sigma_upper']:12.4e} {m['sigma_lower']:13.4e} "
                   f"{m['die_pressure']:10.3e} {r['iterations']:4d} {r['residual']:9.2e} {r['seconds']:8.3f}",
                   file=echo, flush=True)
             if not cut_reported and punch.schedule_cut_at > 0:
                 cut_reported = True
-                print(f"note: step {scene.step} failed at the jamming schedule's fine increment and at half of "
+                print(f"note: step {last_step(scene)} failed at the jamming schedule's fine increment and at half of "
                       f"it, so it took the nominal increment from rho = {punch.schedule_cut_at:.4f}: "
                       f"the schedule ends there, and this run's jamming onset and theta are the uniform path's "
                       f"(studies/accuracy.md)", file=echo, flush=True)

@@ -1,22 +1,26 @@
-"""ParaView output of a recording: per record the particles, the contact network and the walls as VTK
-PolyData files (written by VTK's own XML writers, python3-vtk9), and one .pvd collection that opens them
-all as a time series.
+"""ParaView output of a recording: per record the particles, the contact network, the wall contacts and
+the walls as VTK PolyData files (written by VTK's own XML writers, python3-vtk9), and .pvd collections
+that open them all as a time series.
 
-    compacta export run.h5 --vtk out/      # then: paraview out/run.pvd
+    compacta export run.h5 --vtk out/      # then: paraview out/run.pvd (or out/run_rho.pvd)
 
 Per record k (files named by k):
-- particles_k.vtp: one vertex per particle with point data radius [m], contacts (non-zero contacts, SPEC
-  section 5's eps_tol), overlap_sum [m] (sum of the contacts' overlap gamma), force_sum [N] (sum of contact
-  force magnitudes), net_force [N] (magnitude of the vector sum of the contact forces: the equilibrium
-  residual), q6 (Steinhardt q6 over geometric neighbours, compacta.stats.structure), bulk and rattler
-  (0/1; compacta.stats.coordination's definitions). Show them as spheres with ParaView's Glyph filter
+- particles_k.vtp: one vertex per particle with the point data of compacta.interchange.fields
+  (PARTICLE_FIELDS: id, radius [m], contacts, overlap_sum [m], force_sum [N], net_force [N],
+  wall_contacts, wall_force [N], bulk, rattler, q6). Show them as spheres with ParaView's Glyph filter
   (Sphere, scale array radius, scale factor 2: the glyph source has radius 0.5).
-- contacts_k.vtp: the pair contacts as lines between particle centres, cell data force [N],
-  contact_radius [m], overlap [m], strong (0/1: force above the mean non-zero force).
+- contacts_k.vtp: the pair contacts as lines between particle centres, cell data i, j (particle ids),
+  force [N], contact_radius [m], overlap [m], strong (0/1: force above the mean non-zero force).
+- wall_contacts_k.vtp: the particle-wall contacts as lines from the particle's centre to its contact point
+  on the wall (centre - normal (R - delta)), cell data particle (id), wall (index into the recording's wall
+  names), force [N], delta [m], overlap [m], contact_radius [m].
 - walls_k.vtp: the punches as discs and the die as an open cylinder, cell data wall (index into the
   recording's wall names) and force [N] (sum of the wall's contact forces).
-Field data of every file: step, record, rho, sigma_upper, sigma_lower, die_pressure. The .pvd time is the
-scene step (monotonic even when the density is not).
+Field data of every file: step, record, rho, punch_travel [m], sigma_upper, sigma_lower, die_pressure.
+Three collections: RUN.pvd with time = the recorded step (every record), RUN_rho.pvd with time = rho and
+RUN_travel.pvd with time = the punch travel [m] (compacta.interchange.punch_travel). A time axis must
+increase, so the last two hold the records at which that value rises above every earlier one: the loading
+branch of a run that unloads (springback) or of a punch that backs off.
 """
 from __future__ import annotations
 
@@ -25,7 +29,10 @@ import xml.etree.ElementTree as ElementTree
 
 import numpy as np
 
-PARTS = ("particles", "contacts", "walls")
+from .interchange import fields as interchange_fields
+
+PARTS = ("particles", "contacts", "wall_contacts", "walls")
+TIME_AXES = ("step", "rho", "punch_travel")   # the .pvd collections: RUN.pvd, RUN_rho.pvd, RUN_travel.pvd
 CIRCLE_SIDES = 96
 
 
@@ -63,33 +70,32 @@ def _points(vtk, numpy_support, xyz):
     return points
 
 
-def _field_data(numpy_support, poly, state):
-    for name, value in (("step", state.step), ("record", state.record if state.record is not None else -1),
-                        ("rho", state.rho), ("sigma_upper", state.sigma_upper),
-                        ("sigma_lower", state.sigma_lower), ("die_pressure", state.die_pressure)):
+def _field_data(numpy_support, poly, values: dict):
+    for name, value in values.items():
         poly.GetFieldData().AddArray(_array(numpy_support, np.array([value], float), name))
 
 
-def particles_polydata(state, order: bool = True):
-    """The particles of a State as vtkPolyData (vertices with the point data listed in the module doc)."""
+def _values_of(state, values):
+    return values if values is not None else interchange_fields.frame_values(state, float("nan"))
+
+
+def particles_polydata(state, order: bool = True, values: dict | None = None, fields: dict | None = None):
+    """The particles of a State as vtkPolyData (vertices with the point data listed in the module doc).
+    values: the record's field data (compacta.interchange.frame_values); fields: its particle fields if
+    already computed."""
     vtk, ns = _vtk()
     poly = vtk.vtkPolyData()
     poly.SetPoints(_points(vtk, ns, state.positions))
     poly.SetVerts(_cells(vtk, ns, np.arange(state.n), 1))
-    p = state.particles
     data = poly.GetPointData()
-    for name, values in (("radius", p.radius), ("contacts", p.contacts.astype(np.int32)),
-                         ("overlap_sum", p.overlap_sum), ("force_sum", p.force_sum),
-                         ("net_force", p.net_force_magnitude), ("bulk", state.bulk),
-                         ("rattler", state.rattlers)):
-        data.AddArray(_array(ns, values, name))
-    if order:
-        data.AddArray(_array(ns, state.q6, "q6"))
-    _field_data(ns, poly, state)
+    fields = interchange_fields.particle_fields(state, order=order) if fields is None else fields
+    for name, column in fields.items():
+        data.AddArray(_array(ns, column, name))
+    _field_data(ns, poly, _values_of(state, values))
     return poly
 
 
-def contacts_polydata(state):
+def contacts_polydata(state, values: dict | None = None):
     """The pair contacts of a State as lines between the particle centres."""
     vtk, ns = _vtk()
     poly = vtk.vtkPolyData()
@@ -97,10 +103,37 @@ def contacts_polydata(state):
     pairs = state.pairs
     poly.SetLines(_cells(vtk, ns, np.column_stack([pairs.i, pairs.j]), 2))
     data = poly.GetCellData()
-    for name, values in (("force", pairs.force), ("contact_radius", pairs.contact_radius),
-                         ("overlap", pairs.overlap), ("strong", state.strong)):
-        data.AddArray(_array(ns, values, name))
-    _field_data(ns, poly, state)
+    for name, column in (("i", pairs.i.astype(np.int64)), ("j", pairs.j.astype(np.int64)), ("force", pairs.force),
+                         ("contact_radius", pairs.contact_radius), ("overlap", pairs.overlap),
+                         ("strong", state.strong)):
+        data.AddArray(_array(ns, column, name))
+    _field_data(ns, poly, _values_of(state, values))
+    return poly
+
+
+def wall_contact_points(state) -> np.ndarray:
+    """Per wall contact, the point of the wall it touches: the wall's normal points into the particle, and
+    the centre lies R - delta from the wall."""
+    w = state.wall_table
+    particle = w["particle"].astype(np.int64)
+    gap = state.radii[particle] - w["delta"]
+    return state.positions[particle] - np.asarray(w["normal"], float).reshape(-1, 3) * gap[:, None]
+
+
+def wall_contacts_polydata(state, values: dict | None = None):
+    """The particle-wall contacts of a State as lines from the particle centre to the wall."""
+    vtk, ns = _vtk()
+    w = state.wall_table
+    particle = w["particle"].astype(np.int64)
+    m = particle.size
+    poly = vtk.vtkPolyData()
+    poly.SetPoints(_points(vtk, ns, np.vstack([state.positions[particle], wall_contact_points(state)])))
+    poly.SetLines(_cells(vtk, ns, np.column_stack([np.arange(m), m + np.arange(m)]), 2))
+    data = poly.GetCellData()
+    for name, column in (("particle", particle), ("wall", w["wall"].astype(np.int64)), ("force", w["force"]),
+                         ("delta", w["delta"]), ("overlap", w["overlap"]), ("contact_radius", w["contact_radius"])):
+        data.AddArray(_array(ns, column, name))
+    _field_data(ns, poly, _values_of(state, values))
     return poly
 
 
@@ -149,7 +182,7 @@ def wall_geometry(state, wall_kinds):
     return np.vstack(points), np.vstack(triangles), np.concatenate(walls)
 
 
-def walls_polydata(state, wall_kinds):
+def walls_polydata(state, wall_kinds, values: dict | None = None):
     vtk, ns = _vtk()
     points, triangles, walls = wall_geometry(state, wall_kinds)
     poly = vtk.vtkPolyData()
@@ -159,7 +192,7 @@ def walls_polydata(state, wall_kinds):
     wall_force = np.bincount(w.wall.astype(np.int64), w.force, minlength=len(state.wall_names))
     poly.GetCellData().AddArray(_array(ns, walls, "wall"))
     poly.GetCellData().AddArray(_array(ns, wall_force[walls] if walls.size else np.zeros(0), "force"))
-    _field_data(ns, poly, state)
+    _field_data(ns, poly, _values_of(state, values))
     return poly
 
 
@@ -193,36 +226,57 @@ def parse_records(text: str | None, n_records: int) -> list[int]:
     return chosen
 
 
-def export(rec, directory, records=None, order: bool = True, name: str | None = None) -> str:
+class VtkWriter:
+    """The VTK files of each record written as it comes, the .pvd collections at close()."""
+
+    def __init__(self, directory: str, name: str):
+        os.makedirs(directory, exist_ok=True)
+        self.directory, self.name = directory, name
+        self._entries = []     # (time values, filename, part, label) per file written
+
+    def write(self, state, fields: dict, values: dict, wall_kinds):
+        polys = (particles_polydata(state, values=values, fields=fields), contacts_polydata(state, values),
+                 wall_contacts_polydata(state, values), walls_polydata(state, wall_kinds, values))
+        for part, (label, poly) in enumerate(zip(PARTS, polys)):
+            filename = f"{label}_{state.record:05d}.vtp"
+            _write(poly, os.path.join(self.directory, filename))
+            self._entries.append(({axis: values[axis] for axis in TIME_AXES}, filename, part, label))
+
+    def collection_path(self, axis: str = "step") -> str:
+        suffix = {"step": "", "rho": "_rho", "punch_travel": "_travel"}[axis]
+        return os.path.join(self.directory, f"{self.name}{suffix}.pvd")
+
+    def close(self):
+        for axis in TIME_AXES:
+            root = ElementTree.Element("VTKFile", type="Collection", version="0.1", byte_order="LittleEndian")
+            collection = ElementTree.SubElement(root, "Collection")
+            highest = -np.inf
+            for times, filename, part, label in self._entries:
+                time = times[axis]
+                if axis != "step":        # a time axis must rise: keep the records that pass every earlier one
+                    if part == 0:
+                        keep = time > highest
+                        highest = max(highest, time)
+                    if not keep:
+                        continue
+                ElementTree.SubElement(collection, "DataSet", timestep=repr(float(time)) if axis != "step" else
+                                       str(int(time)), group="", part=str(part), name=label, file=filename)
+            ElementTree.ElementTree(root).write(self.collection_path(axis), xml_declaration=True, encoding="utf-8")
+
+
+def export(rec, directory, records=None, order: bool = True, name: str | None = None, progress=None) -> str:
     """Write the VTK files of the chosen records (list of indices; None: all) into directory and the
-    .pvd collection that names them; returns the .pvd path. rec: an open Recording or a path."""
+    .pvd collections that name them; returns the path of RUN.pvd (time = step). rec: an open Recording or a
+    path."""
     from . import recording as recording_module
+    from .interchange import export_records
     owned = isinstance(rec, (str, os.PathLike))
     rec = recording_module.open(rec) if owned else rec
     try:
-        for field in ("positions", "contacts", "walls", "punch"):
-            if not rec.has(field):
-                raise recording_module.RecordingError(
-                    f"{rec.path}: VTK export needs the '{field}' field (recorded: {', '.join(rec.fields)})")
         chosen = list(range(len(rec))) if records is None else [rec._index(k) for k in records]
-        if not chosen:
-            raise ValueError(f"{rec.path}: no records to export")
-        os.makedirs(directory, exist_ok=True)
         name = name or os.path.splitext(os.path.basename(rec.path))[0]
-        root = ElementTree.Element("VTKFile", type="Collection", version="0.1", byte_order="LittleEndian")
-        collection = ElementTree.SubElement(root, "Collection")
-        for k in chosen:
-            state = rec[k]
-            polys = (particles_polydata(state, order=order), contacts_polydata(state),
-                     walls_polydata(state, rec.wall_kinds))
-            for part, (label, poly) in enumerate(zip(PARTS, polys)):
-                filename = f"{label}_{k:05d}.vtp"
-                _write(poly, os.path.join(directory, filename))
-                ElementTree.SubElement(collection, "DataSet", timestep=str(state.step), group="", part=str(part),
-                                       name=label, file=filename)
-        pvd = os.path.join(directory, f"{name}.pvd")
-        ElementTree.ElementTree(root).write(pvd, xml_declaration=True, encoding="utf-8")
-        return pvd
+        written = export_records(rec, chosen, {"vtk": directory}, order=order, progress=progress, vtk_name=name)
+        return written["vtk"]
     finally:
         if owned:
             rec.close()

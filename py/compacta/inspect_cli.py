@@ -1,27 +1,50 @@
 """compacta export / render / view: look at a recording in ParaView, as a picture, or in the browser."""
 from __future__ import annotations
 
+import os
+
+from .export_vtk import PARTS
+
 
 def add_parsers(sub):
-    p = sub.add_parser("export", help="write a recording as VTK files (ParaView) with one .pvd time series",
-                       description="Per recorded step: the particles (radius, contacts, summed overlap, force sum, "
-                                   "net force, q6, bulk and rattler flags), the contact network as lines (force, "
-                                   "contact radius) and the walls as surfaces; RUN.pvd opens them as a time series.")
+    p = sub.add_parser("export", help="write a recording for ParaView (VTK), OVITO and ASE (extended XYZ), LAMMPS "
+                                      "(dump) or HOOMD-blue (GSD)",
+                       description="Per recorded step the particles with their ids and fields (radius, contacts, "
+                                   "summed overlap, force sum, net force, wall contacts and force, bulk and "
+                                   "rattler flags, q6). VTK adds the contact network, the wall contacts and the "
+                                   "walls, with RUN.pvd (time = step), RUN_rho.pvd and RUN_travel.pvd (time = rho, "
+                                   "punch travel). Give one or more outputs.")
     p.add_argument("recording", help="RUN.h5 written by compacta compact or an Hdf5Recorder")
-    p.add_argument("--vtk", metavar="DIR", required=True, help="directory for the .vtp files and the .pvd")
+    p.add_argument("--vtk", metavar="DIR", help="directory for the .vtp files and the .pvd collections")
+    p.add_argument("--xyz", metavar="FILE.xyz", help="extended XYZ, one frame per record (OVITO, ASE)")
+    p.add_argument("--lammps", metavar="FILE.dump", help="LAMMPS dump text, one snapshot per record")
+    p.add_argument("--gsd", metavar="FILE.gsd", help="GSD (HOOMD-blue; OVITO), one frame per record")
     p.add_argument("--records", default="all", help="'all' (default), a:b[:c], or a comma list of record indices")
     p.add_argument("--no-order", action="store_true", help="leave out the q6 order field (saves its cost)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=_export)
     add_render_parser(sub)
     add_view_parser(sub)
 
 
 def _export(args) -> int:
-    from . import export_vtk, recording
+    from . import export_vtk, recording, validation
+    from .interchange import export_records
+    from .progress import progress
+    outputs = {fmt: getattr(args, fmt) for fmt in ("vtk", "xyz", "lammps", "gsd") if getattr(args, fmt)}
+    if not outputs:
+        raise ValueError("give at least one output: --vtk DIR, --xyz FILE, --lammps FILE or --gsd FILE")
+    for fmt, path in outputs.items():
+        if fmt != "vtk":
+            validation.output_path(path, f"--{fmt}", inputs=[args.recording])
     with recording.open(args.recording) as rec:
         records = export_vtk.parse_records(args.records, len(rec))
-        pvd = export_vtk.export(rec, args.vtk, records=records, order=not args.no_order)
-    print(f"wrote {len(records)} records ({3 * len(records)} .vtp files) and {pvd}")
+        name = os.path.splitext(os.path.basename(rec.path))[0]
+        with progress("export", "record", args.quiet) as tick:
+            written = export_records(rec, records, outputs, order=not args.no_order, progress=tick, vtk_name=name)
+    for fmt, path in written.items():
+        what = f"{len(PARTS) * len(records)} .vtp files and the .pvd collections, " if fmt == "vtk" else ""
+        print(f"wrote {len(records)} records as {fmt}: {what}{path}")
     return 0
 
 

@@ -28,13 +28,13 @@ def _resume(args) -> int:
         raise ValueError(f"--rho-max must lie in (0, 1), got {args.rho_max}")
     if args.max_iterations is not None and args.max_iterations < 1:
         raise ValueError(f"--max-iterations must be >= 1, got {args.max_iterations}")
-    from .compaction import run_compaction
+    from .compaction import last_step, run_compaction
     from .resume import resume_scene
     scene = resume_scene(args.recording, out=args.out, rho_max=args.rho_max, max_iterations=args.max_iterations)
     out = args.out or args.recording
     args.interrupt_note = f": the recording {out} keeps every completed step"
     m = scene.measure()
-    print(f"resumed {args.recording} after step {scene.step} at rho = {m['density']:.4f}; recording: {out}")
+    print(f"resumed {args.recording} after step {last_step(scene)} at rho = {m['density']:.4f}; recording: {out}")
     summary = run_compaction(scene, echo=None if args.quiet else sys.stdout)
     final = summary["final"]
     print(f"done: {summary['steps']} more steps in {summary['seconds']:.1f} s, rho = {final['density']:.4f}, "

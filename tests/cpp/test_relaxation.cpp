@@ -465,7 +465,7 @@ TEST(Relaxation, AnInterruptStopsTheSolveAndTheSceneRefusesToGoOn) {
         rig.scene.run(1);
         FAIL() << "an interrupted scene ran another step";
     } catch (const InputError& e) {
-        EXPECT_NE(std::string(e.what()).find("interrupt stopped step 1"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("interrupt stopped step 0"), std::string::npos) << e.what();
     }
     // A poll that does not throw changes nothing.
     Rig quiet = squeezedCrystal({}, 2e-2);

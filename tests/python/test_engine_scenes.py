@@ -237,7 +237,7 @@ def test_ctrl_c_stops_a_long_step(tmp_path):
         child.wait(timeout=30)
     lines = out.splitlines()
     assert lines[0] == "interrupted True 0", out
-    assert lines[1].startswith("refused Scene: an interrupt stopped step 1 before it finished"), out
+    assert lines[1].startswith("refused Scene: an interrupt stopped step 0 before it finished"), out
     assert waited < 10.0, f"the interrupt took {waited:.1f} s to stop the step"
 
 

@@ -11,7 +11,7 @@ vtk = pytest.importorskip("vtkmodules.all", reason="python3-vtk9 is not installe
 from vtkmodules.util.numpy_support import vtk_to_numpy  # noqa: E402
 
 import compacta  # noqa: E402
-from compacta import cli  # noqa: E402
+from compacta import cli, export_vtk  # noqa: E402
 
 
 def read_polydata(path):
@@ -42,7 +42,7 @@ def test_time_series_lists_every_record(exported):
     with compacta.open(recording) as rec:
         n_records, steps = len(rec), list(rec.steps)
     datasets = ElementTree.parse(out / "compaction300.pvd").getroot().find("Collection").findall("DataSet")
-    assert len(datasets) == 3 * n_records
+    assert len(datasets) == len(export_vtk.PARTS) * n_records
     assert sorted({int(d.get("timestep")) for d in datasets}) == sorted(steps)
     for d in datasets:
         assert os.path.isfile(out / d.get("file"))

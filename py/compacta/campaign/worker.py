@@ -129,7 +129,7 @@ def _resumed(partial, recording, result):
 
 
 def _compact(scene):
-    from ..compaction import run_compaction
+    from ..compaction import last_step, run_compaction
     curve = io.StringIO()
     cpu = time.process_time()
     resumed_at = int(scene.step)
@@ -137,7 +137,7 @@ def _compact(scene):
         summary = run_compaction(scene, echo=curve)
     except Exception as err:
         # Where it stopped, for the error record: the last converged step and its density.
-        err.campaign_context = {"step": int(scene.step), "density": float(scene.measure()["density"]),
+        err.campaign_context = {"step": last_step(scene), "density": float(scene.measure()["density"]),
                                 "curve": curve.getvalue()}
         raise
     finally:
