@@ -179,9 +179,16 @@ def _compact(args) -> int:
     args.interrupt_note = f": the recording {args.out} keeps every completed step"
     summary = run_compaction(scene, echo=None if args.quiet else sys.stdout)
     final = summary["final"]
-    print(f"done: {summary['steps']} steps in {summary['seconds']:.1f} s, rho = {final['density']:.4f}, "
+    print(f"done: {summary['steps']} steps ({_numbered(scene)}) in {summary['seconds']:.1f} s, "
+          f"rho = {final['density']:.4f}, "
           f"sigma_up = {final['sigma_upper']:.4e} Pa; recording: {args.out}")
     return 0
+
+
+def _numbered(scene) -> str:
+    """How the steps of a finished run are numbered: from 0, as the curve, the recording and errors do."""
+    from .compaction import last_step
+    return f"steps 0..{last_step(scene)}"
 
 
 def main(argv=None) -> int:

@@ -52,7 +52,7 @@ def add_state_choice(p):
     """--record / --step / --rho: which recorded state a command looks at (default the last)."""
     which = p.add_mutually_exclusive_group()
     which.add_argument("--record", type=int, default=None, help="record index (negative from the end; default -1)")
-    which.add_argument("--step", type=int, default=None, help="the recorded scene step")
+    which.add_argument("--step", type=int, default=None, help="the recorded step (steps count from 0, as the compaction curve prints them)")
     which.add_argument("--rho", type=float, default=None, help="the record nearest this relative density")
 
 
@@ -95,7 +95,8 @@ def _render(args) -> int:
         state = chosen_state(rec, args)
         info = render(state, args.out, color=args.color, cut=args.cut, force_network=args.force_network,
                       width=args.width, elevation=args.elevation)
-    print(f"wrote {args.out}: {info['width']} x {info['height']} px bed, {info['visible']} spheres visible"
+    print(f"wrote {args.out}: record {state.record} (step {state.step}, rho = {state.rho:.4f}), "
+          f"{info['width']} x {info['height']} px bed, {info['visible']} spheres visible"
           + (f", {info['lines']} force-network lines" if args.force_network else ""))
     return 0
 

@@ -179,8 +179,9 @@ class Recording:
             yield self[k]
 
     def at(self, *, rho: float | None = None, step: int | None = None, **options):
-        """The State at the recorded density nearest `rho`, or at recorded scene step `step`.
-        options (eps_tol, gap_in_radii) go to the State."""
+        """The State at the recorded density nearest `rho` (a ValueError outside the recorded range), or at
+        recorded step `step` (steps count from 0, as everywhere in compacta). options (eps_tol, gap_in_radii)
+        go to the State."""
         from .inspection import state_of_record
         if (rho is None) == (step is None):
             raise ValueError("give exactly one of rho= or step=")
@@ -188,6 +189,11 @@ class Recording:
             raise RecordingError(f"{self.path}: the recording has no complete records")
         if rho is not None:
             density = self.observable("density")
+            low, high = float(density.min()), float(density.max())
+            slack = 1e-9 * high          # a density target is hit to round-off
+            if not low - slack <= float(rho) <= high + slack:
+                raise ValueError(f"{self.path}: rho = {rho} is outside the recorded densities {low:.4f}..{high:.4f} "
+                                 f"(records 0..{self._records - 1})")
             return state_of_record(self, int(np.argmin(np.abs(density - float(rho)))), **options)
         found = np.flatnonzero(np.asarray(self.steps) == int(step))
         if found.size == 0:

@@ -238,4 +238,9 @@ def state_of_scene(scene, **options) -> State:
         pairs, walls = _empty(PAIR_COLUMNS), _empty(WALL_COLUMNS)
     return State(positions, scene.radii, pairs, walls, observables=obs,
                  wall_names=[w["name"] for w in scene.walls], die_radius=die_radius, lower_z=lower,
-                 upper_z=upper, step=int(scene.step), label=f"scene step {scene.step}", **options)
+                 upper_z=upper, step=int(scene.step) - 1, label=_scene_label(scene), **options)
+
+
+def _scene_label(scene) -> str:
+    # Steps count from 0 (compaction.last_step): after k steps the scene shows the state of step k - 1.
+    return f"scene after step {scene.step - 1}" if scene.step > 0 else "scene before its first step"

@@ -10,7 +10,7 @@
 False
 >>> steps = scene.run_until(lambda s: s["punch"].done)
 >>> print(scene)                           # doctest: +ELLIPSIS
-Scene at step ...: N = 40, R = 0.00022 m, law StorakersPlastic(...)
+Scene after step ...: N = 40, R = 0.00022 m, law StorakersPlastic(...)
   walls: lower_punch plane z = 0 m; upper_punch plane z = 0.000504794 m; die cylinder R = 0.0015 m
   engines:
     punch PunchController (strain increment 0.02, target rho 0.5, done)
@@ -19,7 +19,7 @@ Scene at step ...: N = 40, R = 0.00022 m, law StorakersPlastic(...)
   rho = 0.5000, sigma_up = ... Pa, sigma_low = ... Pa, die pressure = ... Pa
   contacts: ... pair (... non-zero), ... wall (... non-zero); bulk Z = ..., rattlers ...
 >>> print(compacta.Scene())                 # an empty scene (no law yet) prints too
-Scene at step 0: N = 0, R = -, law none set
+Scene before its first step: N = 0, R = -, law none set
   walls: none
   engines: none
   (no die measures)
@@ -93,7 +93,8 @@ def scene_summary(scene) -> str:
     law = repr(scene.law) if getattr(scene, "law", None) is not None else "none set"
     engines = "".join(f"\n    {_engine_line(e)}" for e in scene.engines) or " none"
     walls = "; ".join(_wall_line(w) for w in scene.walls) or "none"
-    return "\n".join([f"Scene at step {scene.step}: N = {state.n}, R = {radius}, law {law}",
+    when = f"after step {scene.step - 1}" if scene.step > 0 else "before its first step"  # steps count from 0
+    return "\n".join([f"Scene {when}: N = {state.n}, R = {radius}, law {law}",
                       f"  walls: {walls}", f"  engines:{engines}", _measures_line(state),
                       _contacts_line(state)])
 
