@@ -45,6 +45,7 @@ def configure(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
                         help="neighbour cutoff in units of R_i + R_j (default 1.2)")
     parser.add_argument("--state-figures", type=int, default=4,
                         help="draw per-state figures for at most this many of the states (default 4)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     parser.set_defaults(func=main)
     return parser
 
@@ -61,12 +62,15 @@ def main(args) -> int:
     if failure:
         print(f"compacta analyze: error: {failure}", file=sys.stderr)
         return 2
+    from .progress import progress
     started = time.perf_counter()
     try:
-        result = stats.analyze(args.recording, eps_tol=args.eps_tol, gap_in_radii=args.gap,
-                               rho_c_mode=args.rho_c, states=args.states, pressure=args.pressure,
-                               jamming_z=args.jamming_z, bins=args.bins,
-                               structure_neighbours=args.structure_neighbours, cutoff=args.cutoff)
+        with progress("analyze", "unit", getattr(args, "quiet", False)) as tick:
+            result = stats.analyze(args.recording, eps_tol=args.eps_tol, gap_in_radii=args.gap,
+                                   rho_c_mode=args.rho_c, states=args.states, pressure=args.pressure,
+                                   jamming_z=args.jamming_z, bins=args.bins,
+                                   structure_neighbours=args.structure_neighbours, cutoff=args.cutoff,
+                                   progress=tick)
     except (RecordingError, ValueError) as err:
         print(f"compacta analyze: error: {err}", file=sys.stderr)
         return 2
@@ -79,22 +83,84 @@ def main(args) -> int:
     return 0
 
 
+MARK = {"ok": "", "doubtful": " (?)", "unreliable": " (!)"}   # next to every number: reliability.py's verdict
+
+
 def _fmt(entry):
-    """value [low, high]; an end at a model constraint is marked "(at bound)", an end the data do not bound
-    "?", and a parameter the data do not determine says so instead of an interval."""
+    """value [low, high] and its reliability mark; an end at a model constraint is marked "(at bound)", an
+    end the data do not bound "?", and a parameter the data do not determine says so instead of an interval."""
     if entry is None:
         return "n/a"
     show = lambda v: "?" if v is None else f"{v:.4g}"  # noqa: E731
+    mark = MARK[entry.get("reliability", "ok")]
     if entry.get("identifiable") is False:
-        return f"{show(entry['value'])} (not identifiable)"
+        return f"{show(entry['value'])} (not identifiable){mark}"
     low, high = entry["ci95"]
     at_low, at_high = entry.get("ci95_at_bound", [False, False])
     ends = [show(low) + (" (at bound)" if at_low else ""), show(high) + (" (at bound)" if at_high else "")]
-    return f"{show(entry['value'])} [{ends[0]}, {ends[1]}]"
+    return f"{show(entry['value'])} [{ends[0]}, {ends[1]}]{mark}"
+
+
+def _warning_lines(fit: dict, names) -> list:
+    """The reasons behind the marks of a fit, each once: "(!)" unreliable, "(?)" doubtful."""
+    lines, seen = [], set()
+    for name in names:
+        entry = fit.get(name)
+        if not isinstance(entry, dict):
+            continue
+        for text in entry.get("warnings", []):
+            fit_level = text in fit.get("warnings", [])
+            key = text if fit_level else (name, text)
+            if key in seen:
+                continue
+            seen.add(key)
+            mark = MARK[fit.get("reliability", "ok") if fit_level else entry.get("reliability", "ok")].strip()
+            lines.append(f"    {mark or 'note'} {'' if fit_level else name + ': '}{text}")
+    for text in fit.get("warnings", []):
+        if text not in seen and not fit.get("error"):
+            seen.add(text)
+            lines.append(f"    note {text}")
+    return lines
 
 
 def _percent(value):
     return "n/a" if value is None else f"{100 * value:.0f} %"
+
+
+def trust_lines(j) -> list:
+    """What the run supports, in plain words: the reliability marks summed up (doc/statistics.md)."""
+    from .stats import reliability
+    steps, out = j["steps"], ["  what this run supports ((!) unreliable, (?) doubtful; doc/statistics.md):"]
+    loaded = [k for k, flag in enumerate(steps["loaded"]) if flag]
+    out.append("    - the compaction curve (rho, sigma) and the onset bracket are measurements, not fits: use them.")
+    bulk = [steps["n_bulk"][k] for k in loaded]
+    if bulk:
+        enough = sum(n >= reliability.MIN_BULK for n in bulk)
+        out.append(f"    - bulk Z(rho): {enough} of {len(bulk)} loaded states have at least {reliability.MIN_BULK} bulk "
+                   f"particles (this run: {min(bulk)} to {max(bulk)})"
+                   + ("." if enough == len(bulk) else "; the others' Z is a small-sample mean (JSON steps.Z_reliable)."))
+    for name, fit in (("jamming fit (rho_c, Z_c, Z_0, theta)", j["jamming"]), ("pressure fit (K, beta)", j["pressure"])):
+        level = fit.get("reliability", "unreliable")
+        why = "; ".join(fit.get("warnings", [])) or ("every interval inside its physical bounds"
+                                                     if level == "ok" else "see the marked parameters")
+        verdict = {"ok": "can be used", "doubtful": "use with care", "unreliable": "do not use"}[level]
+        out.append(f"    - {name}: {verdict}: {why}.")
+    counts = {what: {level: 0 for level in reliability.LEVELS} for what in ("forces", "radii")}
+    for what in counts:
+        for state in j[what]["states"]:
+            for kind in ("pp", "pp_near_wall", "pw"):
+                if kind in state:
+                    counts[what][state[kind].get("reliability", "unreliable")] += 1
+    for what, c in counts.items():
+        total = sum(c.values())
+        if total:
+            text = (f"    - {what} distributions: {c['ok']} of {total} fits (states x regions) have every parameter "
+                    f"determined and inside its bounds")
+            if c["unreliable"] > total / 2:
+                text += (f"; one state of this bed has too few contacts per region to fix the {'four' if what == 'radii' else 'two'}"
+                         "-parameter form: read the histograms (--plots), not the fitted parameters.")
+            out.append(text + ("." if not text.endswith(".") else ""))
+    return out
 
 
 def _fit_notes(j) -> list:
@@ -123,6 +189,7 @@ def _summary(j, seconds, n_figures) -> str:
         lines.append(f"  jamming fit: {jam['error']}")
     else:
         lines.append("  jamming: " + ", ".join(f"{n} = {_fmt(jam[n])}" for n in ("rho_c", "Z_c", "Z_0", "theta")))
+        lines.extend(_warning_lines(jam, ("rho_c", "Z_c", "Z_0", "theta")))
     onset = jam.get("onset", {})
     if onset.get("width") is not None:
         lines.append(f"  onset: between rho = {onset['last_unjammed_rho']:.4f} (last unjammed) and "
@@ -131,6 +198,7 @@ def _summary(j, seconds, n_figures) -> str:
         lines.append(f"  pressure fit: {pr['error']}")
     else:
         lines.append(f"  pressure: K = {_fmt(pr['K'])} Pa, beta = {_fmt(pr['beta'])}")
+        lines.extend(_warning_lines(pr, ("K", "beta")))
     structure = j.get("structure", {}).get("states", [])
     if structure:
         lines.append("  structure (neighbours: {}; crystalline: >= {} solid bonds of d6 > {}; layered bonds: "
@@ -153,6 +221,7 @@ def _summary(j, seconds, n_figures) -> str:
     if notes:
         lines.append(f"  distribution fits flagged ({len(notes)}):")
         lines.extend("    " + n for n in notes)
+    lines.extend(trust_lines(j))
     lines.append(f"  {n_figures} figures, {seconds:.1f} s")
     return "\n".join(lines)
 

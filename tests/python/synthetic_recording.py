@@ -160,11 +160,14 @@ TRUTH = dict(rho_c=0.60, Z_c=4.5, Z_0=8.0, theta=0.6, K=4e8, beta=2.2, m=3.0,
              pp=(1.8, 1.6), pw=(1.6, 1.2), radius=(2.0, 1.0, 1.5, 2.0), fabric=(0.3, -0.1, 0.05))
 
 
-def make_compaction(path, n_records=14, seed=7, truth=TRUTH, law="storakers", die_radii=10.0, height_radii=24.0):
+def make_compaction(path, n_records=14, seed=7, truth=TRUTH, law="storakers", die_radii=10.0, height_radii=24.0,
+                    unloading_records=0):
     """A die of radius die_radii R (default 10), R = 220 um; N from a loose start at rho = 0.56 in a bed
     height_radii R high (default 24: N = 1935; 22.7 and 30 give a 6k-sized bed); the punch moves down so rho
     runs from 0.56 to 0.85. Contacts join random bulk pairs so that Z follows the jamming law (plus
-    sub-threshold contacts that must be ignored); wall contacts go to particles next to the walls."""
+    sub-threshold contacts that must be ignored); wall contacts go to particles next to the walls.
+    unloading_records: records after the densest, rho falling back by 0.002 per record and sigma dropping as an
+    elastic unloading would (a springback run); the records before them are the same as without."""
     rng = np.random.default_rng(seed)
     r = 220e-6
     die_radius = die_radii * r
@@ -178,7 +181,8 @@ def make_compaction(path, n_records=14, seed=7, truth=TRUTH, law="storakers", di
     zeta = rng.random(n)                    # fractional height, mapped affinely with the punch
     m = truth["m"]
     records = []
-    for k, rho in enumerate(np.linspace(rho0, 0.85, n_records)):
+    densities = list(np.linspace(rho0, 0.85, n_records)) + [0.85 - 0.002 * (u + 1) for u in range(unloading_records)]
+    for k, rho in enumerate(densities):
         h = n * 4.0 / 3.0 * r ** 3 / (die_radius ** 2 * rho)
         z = r + zeta * (h - 2 * r)
         positions = np.column_stack([rr * np.cos(phi), rr * np.sin(phi), z])
@@ -216,6 +220,8 @@ def make_compaction(path, n_records=14, seed=7, truth=TRUTH, law="storakers", di
                      "normal": np.tile([0.0, 0.0, 1.0], (nw, 1))}
         sigma = truth["K"] * (rho - truth["rho_c"]) ** truth["beta"] * np.exp(rng.normal(0, 0.03)) \
             if loaded else 0.0
+        if k >= n_records:      # unloading: sigma falls by a decade per 0.002 of density
+            sigma = truth["K"] * (0.85 - truth["rho_c"]) ** truth["beta"] * 10.0 ** (-(k - n_records + 1))
         observables = {"density": rho, "solid_fraction": rho, "punch_gap": h, "upper_punch_z": h,
                        "lower_punch_z": 0.0, "sigma_upper": sigma, "sigma_lower": 0.9 * sigma,
                        "die_pressure": 0.4 * sigma, "die_radial_force": 0.4 * sigma * 2 * np.pi * die_radius * h,

@@ -15,7 +15,7 @@ import numpy as np
 
 from .. import recording as recording_module
 from ..recording import RecordingError
-from . import coordination, distributions, fabric, jamming, structure
+from . import coordination, distributions, fabric, jamming, reliability, structure
 from .estimate import Estimate, finite_or_none
 from .lsq import FitError
 from .schema import SCHEMA_NAME, SCHEMA_VERSION
@@ -24,6 +24,7 @@ DEFAULT_EPS_TOL = 5e-5
 DEFAULT_GAP_IN_RADII = 4.0
 DEFAULT_AUTO_STATES = 8
 DEFAULT_BINS = 18
+STATE_COST = 160
 REQUIRED_OBSERVABLES = ("density", "sigma_upper", "sigma_lower", "die_pressure", "upper_punch_z",
                         "lower_punch_z")
 PRESSURES = {"upper": "sigma_upper", "lower": "sigma_lower", "die": "die_pressure"}
@@ -113,13 +114,15 @@ def select_states(states, loaded: np.ndarray, n_records: int, auto: int = DEFAUL
 def analyze(source, eps_tol: float = DEFAULT_EPS_TOL, gap_in_radii: float = DEFAULT_GAP_IN_RADII,
             rho_c_mode: str = "jamming", states="auto", pressure: str = "upper", jamming_z: str = "all",
             bins: int = DEFAULT_BINS, auto_states: int = DEFAULT_AUTO_STATES,
-            structure_neighbours: str = "cutoff", cutoff: float = structure.DEFAULT_CUTOFF) -> AnalysisResult:
+            structure_neighbours: str = "cutoff", cutoff: float = structure.DEFAULT_CUTOFF,
+            progress=None) -> AnalysisResult:
     """Analyse a recording (path or open Recording).
 
     rho_c_mode: "jamming" (pressure fit at the jamming fit's rho_c) or "free"; pressure: which stress is
     fitted ("upper", "lower" or "die"); jamming_z: the coordination fitted ("all" bulk particles or
     "non_rattlers"); structure_neighbours: the bonds of the bond-order statistics, "cutoff" (pairs
-    closer than cutoff (R_i + R_j)) or "contacts" (the non-zero contacts).
+    closer than cutoff (R_i + R_j)) or "contacts" (the non-zero contacts). progress: an optional
+    callable(done, total) over the work units (each record's coordination, then each state's statistics).
     """
     if structure_neighbours not in ("cutoff", "contacts"):
         raise ValueError(f"structure_neighbours must be 'cutoff' or 'contacts', got {structure_neighbours!r}")
@@ -136,14 +139,14 @@ def analyze(source, eps_tol: float = DEFAULT_EPS_TOL, gap_in_radii: float = DEFA
     rec = recording_module.open(source) if owned else source
     try:
         return _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z, bins,
-                        auto_states, started, structure_neighbours, cutoff)
+                        auto_states, started, structure_neighbours, cutoff, progress or (lambda done, total: None))
     finally:
         if owned:
             rec.close()
 
 
 def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z, bins, auto_states, started,
-             structure_neighbours, cutoff):
+             structure_neighbours, cutoff, progress):
     _check_recording(rec)
     m = hardening_exponent(rec.parameters)
     n_records = len(rec)
@@ -157,10 +160,16 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
 
     # ---- per-record coordination
     rows = []
+    # A state's statistics cost about as much as STATE_COST records' coordination (a 300-sphere run: 0.86 s
+    # per state against 0.0052 s per record, its JSON timing): progress counts in those units, so that the
+    # time left it shows is roughly right.
+    expected = n_records + STATE_COST * (auto_states if states in (None, "auto") else
+                                         n_records if states == "all" else len(states))
     for k in range(n_records):
         rows.append(coordination.coordination(
             rec.positions(k), radii, rec.pair_contacts(k), rec.wall_contacts(k), die_radius,
             float(obs["lower_punch_z"][k]), float(obs["upper_punch_z"][k]), eps_tol, gap))
+        progress(k + 1, expected)
     curves = {
         "record": np.arange(n_records),
         "step": np.asarray(rec.steps, np.int64)[:n_records] if len(rec.steps) else np.arange(n_records),
@@ -183,12 +192,19 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
     t_coordination = time.perf_counter() - started
 
     result = AnalysisResult(json={}, curves=curves)
-    loaded = curves["loaded"]
+    # The curve fits take the loading branch: the records up to the densest one. A run that unloads
+    # (springback) or backs off has a second branch with another law (elastic unloading), which one power
+    # law through both would blur into neither (reliability.py says so in the fits' warnings).
+    peak = int(np.argmax(curves["rho"]))
+    branch = {"peak_record": peak, "unloading_records": int(n_records - 1 - peak)}
+    loaded = curves["loaded"] & (curves["record"] <= peak)
 
     # ---- jamming fit
     z_fit = curves["Z"] if jamming_z == "all" else curves["Z_non_rattlers"]
     # The densest state seen unjammed below every loaded one: jamming happened above it.
-    below = ~loaded & (curves["rho"] < curves["rho"][loaded].min()) if loaded.any() else ~loaded
+    on_branch = curves["record"] <= peak
+    below = (~loaded & on_branch & (curves["rho"] < curves["rho"][loaded].min()) if loaded.any()
+             else ~loaded & on_branch)
     rho_floor = float(curves["rho"][below].max()) if below.any() else None
     try:
         jam = jamming.fit_jamming(curves["rho"][loaded], z_fit[loaded], rho_floor=rho_floor)
@@ -234,10 +250,11 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
     t_fits = time.perf_counter() - started - t_coordination
 
     # ---- per-state distributions and fabric
-    chosen = select_states(states, loaded, n_records, auto_states)
+    chosen = select_states(states, curves["loaded"], n_records, auto_states)    # both branches: states, not a law
     forces_states, radii_states, fabric_states, structure_states = [], [], [], []
     t_structure = 0.0
-    for k in chosen:
+    total = n_records + STATE_COST * len(chosen)
+    for done, k in enumerate(chosen, 1):
         walls = {"die_radius": die_radius, "lower_z": float(obs["lower_punch_z"][k]),
                  "upper_z": float(obs["upper_punch_z"][k])}
         sample = _state_statistics(rec, k, radii, eps_tol, m, bins, walls, gap)
@@ -254,6 +271,7 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
         fabric_states.append({**head, "region": "bulk", **_fabric_json(sample.fabric),
                               "near_wall": _fabric_json(sample.fabric_near_wall)})
         structure_states.append({**head, **_structure_json(sample.structure)})
+        progress(n_records + STATE_COST * done, total)
     t_states = time.perf_counter() - started - t_coordination - t_fits
 
     result.json = {
@@ -266,6 +284,7 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
                      "rho_c_mode": rho_c_mode, "pressure": pressure, "jamming_z": jamming_z,
                      "states": chosen, "bins": bins, "m": m, "q": distributions.hardening_q(m)},
         "steps": {name: _json_clean(values.tolist()) for name, values in curves.items()},
+        "branch": branch,
         "jamming": jamming_json,
         "pressure": pressure_json,
         "forces": {"form": "P(f/f_av) ~ x^(q(gamma-1)) exp[-(lambda |x^q - f_0|)^alpha], SPEC 5",
@@ -290,6 +309,7 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
         "timing": {"seconds": time.perf_counter() - started, "coordination_seconds": t_coordination,
                    "fits_seconds": t_fits, "states_seconds": t_states, "structure_seconds": t_structure},
     }
+    reliability.mark(result.json, np.flatnonzero(loaded))
     return result
 
 
