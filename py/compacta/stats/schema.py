@@ -23,6 +23,8 @@ Version 2, top level:
                              crystalline_fraction_bulk, crystalline_fraction_wall, layered_bond_fraction,
                              q6bar_mean, ..., layering, g_r, q6bar_histogram}]} (structure.summary)
   timing                     {seconds, ...}
+  branch, reliability        the loading branch the curve fits use; the reliability rules and verdicts
+                             (reliability.py); every estimate and fit also has reliability and warnings
 Version 2 changed from 1: pp forces, radii and fabric are of bulk contacts (were the whole bed); the
 near-wall pair contacts are pp_near_wall; not-identifiable parameters and goodness of fit were added.
 Every fitted parameter is {"value": v, "ci95": [low, high]} (an end may be null: not bounded by the data;
