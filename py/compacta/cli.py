@@ -176,7 +176,8 @@ def _compact(args) -> int:
         print(warning, file=sys.stderr)
     scene = build_scene(bed, law, settings, out=args.out, parameters={"preset": args.preset or "custom"})
     _compacta.set_threads(args.threads)
-    args.interrupt_note = f": the recording {args.out} keeps every completed step"
+    args.interrupt_note = (f": the recording {args.out} keeps every completed step; continue it with "
+                           f"`compacta resume {args.out}`")
     summary = run_compaction(scene, echo=None if args.quiet else sys.stdout)
     final = summary["final"]
     print(f"done: {summary['steps']} steps ({_numbered(scene)}) in {summary['seconds']:.1f} s, "

@@ -32,7 +32,8 @@ def _resume(args) -> int:
     from .resume import resume_scene
     scene = resume_scene(args.recording, out=args.out, rho_max=args.rho_max, max_iterations=args.max_iterations)
     out = args.out or args.recording
-    args.interrupt_note = f": the recording {out} keeps every completed step"
+    args.interrupt_note = (f": the recording {out} keeps every completed step; continue it with "
+                           f"`compacta resume {out}`")
     m = scene.measure()
     print(f"resumed {args.recording} after step {last_step(scene)} at rho = {m['density']:.4f}; recording: {out}")
     summary = run_compaction(scene, echo=None if args.quiet else sys.stdout)

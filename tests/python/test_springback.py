@@ -148,3 +148,13 @@ def test_recorder_writes_the_history(springback):
     before = {(i, j): g for i, j, g in zip(loaded["i"], loaded["j"], loaded["max_overlap"])}
     assert all(g >= before[(i, j)] for i, j, g in zip(c["i"], c["j"], c["max_overlap"]) if (i, j) in before)
     assert sum((i, j) in before for i, j in zip(c["i"], c["j"])) > 0.9 * len(c["i"])
+
+
+def test_printed_recording_shows_the_peak_stress_and_the_densest_record(springback):
+    with compacta.open(springback["out"]) as rec:
+        sigma, rho = rec.observables["sigma_upper"], rec.observables["density"]
+        peak, densest = int(np.argmax(sigma)), int(np.argmax(rho))
+        assert 0 < peak < len(rec) - 1 and sigma[-1] < 1e-3 * sigma[peak]    # withdrawn: the end hides the peak
+        text = repr(rec)
+    assert f"peak {sigma[peak]:.4g} Pa at record {peak}" in text
+    assert f"(densest {rho[densest]:.4f} at record {densest})" in text

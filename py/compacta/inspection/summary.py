@@ -124,8 +124,16 @@ def recording_summary(rec) -> str:
     obs = rec.observables
     if "density" in obs:
         line = f"  rho {_range(obs['density'], '.4f')}"
+        if "density" in obs and len(obs["density"]):
+            densest = int(np.argmax(obs["density"]))
+            if densest < len(obs["density"]) - 1:      # the run unloaded after its densest record (springback)
+                line += f" (densest {obs['density'][densest]:.4f} at record {densest})"
         if "sigma_upper" in obs:
             line += f", sigma_up {_range(obs['sigma_upper'], '.4g')} Pa"
+            if len(obs["sigma_upper"]):
+                peak = int(np.argmax(obs["sigma_upper"]))
+                if 0 < peak < len(obs["sigma_upper"]) - 1:   # a peak inside the run: the end values hide it
+                    line += f", peak {obs['sigma_upper'][peak]:.4g} Pa at record {peak}"
         if "jammed" in obs and np.any(obs["jammed"] > 0.5):
             first = int(np.argmax(obs["jammed"] > 0.5))
             line += f"; jammed from record {first} (rho {obs['density'][first]:.4f})"
