@@ -122,8 +122,17 @@ def test_cost_estimate_reproduces_the_measured_rows_and_scales():
     at_10 = parse(BASE.replace("m = [1, 2]", "m = [10]") + "[compaction]\nrho_max = 0.95\n").runs[0]
     assert cost.run_seconds(at_10) == pytest.approx(86.0 + cost.SCHEDULE_EXTRA_6K[10])
     assert 1.5 < cost.size_exponent() < 2.5
-    assert cost.estimate(six, workers=1)["wall_seconds"] == pytest.approx(79.8 + 86.0)
-    assert cost.estimate(six, workers=2)["wall_seconds"] == pytest.approx(86.0)   # runs are not split
+    one, two = cost.estimate(six, workers=1), cost.estimate(six, workers=2)
+    runs = [79.8 + cost.STEP_SECONDS * cost.steps(r) + cost.analysis_seconds(r) for r in six[:1]] + \
+           [86.0 + cost.STEP_SECONDS * cost.steps(r) + cost.analysis_seconds(r) for r in six[1:]]
+    assert one["per_run"] == pytest.approx(runs)
+    assert one["cpu_seconds"] == pytest.approx(sum(runs) + cost.CLIENT_SECONDS + cost.WORKER_START_SECONDS)
+    assert one["wall_seconds"] == pytest.approx(one["cpu_seconds"])
+    assert two["wall_seconds"] == pytest.approx(runs[1] + two["overhead_seconds"] / 2)   # runs are not split
+    # the uniform path to 0.95 from rho0 = 0.45: ln(0.95 / 0.45) / -ln(1 - 0.016) steps; 8 states analysed
+    assert cost.steps(six[0]) == pytest.approx(np.log(0.95 / 0.45) / -np.log1p(-0.016))
+    assert cost.analysis_seconds(six[0]) == pytest.approx(
+        cost.steps(six[0]) * 6512 * cost.ANALYSIS_RECORD_SECONDS + 8 * (0.3 + 1.5e-4 * 6512))
 
 
 def test_cost_estimate_calls_the_schedule_on_large_beds_a_lower_bound():

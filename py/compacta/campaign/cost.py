@@ -25,7 +25,23 @@ The estimate is crude, and says how:
   fine step costs more than the 6k's scaled (the schedule before this one took about 1.4x its estimate on the
   20k bed, and failed at the 40k bed's jamming point), so describe() calls the estimate of runs above the 6k a
   lower bound;
-- the analysis is not included (doc/campaign.md gives its measured share on the 6k campaign).
+- beyond the compactions of MEASURED, what a campaign also spends (`estimate`), measured on the tiny table of
+  tests/python/campaign_support.py (200 spheres to rho = 0.70, one analysed state; 315-320 steps per run)
+  with getrusage over the client and its workers:
+  - per step, STEP_SECONDS of fixed cost (the Python step loop, the recorder's flush, the collider's
+    bookkeeping): the tiny runs took 1.05 s of compaction CPU against 0.33 s from MEASURED scaled down, 2.3 ms
+    per step more; negligible on a large bed, most of the cost of a small one;
+  - the analysis: ANALYSIS_RECORD_SECONDS per record and sphere (the coordination of every record) plus
+    ANALYSIS_STATE_SECONDS per analysed state (its distributions, fabric and structure; a constant and a part
+    per sphere), from the tiny table's analyses (1.05-1.19 s CPU for 315-320 records and one state), a
+    300-sphere one on a loaded machine (0.0052 s per record, 0.86 s per state) and the 6k campaign's
+    (6-26 s wall for 42 records and 8 states, studies/campaign_6k.md): 1.3 s per 6k state;
+  - the steps (for both): the fine increment from RHO0_TYPICAL (a deposited bed's density, 0.41-0.45 on small
+    beds) to the onset, the ramp back to the nominal increment (ln(strain / fine) / ln(ramp) steps), and the
+    nominal increment to rho_max;
+  - per campaign CLIENT_SECONDS (planning, the summary and its figures) and per worker process
+    WORKER_START_SECONDS (its imports): the tiny table's client and one worker took 1.84-1.87 s besides the
+    runs, for 1 and for 3 runs; a second worker 0.5 s more.
 """
 from __future__ import annotations
 
@@ -44,6 +60,12 @@ MEASURED = {   # preset -> solver -> {m: CPU seconds to rho 0.95}
     "40k": {"lbfgs": {1: 2142.0, 10: 2945.6}, "fire": {1: 2676.1, 10: 3988.9}},
 }
 PRESET_N = {"6k": 6512, "20k": 22180, "40k": 39914}
+RHO0_TYPICAL = 0.45
+STEP_SECONDS = 2.3e-3
+ANALYSIS_RECORD_SECONDS = 1.5e-5          # per record and sphere
+ANALYSIS_STATE_SECONDS = (0.3, 1.5e-4)    # per analysed state: constant, per sphere
+CLIENT_SECONDS = 1.4
+WORKER_START_SECONDS = 0.5
 SCHEDULE_MEASURED_N = PRESET_N["6k"]  # the largest bed whose schedule cost the extrapolation reproduces
 
 
@@ -93,19 +115,54 @@ def schedule_unmeasured(spec) -> bool:
     return float(spec.compaction.get("jamming_increment", 0.0)) > 0 and spec.bed["n"] > SCHEDULE_MEASURED_N
 
 
+def steps(spec) -> float:
+    """Estimated steps (= records) of one compaction: the fine increment from RHO0_TYPICAL to the onset, the
+    ramp back, the nominal increment to rho_max (see the module docstring)."""
+    comp = spec.compaction
+    rho_max = float(comp.get("rho_max", REFERENCE_RHO))
+    strain = float(comp.get("strain_increment", REFERENCE_STRAIN))
+    fine = float(comp.get("jamming_increment", 0.0))
+
+    def over(low, high, increment):
+        return max(math.log(high / low), 0.0) / -math.log1p(-increment)
+    if fine <= 0:
+        return over(RHO0_TYPICAL, rho_max, strain)
+    onset = min(ONSET_RHO, rho_max)
+    ramp = float(comp.get("jamming_ramp", 10 ** 0.1))
+    ramp_steps = math.log(strain / fine) / math.log(ramp) if strain > fine and ramp > 1 and rho_max > onset else 0.0
+    return over(RHO0_TYPICAL, onset, fine) + ramp_steps + over(onset, rho_max, strain)
+
+
+def analysis_seconds(spec) -> float:
+    """Estimated CPU seconds of one run's analysis (see the module docstring)."""
+    n = spec.bed["n"]
+    chosen = spec.analysis.get("states", "auto")
+    states = (len(chosen) if isinstance(chosen, list) else
+              int(spec.analysis.get("auto_states", 8)) if chosen == "auto" else steps(spec) / 10)
+    return steps(spec) * n * ANALYSIS_RECORD_SECONDS + states * (ANALYSIS_STATE_SECONDS[0] + ANALYSIS_STATE_SECONDS[1] * n)
+
+
 def estimate(specs, workers: int) -> dict:
-    per_run = [run_seconds(s) for s in specs]
-    total = float(sum(per_run))
+    """The campaign's CPU and wall seconds: per run its compaction (run_seconds, plus STEP_SECONDS per step)
+    and its analysis; per campaign the client's and the worker processes' fixed costs."""
+    compaction = [run_seconds(s) + STEP_SECONDS * steps(s) for s in specs]
+    analysis = [analysis_seconds(s) for s in specs]
+    per_run = [c + a for c, a in zip(compaction, analysis)]
+    processes = min(max(workers, 1), len(per_run))
+    overhead = (CLIENT_SECONDS + WORKER_START_SECONDS * processes) if per_run else 0.0
+    total = float(sum(per_run)) + overhead
     # Runs are whole: the wall time is at least the longest run, and at least the total spread over the workers.
-    wall = max(total / max(workers, 1), max(per_run, default=0.0))
+    wall = max(sum(per_run) / max(workers, 1), max(per_run, default=0.0)) + overhead / max(processes, 1)
     return {"runs": len(per_run), "cpu_seconds": total, "workers": workers, "wall_seconds": wall,
-            "per_run": per_run, "unmeasured": sum(schedule_unmeasured(s) for s in specs)}
+            "per_run": per_run, "compaction_seconds": float(sum(compaction)), "analysis_seconds": float(sum(analysis)),
+            "overhead_seconds": overhead, "unmeasured": sum(schedule_unmeasured(s) for s in specs)}
 
 
 def describe(est: dict) -> str:
     text = (f"estimated cost: {est['runs']} run(s), {_hms(est['cpu_seconds'])} CPU, ~{_hms(est['wall_seconds'])} "
-            f"wall on {est['workers']} worker(s) (compaction only, from studies/performance.md and "
-            f"studies/solver_onset.md; crude, see "
+            f"wall on {est['workers']} worker(s): compactions {_hms(est['compaction_seconds'])}, analyses "
+            f"{_hms(est['analysis_seconds'])}, start-up and report {_hms(est['overhead_seconds'])} (from "
+            f"studies/performance.md, studies/solver_onset.md and a measured tiny table; crude, see "
             f"compacta/campaign/cost.py)")
     if est.get("unmeasured"):
         text += (f"; a lower bound: {est['unmeasured']} run(s) take the jamming schedule on a bed larger than "
