@@ -81,22 +81,26 @@ def add_render_parser(sub):
                         "contacts), order (q6), height (z)")
     p.add_argument("--cut", action="store_true", help="remove the particles at y > 0: look at the cut face")
     p.add_argument("--force-network", action="store_true",
-                   help="draw the contacts of the slice |y| < R as lines whose width follows the force")
+                   help="draw the contacts of the slice |y| < R (with --cut: -R < y <= 0) as lines whose width "
+                        "follows the force, over the slice's spheres only")
     p.add_argument("--width", type=int, default=1200, help="image width of the bed in pixels (default 1200)")
     p.add_argument("--elevation", type=float, default=None,
                    help="camera elevation in degrees (default 20, or 0 with --cut / --force-network)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=_render)
 
 
 def _render(args) -> int:
     from . import recording
+    from .progress import progress
     from .render import render
     with recording.open(args.recording) as rec:
         state = chosen_state(rec, args)
-        info = render(state, args.out, color=args.color, cut=args.cut, force_network=args.force_network,
-                      width=args.width, elevation=args.elevation)
+        with progress("render", "sphere", args.quiet) as tick:
+            info = render(state, args.out, color=args.color, cut=args.cut, force_network=args.force_network,
+                          width=args.width, elevation=args.elevation, progress=tick)
     print(f"wrote {args.out}: record {state.record} (step {state.step}, rho = {state.rho:.4f}), "
-          f"{info['width']} x {info['height']} px bed, {info['visible']} spheres visible"
+          f"{info['width']} x {info['height']} px bed, {info['drawn']} spheres drawn, {info['visible']} visible"
           + (f", {info['lines']} force-network lines" if args.force_network else ""))
     return 0
 

@@ -10,8 +10,11 @@ bar. VTK's Debian build needs an X display to render (it aborts without one), so
 
 View: the die axis is vertical; the camera looks at the bed from the +y side, raised by `elevation`
 degrees. `cut` removes the particles whose centre lies at y > 0 and looks at the cut face from the front.
-`force_network` draws the pair contacts of the slice |y| < R through the axis as black lines whose width
-is proportional to the contact force, over the spheres (lightened so the lines read).
+`force_network` draws the non-zero pair contacts of a slice through the axis as black lines whose width is
+proportional to the contact force (a width legend in N beside the picture), over the spheres, lightened so
+the lines read (the colour bar is lightened alike). The slice is the slab |y| < R, and only its spheres are
+drawn, as OVITO's Slice modifier shows a slab; with `cut` it is the cut face's layer -R < y <= 0 in front
+of the remaining half.
 
 >>> import os, tempfile
 >>> import numpy as np
@@ -64,9 +67,10 @@ def camera(elevation_deg: float):
 
 
 def render_image(positions, radii, values, *, width: int = 1200, elevation: float = 20.0, cmap="viridis",
-                 vmin=None, vmax=None, margin: float = 0.03, lighten: float = 0.0):
+                 vmin=None, vmax=None, margin: float = 0.03, lighten: float = 0.0, progress=None):
     """RGB image (h, w, 3) in [0, 1] of the spheres coloured by values, and a dict with the pixel scale,
-    the projection and the number of spheres that show ("visible")."""
+    the projection and the number of spheres that show ("visible"). progress: an optional
+    callable(done, total) over the spheres ray-cast."""
     import matplotlib
     positions = np.asarray(positions, float).reshape(-1, 3)
     radii = np.asarray(radii, float).reshape(-1)
@@ -120,12 +124,16 @@ def render_image(positions, radii, values, *, width: int = 1200, elevation: floa
         keep = front > depth[pixel]                  # in front of what earlier chunks drew
         pixel, front, sphere = pixel[keep], front[keep], sphere[keep]
         if pixel.size == 0:
+            if progress:
+                progress(min(start + per_chunk, order.size), order.size)
             continue
         by = np.lexsort((front, pixel))              # per pixel, the nearest entry last
         pixel, front, sphere = pixel[by], front[by], sphere[by]
         last = np.flatnonzero(np.r_[pixel[1:] != pixel[:-1], True])
         depth[pixel[last]] = front[last]
         owner[pixel[last]] = sphere[last]
+        if progress:
+            progress(min(start + per_chunk, order.size), order.size)
 
     drawn = owner >= 0
     image = np.tile(BACKGROUND, (height * width, 1))
@@ -145,6 +153,11 @@ def render_image(positions, radii, values, *, width: int = 1200, elevation: floa
     return image.reshape(height, width, 3), info
 
 
+def line_width(force, top: float):
+    """Line width in points of a contact carrying `force` when the largest in the picture carries `top`."""
+    return 0.2 + 4.0 * np.asarray(force, float) / top
+
+
 def project(points, info) -> np.ndarray:
     """Pixel (column, row) of world points in an image made by render_image."""
     uvw = np.asarray(points, float).reshape(-1, 3) @ info["frame"].T
@@ -152,11 +165,32 @@ def project(points, info) -> np.ndarray:
                             (info["lo"][1] + info["span"][1] - uvw[:, 1]) * info["scale"]])
 
 
+def slice_mask(state, cut: bool) -> np.ndarray:
+    """The particles of the force network's slice: |y| < R, or with a cut the face's layer -R < y <= 0."""
+    y = state.positions[:, 1]
+    radius = float(state.radii.mean())
+    return ((y > -radius) & (y <= 0.0)) if cut else (np.abs(y) < radius)
+
+
+def lightened(cmap, amount: float):
+    """The colour map as the lightened spheres show it: (1 - amount) c + amount white."""
+    import matplotlib
+    base = matplotlib.colormaps[cmap] if isinstance(cmap, str) else cmap
+    colours = base(np.linspace(0, 1, 256))
+    colours[:, :3] = colours[:, :3] * (1 - amount) + amount
+    return matplotlib.colors.ListedColormap(colours)
+
+
+NETWORK_LIGHTEN = 0.55
+
+
 def render(state, out: str, color: str = "force", cut: bool = False, force_network: bool = False,
-           width: int = 1200, elevation: float | None = None, title: str | None = None) -> dict:
-    """Render a State to a PNG file; returns the render_image info plus the network's line count."""
+           width: int = 1200, elevation: float | None = None, title: str | None = None, progress=None) -> dict:
+    """Render a State to a PNG file; returns the render_image info plus the network's line count and the
+    spheres drawn ("drawn": after the cut or the slice; "visible": those that show)."""
     import matplotlib
     matplotlib.use("Agg")
+    import matplotlib.lines
     import matplotlib.pyplot as plt
     from matplotlib.collections import LineCollection
 
@@ -167,15 +201,22 @@ def render(state, out: str, color: str = "force", cut: bool = False, force_netwo
     keep = np.ones(state.n, bool)
     if cut:
         keep = state.positions[:, 1] <= 0.0
+    in_slice = slice_mask(state, cut) if force_network else None
+    if force_network and not cut:
+        keep = in_slice                              # only the slice's spheres: its lines lie on them
     if elevation is None:
         elevation = 0.0 if (cut or force_network) else 20.0
     finite = np.isfinite(values[keep])
     vmin = vmax = None
     if color == "force" and finite.any():
         vmin, vmax = 0.0, float(np.percentile(values[keep][finite], 99))   # a few hot spots would wash out the rest
+    if not keep.any():
+        raise ValueError(f"nothing to render: no particle in the {'slice' if force_network else 'cut'}")
+    lighten = NETWORK_LIGHTEN if force_network else 0.0
     image, info = render_image(state.positions[keep], state.radii[keep], values[keep], width=width,
-                               elevation=elevation, cmap=cmap, vmin=vmin, vmax=vmax,
-                               lighten=0.55 if force_network else 0.0)
+                               elevation=elevation, cmap=cmap, vmin=vmin, vmax=vmax, lighten=lighten,
+                               progress=progress)
+    info["drawn"] = int(keep.sum())
     h, w = image.shape[:2]
     dpi = 100
     fig = plt.figure(figsize=(w / dpi + 1.6, h / dpi + 0.6), dpi=dpi)
@@ -185,23 +226,29 @@ def render(state, out: str, color: str = "force", cut: bool = False, force_netwo
     lines = 0
     if force_network:
         pairs = state.pairs
-        y = state.positions[:, 1]
-        radius = float(state.radii.mean())
-        in_slice = (np.abs(y[pairs.i]) < radius) & (np.abs(y[pairs.j]) < radius) & pairs.nonzero
-        if in_slice.any():
-            ends = np.stack([project(state.positions[pairs.i[in_slice]], info),
-                             project(state.positions[pairs.j[in_slice]], info)], axis=1)
-            force = pairs.force[in_slice]
-            widths = 0.2 + 4.0 * force / force.max()
-            ax.add_collection(LineCollection(ends, linewidths=widths, colors="black", capstyle="round"))
-            lines = int(in_slice.sum())
-    cax = fig.add_axes([w / (w + 160) + 0.02, 0.15, 0.025, 0.7])
+        network = in_slice[pairs.i] & in_slice[pairs.j] & pairs.nonzero
+        if network.any():
+            ends = np.stack([project(state.positions[pairs.i[network]], info),
+                             project(state.positions[pairs.j[network]], info)], axis=1)
+            force = pairs.force[network]
+            top = float(force.max())
+            ax.add_collection(LineCollection(ends, linewidths=line_width(force, top), colors="black",
+                                             capstyle="round"))
+            lines = int(network.sum())
+            samples = [top / 4, top / 2, top]
+            handles = [matplotlib.lines.Line2D([], [], color="black", linewidth=line_width(f, top)) for f in samples]
+            fig.legend(handles, [f"{f:.3g} N" for f in samples], title="contact force", loc="lower right",
+                       fontsize=8, title_fontsize=8, frameon=False)
+    cax = fig.add_axes([w / (w + 160) + 0.02, 0.25 if force_network else 0.15, 0.025, 0.6 if force_network else 0.7])
     norm = matplotlib.colors.Normalize(info["vmin"], info["vmax"])
-    fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap), cax=cax, label=label)
-    fig.text(0.01, 1 - 0.5 * 60 / (h + 60), title if title is not None else
-             f"N = {state.n}, rho = {state.rho:.3f}, step {state.step}" + (", cut at y = 0" if cut else "")
-             + (f", force network of the slice |y| < R ({lines} contacts)" if force_network else ""),
-             va="center", fontsize=10)
+    shown = lightened(cmap, lighten) if lighten else cmap
+    fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap=shown), cax=cax, label=label)
+    if title is None:   # two lines at most, so that it stays clear of the colour bar's label
+        title = f"N = {state.n}, rho = {state.rho:.3f}, step {state.step}" + (", cut at y = 0" if cut else "")
+        if force_network:
+            title += (f"\nforce network of the slice {'-R < y <= 0' if cut else '|y| < R'}: {lines} contacts "
+                      f"among its {int(in_slice.sum())} spheres")
+    fig.text(0.01, 1 - 0.5 * 60 / (h + 60), title, va="center", fontsize=9)
     fig.savefig(out, dpi=dpi)
     plt.close(fig)
     info["lines"] = lines
