@@ -138,3 +138,43 @@ def test_page_draws_the_bed_and_follows_the_slider(served, browser):
         v = wait_for(browser, lambda v: v["cut"] and v["frames"] > frames, "the cut")
         assert v["instanceCount"] == hidden_half < n
         assert 0.05 < canvas_coverage(browser) < whole   # half the bed covers less of the canvas
+
+
+def canvas_image(driver):
+    import io
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.image
+    from selenium.webdriver.common.by import By
+    png = driver.find_element(By.CSS_SELECTOR, "#view canvas").screenshot_as_png
+    return matplotlib.image.imread(io.BytesIO(png), format="png")[..., :3]
+
+
+def test_cut_face_faces_the_default_camera_and_counts_are_true(served, browser):
+    """From the default camera the cut shows its face: the pixels where the bed is drawn change when the
+    near half goes (a cut that hid the far half would leave the near half's pixels as they were)."""
+    from selenium.webdriver.common.by import By
+    recording, server = served
+    with compacta.open(recording) as rec:
+        n, last = rec.n_particles, len(rec) - 1
+        kept = int((rec.positions(last)[:, 1] <= 0).sum())
+    browser.get(server.url)
+    v = wait_for(browser, lambda v: v["ready"] and v["record"] == last and v["frames"] > 0, "the first state")
+    assert v["statusText"].startswith(f"{n} of {n} spheres shown")
+    assert browser.find_element(By.ID, "legend-title").text == "force carried, sum of contact forces [N]"
+    assert browser.find_element(By.ID, "legend-max").text.endswith(" N")
+    whole = canvas_image(browser)
+    frames = v["frames"]
+    browser.find_element(By.ID, "cut").click()
+    v = wait_for(browser, lambda v: v["cut"] and v["frames"] > frames, "the cut")
+    assert v["instanceCount"] == kept
+    assert v["statusText"].startswith(f"{kept} of {n} spheres shown (cut: y > 0 hidden)")
+    assert browser.find_element(By.ID, "status").text == v["statusText"]
+    cut = canvas_image(browser)
+    bed = np.any(whole < 0.9, axis=2) & np.any(cut < 0.9, axis=2)        # drawn in both pictures
+    h, w = bed.shape
+    centre = np.zeros_like(bed)
+    centre[h // 4: 3 * h // 4, w // 4: 3 * w // 4] = True
+    changed = np.abs(whole - cut).max(axis=2) > 0.1
+    share = changed[bed & centre].mean()
+    assert share > 0.5, f"only {share:.0%} of the bed's central pixels changed with the cut"

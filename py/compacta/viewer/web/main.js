@@ -11,6 +11,10 @@ const viewer = window.compactaViewer = {
 };
 const COLOURMAPS = { force: 'blackbody', overlap: 'cooltowarm', coordination: 'rainbow', order: 'cooltowarm',
                      height: 'cooltowarm' };
+// what each colouring shows and its unit (viewer/server.py's colour_values: render.py's quantities)
+const LEGENDS = { force: ['force carried, sum of contact forces', 'N'], overlap: ['summed contact overlap / R', '1'],
+                  coordination: ['non-zero contacts per particle', 'contacts'], order: ['local order q6', '1'],
+                  height: ['height z', 'mm'] };
 const $ = (id) => document.getElementById(id);
 
 function status(text) { $('status').textContent = text; }
@@ -89,7 +93,8 @@ class BedView {
     const h = (summary.upper_z[0] - summary.lower_z[0]) / this.R;
     this.camera = new THREE.PerspectiveCamera(35, host.clientWidth / host.clientHeight, 0.1, 1e4);
     this.camera.up.set(0, 0, 1);
-    this.camera.position.set(0, -3.2 * Math.max(rd, h), 0.6 * h + 0.8 * rd);
+    // from the +y side, as render.py looks: the cut hides y > 0, so its face (y = 0) faces this camera
+    this.camera.position.set(0, 3.2 * Math.max(rd, h), 0.6 * h + 0.8 * rd);
     this.controls = new OrbitControls(this.camera, this.renderer.domElement);
     this.controls.target.set(0, 0, 0.35 * h);
     this.controls.update();
@@ -151,6 +156,7 @@ class BedView {
   }
 
   show(record, data) {
+    this.record = record;
     const n = this.summary.n;
     const fields = this.summary.state_fields;
     const block = (name) => data.subarray(fields.indexOf(name) * n, (fields.indexOf(name) + 1) * n);
@@ -197,6 +203,9 @@ class BedView {
     this.mesh.instanceColor.needsUpdate = true;
     viewer.instanceCount = this.mesh.count;
     viewer.range = [lo, hi];
+    viewer.statusText = `${shown} of ${n} spheres shown` + (viewer.cut ? ' (cut: y > 0 hidden)' : '')
+      + `; sigma_up = ${this.summary.curves.sigma_upper[this.record].toPrecision(4)} Pa`;
+    status(viewer.statusText);
     viewer.layoutMs = performance.now() - started;
     this.drawLegend(lo, hi);
     this.requestRender();
@@ -211,8 +220,10 @@ class BedView {
       ctx.fillStyle = '#' + this.lut.getColor(lo + (hi - lo) * px / (canvas.width - 1)).getHexString();
       ctx.fillRect(px, 0, 1, canvas.height);
     }
-    $('legend-min').textContent = lo.toPrecision(3);
-    $('legend-max').textContent = hi.toPrecision(3);
+    const [what, unit] = LEGENDS[viewer.colour];
+    $('legend-title').textContent = `${what} [${unit}]`;
+    $('legend-min').textContent = `${lo.toPrecision(3)} ${unit}`;
+    $('legend-max').textContent = `${hi.toPrecision(3)} ${unit}`;
   }
 }
 
@@ -297,7 +308,6 @@ async function main() {
       viewer.zMarker = markers[1];
       viewer.curveDraws += 1;
       $('record-label').textContent = `${record} (step ${viewer.step}, rho = ${summary.curves.density[record].toFixed(4)})`;
-      status(`${viewer.instanceCount} spheres shown; sigma_up = ${summary.curves.sigma_upper[record].toPrecision(4)} Pa`);
     } catch (err) {
       viewer.error = String(err);
       status(viewer.error);
