@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from .fields import box
+from .text_writer import TextWriter
 
 
 def _kind(values: np.ndarray) -> str:
@@ -26,12 +27,8 @@ def _format(value) -> str:
     return repr(float(value))
 
 
-class ExtxyzWriter:
+class ExtxyzWriter(TextWriter):
     suffix = ".xyz"
-
-    def __init__(self, path: str):
-        self.path = path
-        self._file = open(path, "w", encoding="ascii")  # noqa: SIM115 - closed by close()
 
     def write(self, state, fields: dict, values: dict):
         (xlo, xhi), (ylo, yhi), (zlo, zhi) = box(state)
@@ -40,11 +37,5 @@ class ExtxyzWriter:
         info = " ".join(f"{key}={_format(v)}" for key, v in values.items())
         self._file.write(f"{state.n}\nLattice=\"{lattice}\" Origin=\"{xlo!r} {ylo!r} {zlo!r}\" "
                          f"Properties={':'.join(properties)} {info} pbc=\"F F F\"\n")
-        columns = [state.positions[:, 0], state.positions[:, 1], state.positions[:, 2], *fields.values()]
-        formats = ["%.17g"] * 3 + ["%d" if v.dtype.kind in "iu" else "%.17g" for v in fields.values()]
-        row = "X " + " ".join(formats) + "\n"
-        for k in range(state.n):
-            self._file.write(row % tuple(c[k] for c in columns))
-
-    def close(self):
-        self._file.close()
+        self.write_rows([state.positions[:, 0], state.positions[:, 1], state.positions[:, 2], *fields.values()],
+                        prefix="X ")

@@ -22,14 +22,11 @@ from __future__ import annotations
 import numpy as np
 
 from .fields import box
+from .text_writer import TextWriter
 
 
-class LammpsDumpWriter:
+class LammpsDumpWriter(TextWriter):
     suffix = ".dump"
-
-    def __init__(self, path: str):
-        self.path = path
-        self._file = open(path, "w", encoding="ascii")  # noqa: SIM115 - closed by close()
 
     def write(self, state, fields: dict, values: dict):
         bounds = box(state)
@@ -38,11 +35,5 @@ class LammpsDumpWriter:
                          "ITEM: BOX BOUNDS ff ff ff\n"
                          + "".join(f"{lo!r} {hi!r}\n" for lo, hi in bounds)
                          + "ITEM: ATOMS id type x y z radius " + " ".join(others) + "\n")
-        columns = [fields["id"] + 1, np.ones(state.n, np.int64), state.positions[:, 0], state.positions[:, 1],
-                   state.positions[:, 2], fields["radius"], *others.values()]
-        row = " ".join("%d" if c.dtype.kind in "iu" else "%.17g" for c in columns) + "\n"
-        for k in range(state.n):
-            self._file.write(row % tuple(c[k] for c in columns))
-
-    def close(self):
-        self._file.close()
+        self.write_rows([fields["id"] + 1, np.ones(state.n, np.int64), state.positions[:, 0], state.positions[:, 1],
+                         state.positions[:, 2], fields["radius"], *others.values()])
