@@ -1,5 +1,6 @@
 """Progress and time left for long commands (analyze, export, render): a tqdm bar on stderr, so stdout keeps
-only the results; none with --quiet or when tqdm is missing."""
+only the results; none with --quiet, when stderr is not a terminal (a log or a pipe would keep every redraw,
+and an error must stay the one line on stderr) or when tqdm is missing."""
 from __future__ import annotations
 
 import contextlib
@@ -9,10 +10,13 @@ import sys
 class Progress:
     """A callable(done, total) that moves a tqdm bar to `done` of `total` units."""
 
-    def __init__(self, desc: str, unit: str, quiet: bool = False, stream=None):
+    def __init__(self, desc: str, unit: str, quiet: bool = False, stream=None, terminal_only: bool = True,
+                 mininterval: float = 0.1):
         self._bar = None
+        self._mininterval = mininterval
         self._desc, self._unit, self._stream = desc, unit, stream or sys.stderr
-        self._quiet = quiet
+        isatty = getattr(self._stream, "isatty", None)
+        self._quiet = quiet or (terminal_only and not (isatty and isatty()))
 
     def __call__(self, done: int, total: int):
         if self._quiet:
@@ -24,7 +28,7 @@ class Progress:
                 self._quiet = True
                 return
             self._bar = tqdm(total=total, desc=self._desc, unit=self._unit, file=self._stream, dynamic_ncols=True,
-                             leave=False)
+                             leave=False, mininterval=self._mininterval)
         self._bar.total = total
         self._bar.update(done - self._bar.n)
 
