@@ -148,3 +148,23 @@ def test_export_needs_an_output(tmp_path_factory, capsys):
     recording = small_compaction(tmp_path_factory)
     assert cli.main(["export", recording]) == 2
     assert "give at least one output" in capsys.readouterr().err
+
+
+def test_time_axes_of_a_run_that_unloads_keep_its_loading_branch(tmp_path):
+    pytest.importorskip("vtkmodules.all", reason="python3-vtk9 is not installed")
+    import synthetic_recording as sr
+    from compacta import export_vtk
+    path = sr.make_compaction(tmp_path / "unloads.h5", n_records=6, unloading_records=3, height_radii=8.0)
+    with compacta.open(path) as rec:
+        rho = rec.observables["density"]
+        assert np.argmax(rho) == 5 and len(rec) == 9
+        export_vtk.export(rec, tmp_path / "vtk", order=False)
+
+    def times(suffix):
+        root = ElementTree.parse(tmp_path / "vtk" / f"unloads{suffix}.pvd").getroot().find("Collection")
+        return [(d.get("timestep"), d.get("file")) for d in root if d.get("part") == "0"]
+    assert len(times("")) == 9                                   # by step: every record
+    by_rho = times("_rho")
+    assert [f for _, f in by_rho] == [f"particles_{k:05d}.vtp" for k in range(6)]   # the loading branch
+    assert [float(t) for t, _ in by_rho] == list(rho[:6])
+    assert len(times("_travel")) == 6
