@@ -22,7 +22,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from . import fabric, jamming  # noqa: E402
+from . import fabric, jamming, reliability  # noqa: E402
 
 DPI = 120
 
@@ -155,11 +155,15 @@ def _histogram_panel(ax, samples, fit, xlabel, title, log_y):
         if not isinstance(fit, str) and fit is not None:
             grid = np.linspace(top / 2000, top, 400)
             lost = [n for n, e in fit.parameters.items() if not e.identifiable]
+            unphysical = [n for n, e in fit.parameters.items()
+                          if e.identifiable and reliability.crosses_bound(n, e.to_json())]
             verdict = "describes the data" if fit.describes_data else "DOES NOT describe the data"
             ax.plot(grid, fit.pdf(grid), "-", color="C3",
-                    label="ML fit: " + ", ".join(f"{n} = {e.value:.3g}" for n, e in fit.parameters.items())
+                    label="ML fit: " + ", ".join(f"{n} = {e.value:.3g}" + (" (!)" if n in lost + unphysical else "")
+                                                 for n, e in fit.parameters.items())
                     + f"\nKS D = {fit.ks_statistic:.3f}, p = {fit.ks_p_value:.2g}: {verdict}"
-                    + (f"\nnot identifiable: {', '.join(lost)}" if lost else ""))
+                    + (f"\n(!) not identifiable: {', '.join(lost)}" if lost else "")
+                    + (f"\n(!) interval beyond its physical bound: {', '.join(unphysical)}" if unphysical else ""))
         elif isinstance(fit, str):
             ax.text(0.5, 0.6, "no fit: " + fit, ha="center", transform=ax.transAxes, fontsize=7, wrap=True)
         if log_y:
@@ -249,17 +253,20 @@ def plot_parameters(result, path):
                 values.append(np.nan if est is None else est.value)
                 low.append(np.nan if est is None or est.ci95[0] is None else est.ci95[0])
                 high.append(np.nan if est is None or est.ci95[1] is None else est.ci95[1])
-                lost.append(est is not None and not est.identifiable)
+                # a value the data do not determine, or do not hold to physical values, is not a point
+                lost.append(est is not None and (not est.identifiable
+                                                 or reliability.crosses_bound(name, est.to_json())))
             values, low, high, lost = map(np.asarray, (values, low, high, lost))
             if np.all(np.isnan(values)):
                 continue
             x = rho + 0.0006 * (k - len(series) / 2) * np.ptp(rho)
             err = np.abs(np.vstack([values - low, high - values]))
-            shown = np.where(lost, np.nan, values)     # a value the data do not determine is not a point
+            shown = np.where(lost, np.nan, values)
             line = ax.errorbar(x, shown, yerr=np.nan_to_num(err), fmt="o-", ms=3, capsize=2, label=_symbol(name))
             if lost.any():
                 ax.plot(x[lost], np.full(lost.sum(), 0.03), "x", color=line[0].get_color(), ms=7,
-                        transform=ax.get_xaxis_transform(), label=f"{_symbol(name)}: not identifiable")
+                        transform=ax.get_xaxis_transform(),
+                        label=f"{_symbol(name)}: not identifiable or beyond its physical bound")
         ax.set_title(title, fontsize=9)
         ax.set_xlabel("relative density ρ (–)")
         ax.set_ylabel("parameter value (–)")
