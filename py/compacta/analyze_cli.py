@@ -156,9 +156,12 @@ def trust_lines(j) -> list:
         if total:
             text = (f"    - {what} distributions: {c['ok']} of {total} fits (states x regions) have every parameter "
                     f"determined and inside its bounds")
-            if c["unreliable"] > total / 2:
-                text += (f"; one state of this bed has too few contacts per region to fix the {'four' if what == 'radii' else 'two'}"
-                         "-parameter form: read the histograms (--plots), not the fitted parameters.")
+            if c["unreliable"] > total / 2 and what == "radii":
+                text += ("; one state does not determine the four-parameter radius form (its likelihood is flat "
+                         "along a_0 -> -inf, lambda -> 0, with thousands of contacts too): read the histograms "
+                         "and the KS verdicts (--plots), not the fitted parameters.")
+            elif c["unreliable"] > total / 2:
+                text += "; most are not identifiable or do not describe their data (the list above)."
             out.append(text + ("." if not text.endswith(".") else ""))
     return out
 
