@@ -34,5 +34,5 @@ scene.engines = [
 scene.run_until(lambda s: s["punch"].done)
 
 state = scene.measure()
-print(f"{scene.step} steps: rho = {state['density']:.4f}, sigma_up = {state['sigma_upper']:.4e} Pa, "
+print(f"{scene.step} steps (recorded as steps 0..{scene.step - 1}): rho = {state['density']:.4f}, sigma_up = {state['sigma_upper']:.4e} Pa, "
       f"sigma_low = {state['sigma_lower']:.4e} Pa; recorded in {out}")

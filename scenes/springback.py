@@ -48,10 +48,11 @@ if __name__ == "__main__":
     result = compact_and_withdraw(bed, law, out=out)
     loaded, unloaded = result["loaded"], result["unloaded"]
     pairs = result["scene"].pair_contacts()
-    print(f"loaded in {result['loaded_step']} steps: rho = {loaded['density']:.4f}, "
+    print(f"loaded in {result['loaded_step']} steps (0..{result['loaded_step'] - 1}): rho = {loaded['density']:.4f}, "
           f"gap = {loaded['punch_gap']:.6e} m, "
           f"sigma_up = {loaded['sigma_upper']:.4e} Pa, die pressure = {loaded['die_pressure']:.4e} Pa")
-    print(f"unloaded in {result['withdrawal_steps']} steps: gap = {unloaded['punch_gap']:.6e} m "
+    print(f"unloaded in {result['withdrawal_steps']} steps ({result['loaded_step']}.."
+          f"{result['loaded_step'] + result['withdrawal_steps'] - 1}): gap = {unloaded['punch_gap']:.6e} m "
           f"(springback {100 * result['springback']:.3f} %), rho = {unloaded['density']:.4f}, "
           f"residual die pressure = {unloaded['die_pressure']:.4e} Pa, "
           f"{len(pairs['overlap'])} pair contacts keep a mean overlap of {pairs['overlap'].mean():.3e} m; "
