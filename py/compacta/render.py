@@ -34,9 +34,9 @@ import numpy as np
 COLORINGS = {
     # name: (label, colormap)
     "force": ("force carried, sum of contact forces [N]", "inferno"),
-    "overlap": ("summed contact overlap / R", "viridis"),
-    "coordination": ("non-zero contacts", "turbo"),
-    "order": ("local order q6", "viridis"),
+    "overlap": ("summed contact overlap / R [1]", "viridis"),
+    "coordination": ("non-zero contacts per particle [contacts]", "turbo"),
+    "order": ("local order q6 [1]", "viridis"),
     "height": ("height z [mm]", "cividis"),
 }
 BACKGROUND = np.array([1.0, 1.0, 1.0])

@@ -84,8 +84,9 @@ def test_an_interval_across_a_bound_is_flagged_and_printed_so():
 
 
 def test_a_run_that_unloads_is_fitted_on_its_loading_branch(tmp_path):
-    plain = analyze(sr.make_compaction(tmp_path / "plain.h5"), states=[-1]).json
-    unloads = analyze(sr.make_compaction(tmp_path / "unloads.h5", unloading_records=4), states=[-1]).json
+    plain = analyze(sr.make_compaction(tmp_path / "plain.h5", height_radii=12.0), states=[-1]).json
+    unloads = analyze(sr.make_compaction(tmp_path / "unloads.h5", height_radii=12.0, unloading_records=4),
+                      states=[-1]).json
     assert unloads["branch"] == {"peak_record": 13, "unloading_records": 4}
     for fit, names in (("jamming", ("rho_c", "Z_c", "Z_0", "theta")), ("pressure", ("K", "beta"))):
         for name in names:       # the same fit as the run without the unloading records

@@ -50,6 +50,9 @@ def test_endpoints_stream_one_state(served):
         np.testing.assert_allclose(blocks[fields.index("z")], rec.positions(k)[:, 2], rtol=1e-6)
         np.testing.assert_array_equal(blocks[fields.index("coordination")], state.particles.contacts)
         assert summary["curves"]["Z"][k] == pytest.approx(state.z_bulk)
+        assert summary["curves"]["n_bulk"] == [int(rec[j].bulk.sum()) for j in range(len(rec))]
+        from compacta.stats import reliability
+        assert summary["min_bulk"] == reliability.MIN_BULK
     for query, code in (("api/state?record=999", 404), ("api/state", 400), ("api/state?record=x", 400),
                         ("nothing", 404)):
         with pytest.raises(urllib.error.HTTPError) as err:
@@ -161,6 +164,8 @@ def test_cut_face_faces_the_default_camera_and_counts_are_true(served, browser):
     browser.get(server.url)
     v = wait_for(browser, lambda v: v["ready"] and v["record"] == last and v["frames"] > 0, "the first state")
     assert v["statusText"].startswith(f"{n} of {n} spheres shown")
+    with compacta.open(recording) as rec:    # the Z curve marks the states of fewer than 100 bulk particles
+        assert v["fewBulkStates"] == sum(int(rec[k].bulk.sum()) < 100 for k in range(len(rec))) > 0
     assert browser.find_element(By.ID, "legend-title").text == "force carried, sum of contact forces [N]"
     assert browser.find_element(By.ID, "legend-max").text.endswith(" N")
     whole = canvas_image(browser)

@@ -6,7 +6,8 @@ Endpoints (all GET):
   /                  the page (web/index.html)
   /viewer.js         the three.js bundle built by scripts/build_viewer.sh (no network at run time)
   /api/summary       JSON: N, records, steps, die radius, wall heights per record, the colourings, and the
-                     curves rho, sigma_upper, sigma_lower, die_pressure and the bulk mean coordination Z
+                     curves rho, sigma_upper, sigma_lower, die_pressure, the bulk mean coordination Z and
+                     the bulk particle count n_bulk (Z of fewer than min_bulk is marked on the page)
   /api/state?record=k
                      one record as little-endian float32, one block of N values per field of
                      summary["state_fields"] (x, y, z, radius, then one block per colouring)
@@ -29,6 +30,7 @@ WEB = os.path.join(os.path.dirname(__file__), "web")
 COLOURINGS = ("force", "overlap", "coordination", "order", "height")
 STATE_FIELDS = ("x", "y", "z", "radius") + COLOURINGS
 CACHED_STATES = 8
+MIN_BULK = 100       # compacta.stats.reliability.MIN_BULK, read there without importing scipy
 
 
 def bundle_path() -> str | None:
@@ -70,13 +72,16 @@ class RecordingSource:
             if self._summary is None:
                 rec = self.rec
                 obs = rec.observables
-                z_bulk = []
+                z_bulk, n_bulk = [], []
                 for k in range(len(rec)):
-                    z = rec[k].z_bulk
+                    state = rec[k]
+                    z = state.z_bulk
                     z_bulk.append(None if np.isnan(z) else z)
+                    n_bulk.append(int(state.bulk.sum()))
                 curves = {name: [float(v) for v in obs[name]] for name in
                           ("density", "sigma_upper", "sigma_lower", "die_pressure") if name in obs}
                 curves["Z"] = z_bulk
+                curves["n_bulk"] = n_bulk      # the page marks the Z of states below MIN_BULK (stats.reliability)
                 self._summary = {
                     "path": os.path.basename(rec.path), "n": rec.n_particles, "records": len(rec),
                     "steps": [int(s) for s in rec.steps], "radius": float(rec.radii.mean()),
@@ -84,7 +89,8 @@ class RecordingSource:
                     "lower_z": [float(v) for v in obs["lower_punch_z"]],
                     "upper_z": [float(v) for v in obs["upper_punch_z"]],
                     "law": rec.parameters.get("law"), "m": rec.parameters.get("m"),
-                    "colourings": list(COLOURINGS), "state_fields": list(STATE_FIELDS), "curves": curves}
+                    "colourings": list(COLOURINGS), "state_fields": list(STATE_FIELDS), "curves": curves,
+                    "min_bulk": MIN_BULK}
             return self._summary
 
     def state(self, k: int) -> bytes:

@@ -229,11 +229,12 @@ class BedView {
 
 class Curve {
   // y(rho) on a plain canvas, the current record marked
-  constructor(canvas, summary, key, label) {
+  constructor(canvas, summary, key, label, few = null) {
     this.canvas = canvas;
     this.rho = summary.curves.density;
     this.y = summary.curves[key];
     this.label = label;
+    this.few = few;          // per record: true where the value rests on too few particles (drawn hollow, grey)
   }
 
   draw(record) {
@@ -266,6 +267,17 @@ class Curve {
     ctx.beginPath();
     pts.forEach(([r, v], k) => (k ? ctx.lineTo(X(r), Y(v)) : ctx.moveTo(X(r), Y(v))));
     ctx.stroke();
+    if (this.few) {
+      ctx.strokeStyle = '#999';
+      ctx.lineWidth = 1;
+      this.rho.forEach((r, k) => {
+        const v = this.y[k];
+        if (!this.few[k] || v === null || !Number.isFinite(v)) return;
+        ctx.beginPath();
+        ctx.arc(X(r), Y(v), 3, 0, 2 * Math.PI);
+        ctx.stroke();
+      });
+    }
     const v = this.y[record];
     if (v === null || !Number.isFinite(v)) return { record, rho: this.rho[record], value: null };
     ctx.fillStyle = '#d62728';
@@ -284,7 +296,9 @@ async function main() {
   $('title').innerHTML = `<b>${summary.path}</b>: N = ${summary.n}, ${summary.records} records`;
   const bed = new BedView(summary);
   const curves = [new Curve($('curve-sigma'), summary, 'sigma_upper', 'sigma_up [Pa] against rho'),
-                  new Curve($('curve-z'), summary, 'Z', 'bulk mean coordination Z against rho')];
+                  new Curve($('curve-z'), summary, 'Z', `bulk mean coordination Z against rho (o: < ${summary.min_bulk} `
+                            + 'bulk particles)', summary.curves.n_bulk.map((n) => n < summary.min_bulk))];
+  viewer.fewBulkStates = summary.curves.n_bulk.filter((n) => n < summary.min_bulk).length;
   const slider = $('record');
   slider.max = String(summary.records - 1);
   slider.value = String(summary.records - 1);
