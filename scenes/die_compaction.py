@@ -31,7 +31,7 @@ scene.engines = [
                     parameters={"scene": "die_compaction"}),
 ]
 
-scene.run_until(lambda s: s["punch"].done)
+scene.run_until(lambda s: s["punch"].done, thermo=20)     # a line every 20 steps: where the run is
 
 state = scene.measure()
 print(f"{scene.step} steps (recorded as steps 0..{scene.step - 1}): rho = {state['density']:.4f}, sigma_up = {state['sigma_upper']:.4e} Pa, "

@@ -115,10 +115,16 @@ class Scene(_compacta.Scene):
             self._require_engines()
         super().run(steps)
 
-    def run_until(self, predicate, max_steps: int = 1_000_000) -> int:
-        """Run steps until predicate(scene) holds, an engine stops the run, or max_steps have run."""
+    def run_until(self, predicate, max_steps: int = 1_000_000, thermo: int = 0, stream=None) -> int:
+        """Run steps until predicate(scene) holds, an engine stops the run, or max_steps have run; returns the
+        steps run. thermo = k > 0 prints a line every k steps, as LAMMPS' thermo output does, to stream
+        (default stdout): the step (numbered from 0, as the recording numbers it), rho and sigma_up in a die,
+        the last solve's iterations and residual, and the seconds since the call (compacta.thermo)."""
         self._require_engines()
-        return super().run_until(lambda _: bool(predicate(self)), max_steps)
+        if not thermo:
+            return super().run_until(lambda _: bool(predicate(self)), max_steps)
+        from . import thermo as thermo_module
+        return thermo_module.run_until(self, predicate, max_steps, int(thermo), stream)
 
     # -- inspection
     def pair_contacts(self) -> dict:

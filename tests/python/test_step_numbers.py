@@ -91,3 +91,26 @@ def test_rho_outside_the_recorded_range_is_an_error(run):
             rec.at(rho=0.99)
         with pytest.raises(ValueError, match="outside the recorded densities"):
             rec.at(rho=0.1)
+
+
+def test_thermo_lines_of_a_scene_script_number_steps_as_the_recording(run):
+    import io
+    from compacta.compaction import CompactionSettings, build_scene, law_from
+    bed = compacta.random_loose_bed(40, 3e-3, 2.2e-4, seed=1, density=0.2)
+    out = run.parent / "thermo.h5"
+    scene = build_scene(bed, law_from("storakers", m=5, kappa=245e9), CompactionSettings(rho_max=0.3,
+                                                                                         jamming_increment=0.0),
+                        out=str(out))
+    text = io.StringIO()
+    steps = scene.run_until(lambda s: s["punch"].done, thermo=4, stream=text)
+    scene["recorder"].close()
+    lines = text.getvalue().splitlines()
+    assert lines[0].split()[:3] == ["step", "rho", "sigma_up[Pa]"]
+    printed = [int(line.split()[0]) for line in lines[1:]]
+    expected = list(range(3, steps, 4)) + ([steps - 1] if steps % 4 else [])
+    assert printed == expected and steps > 4
+    with compacta.open(out) as rec:
+        assert int(rec.steps[-1]) == printed[-1]
+        assert float(lines[-1].split()[1]) == pytest.approx(rec.observables["density"][-1], abs=5e-5)
+    with pytest.raises(ValueError, match="thermo must be a positive"):
+        scene.run_until(lambda s: True, thermo=-1)
