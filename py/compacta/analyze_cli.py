@@ -157,9 +157,15 @@ def trust_lines(j) -> list:
             text = (f"    - {what} distributions: {c['ok']} of {total} fits (states x regions) have every parameter "
                     f"determined and inside its bounds")
             if c["unreliable"] > total / 2 and what == "radii":
+                limits = [state[kind]["limit"] for state in j["radii"]["states"] for kind in ("pp", "pp_near_wall", "pw")
+                          if kind in state and "limit" in state[kind]]
+                usable = sum(limit.get("reliability") == "ok" for limit in limits)
                 text += ("; one state does not determine the four-parameter radius form (its likelihood is flat "
                          "along a_0 -> -inf, lambda -> 0, with thousands of contacts too): read the histograms "
-                         "and the KS verdicts (--plots), not the fitted parameters.")
+                         "and the KS verdicts (--plots), not its parameters. Where it is not determined, its "
+                         f"limit u^e exp(-k u) (u = (a/a_av)^3: gamma and k) is fitted instead: {usable} of "
+                         f"{len(limits)} such fits describe the data with both parameters fixed (JSON "
+                         "radii.states[].<region>.limit).")
             elif c["unreliable"] > total / 2:
                 text += "; most are not identifiable or do not describe their data (the list above)."
             out.append(text + ("." if not text.endswith(".") else ""))

@@ -101,3 +101,32 @@ def test_a_bed_with_enough_bulk_particles_passes(tmp_path):
     assert np.median(np.array(j["steps"]["n_bulk"])[loaded]) >= reliability.MIN_BULK
     assert j["jamming"]["reliability"] == "ok" and j["pressure"]["reliability"] == "ok"
     assert all(np.array(j["steps"]["Z_reliable"])[loaded])
+
+
+def test_radius_limit_recovers_a_gamma_in_u():
+    from compacta.stats.radius_limit import fit_radius_limit
+    rng = np.random.default_rng(5)
+    shape, rate = 2.5, 1.5
+    x = rng.gamma(shape, 1 / rate, 3000) ** (1 / 3)                 # u = x^3 ~ u^(shape-1) exp(-rate u)
+    fit = fit_radius_limit(x, normalise=False)
+    low, high = fit["gamma"]["ci95"]
+    assert low < shape + 2 / 3 < high                                 # gamma = e + 2 - 1/q, e = shape - 1
+    assert fit["k"]["ci95"][0] < rate < fit["k"]["ci95"][1]
+    assert high - low < 0.4 and fit["goodness_of_fit"]["describes_data"]
+    # a sample the limit does not describe (two populations) is flagged by its KS test
+    two = np.concatenate([rng.gamma(30, 1 / 30, 1500), rng.gamma(30, 1 / 10, 1500)]) ** (1 / 3)
+    assert not fit_radius_limit(two, normalise=False)["goodness_of_fit"]["describes_data"]
+
+
+def test_radius_fits_that_are_not_identifiable_carry_their_limit(real):
+    recording, out = real
+    if not out.exists():                      # written by the 300-sphere test above, unless run alone
+        assert cli.main(["analyze", recording, "--json", str(out), "--states=-1,-8,-16,-24", "--quiet"]) == 0
+    j = json.loads(out.read_text())
+    lost = [(s["record"], kind, s[kind]) for s in j["radii"]["states"] for kind in ("pp", "pp_near_wall", "pw")
+            if s[kind].get("identifiable") is False]
+    assert lost
+    for record, kind, fit in lost:
+        if fit["n"] >= 50:
+            assert fit["limit"]["reliability"] in reliability.LEVELS, (record, kind)
+            assert fit["limit"]["k"]["value"] > 0

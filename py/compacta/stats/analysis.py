@@ -15,7 +15,7 @@ import numpy as np
 
 from .. import recording as recording_module
 from ..recording import RecordingError
-from . import coordination, distributions, fabric, jamming, reliability, structure
+from . import coordination, distributions, fabric, jamming, radius_limit, reliability, structure
 from .estimate import Estimate, finite_or_none
 from .lsq import FitError
 from .schema import SCHEMA_NAME, SCHEMA_VERSION
@@ -46,6 +46,7 @@ class StateSamples:
     radii: dict = field(default_factory=dict)
     force_samples: dict = field(default_factory=dict)   # f / f_av
     radius_samples: dict = field(default_factory=dict)  # a / a_av
+    radius_limits: dict = field(default_factory=dict)   # region -> radius_limit JSON, where the form is not identifiable
     axial_cosine: np.ndarray | None = None
     pair_forces: np.ndarray | None = None
     fabric: dict | None = None
@@ -268,6 +269,8 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
         head = {"record": k, "step": int(curves["step"][k]), "rho": sample.rho}
         forces_states.append({**head, **{c: _fit_json(sample.forces[c], c) for c in CONTACT_KINDS}})
         radii_states.append({**head, **{c: _fit_json(sample.radii[c], c) for c in CONTACT_KINDS}})
+        for c, limit in sample.radius_limits.items():
+            radii_states[-1][c]["limit"] = _json_clean(limit)
         fabric_states.append({**head, "region": "bulk", **_fabric_json(sample.fabric),
                               "near_wall": _fabric_json(sample.fabric_near_wall)})
         structure_states.append({**head, **_structure_json(sample.structure)})
@@ -339,6 +342,11 @@ def _state_statistics(rec, k, radii, eps_tol, m, bins, walls, gap) -> StateSampl
         kind = "pw" if contact == "pw" else "pp"
         sample.forces[contact] = _try_fit(lambda: distributions.fit_forces(f, m, kind))
         sample.radii[contact] = _try_fit(lambda: distributions.fit_radii(a))
+        if not isinstance(sample.radii[contact], str) and not sample.radii[contact].identifiable:
+            # what one state can fix: the form's two-parameter limit (radius_limit.py)
+            limit = _try_fit(lambda: radius_limit.fit_radius_limit(a))
+            if not isinstance(limit, str):
+                sample.radius_limits[contact] = limit
         sample.force_samples[contact] = f / f.mean() if f.size else f
         sample.radius_samples[contact] = a / a.mean() if a.size else a
     sample.pair_forces = pairs["force"][pp_bulk]

@@ -33,13 +33,13 @@ LEVELS = ("ok", "doubtful", "unreliable")
 PHYSICAL_BOUNDS = {
     "rho_c": (0.0, 1.0), "Z_c": (0.0, None), "Z_0": (0.0, None), "theta": (0.0, None),
     "K": (0.0, None), "K_over_kappa": (0.0, None), "beta": (0.0, None),
-    "a_0": (0.0, None), "f_0": (0.0, None), "lambda": (0.0, None), "alpha": (0.0, None),
+    "a_0": (0.0, None), "f_0": (0.0, None), "lambda": (0.0, None), "alpha": (0.0, None), "k": (0.0, None),
     "a20": (-2.5, 5.0), "a40": (-27.0 / 7.0, 9.0), "a60": (-5.391755984471727, 13.0),
 }
 BOUND_TEXT = {"rho_c": "0 < rho_c < 1", "Z_c": "Z_c >= 0", "Z_0": "Z_0 >= 0", "theta": "theta > 0", "K": "K > 0",
               "K_over_kappa": "K/kappa > 0", "beta": "beta > 0",
               "a_0": "a_0 >= 0 (the peak of P(a) lies at a > 0)", "f_0": "f_0 >= 0", "lambda": "lambda > 0",
-              "alpha": "alpha > 0", "a20": "-2.5 <= a20 <= 5", "a40": "-3.86 <= a40 <= 9",
+              "alpha": "alpha > 0", "k": "k > 0", "a20": "-2.5 <= a20 <= 5", "a40": "-3.86 <= a40 <= 9",
               "a60": "-5.39 <= a60 <= 13"}
 
 
@@ -149,6 +149,12 @@ def mark(j: dict, fitted_records) -> dict:
                                                   f"{gof.get('ks_p_value', float('nan')):.2g})"))
                 names = [n for n, e in fit.items() if isinstance(e, dict) and "value" in e]
                 _assess_fit(fit, names, reasons)
+                if "limit" in fit:                      # the radius form's two-parameter limit
+                    limit = fit["limit"]
+                    misfit = [] if limit["goodness_of_fit"]["describes_data"] else [
+                        ("unreliable", f"the limit form does not describe the data (KS p = "
+                                       f"{limit['goodness_of_fit']['ks_p_value']:.2g})")]
+                    _assess_fit(limit, ("gamma", "k"), misfit)
                 for name, e in fit.get("derived", {}).items():
                     if isinstance(e, dict) and "value" in e:
                         assess_parameter(name, e)
