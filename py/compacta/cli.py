@@ -217,10 +217,12 @@ def _compact(args) -> int:
               "of CG iterations, many times the time of the default cholmod", file=sys.stderr)
     scene = build_scene(bed, law, settings, out=args.out, parameters={"preset": args.preset or "custom"})
     _compacta.set_threads(args.threads)
-    args.interrupt_note = f": the recording {args.out} keeps every completed step"
+    args.interrupt_note = (f": the recording {args.out} keeps every completed step; continue it with "
+                           f"`compacta resume {args.out}`")
     summary = run_compaction(scene, echo=None if args.quiet else sys.stdout)
     final = summary["final"]
-    print(f"done: {summary['steps']} steps in {summary['seconds']:.1f} s, rho = {final['density']:.4f}, "
+    print(f"done: {summary['steps']} steps ({_numbered(scene)}) in {summary['seconds']:.1f} s, "
+          f"rho = {final['density']:.4f}, "
           f"sigma_up = {final['sigma_upper']:.4e} Pa; recording: {args.out}")
     print_overlap_warning(summary)
     return 0
@@ -232,6 +234,12 @@ def print_overlap_warning(summary) -> None:
     warning = validation.overlap_warning(summary.get("max_overlap_ratio", 0.0), summary.get("max_overlap_density"))
     if warning:
         print(warning, file=sys.stderr)
+
+
+def _numbered(scene) -> str:
+    """How the steps of a finished run are numbered: from 0, as the curve, the recording and errors do."""
+    from .compaction import last_step
+    return f"steps 0..{last_step(scene)}"
 
 
 def main(argv=None) -> int:

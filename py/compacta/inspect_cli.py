@@ -1,18 +1,30 @@
 """compacta export / render / view: look at a recording in ParaView, as a picture, or in the browser."""
 from __future__ import annotations
 
+import os
+
+from .export_vtk import PARTS
+
 
 def add_parsers(sub):
-    p = sub.add_parser("export", help="write a recording as VTK files (ParaView) with one .pvd time series",
-                       description="Per recorded step: the particles (radius, contacts, summed overlap, force sum, "
-                                   "net force, q6, local density, cell volume, bulk and rattler flags), the contact network as lines (force, "
-                                   "contact radius) and the walls as surfaces; RUN.pvd opens them as a time series.")
+    p = sub.add_parser("export", help="write a recording for ParaView (VTK), OVITO and ASE (extended XYZ), LAMMPS "
+                                      "(dump) or HOOMD-blue (GSD)",
+                       description="Per recorded step the particles with their ids and fields (radius, contacts, "
+                                   "summed overlap, force sum, net force, wall contacts and force, bulk and "
+                                   "rattler flags, q6, local density and cell volume). VTK adds the contact "
+                                   "network, the wall contacts and the walls, with RUN.pvd (time = step), "
+                                   "RUN_rho.pvd and RUN_travel.pvd (time = rho, punch travel). Give one or more "
+                                   "outputs.")
     p.add_argument("recording", help="RUN.h5 written by compacta compact or an Hdf5Recorder")
-    p.add_argument("--vtk", metavar="DIR", required=True, help="directory for the .vtp files and the .pvd")
+    p.add_argument("--vtk", metavar="DIR", help="directory for the .vtp files and the .pvd collections")
+    p.add_argument("--xyz", metavar="FILE.xyz", help="extended XYZ, one frame per record (OVITO, ASE)")
+    p.add_argument("--lammps", metavar="FILE.dump", help="LAMMPS dump text, one snapshot per record")
+    p.add_argument("--gsd", metavar="FILE.gsd", help="GSD (HOOMD-blue; OVITO), one frame per record")
     p.add_argument("--records", default="all", help="'all' (default), a:b[:c], or a comma list of record indices")
     p.add_argument("--no-order", action="store_true", help="leave out the q6 order field (saves its cost)")
     p.add_argument("--no-cells", action="store_true",
                    help="leave out the Laguerre-cell fields local_density and cell_volume (saves their cost)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=_export)
     add_render_parser(sub)
     add_view_parser(sub)
@@ -20,7 +32,16 @@ def add_parsers(sub):
 
 def _export(args) -> int:
     from . import export_vtk, recording, validation
-    validation.output_folder(args.vtk, "--vtk")
+    from .interchange import export_records
+    from .progress import progress
+    outputs = {fmt: getattr(args, fmt) for fmt in ("vtk", "xyz", "lammps", "gsd") if getattr(args, fmt)}
+    if not outputs:
+        raise ValueError("give at least one output: --vtk DIR, --xyz FILE, --lammps FILE or --gsd FILE")
+    for fmt, path in outputs.items():
+        if fmt == "vtk":
+            validation.output_folder(path, "--vtk")
+        else:
+            validation.output_path(path, f"--{fmt}", inputs=[args.recording])
     with recording.open(args.recording) as rec:
         try:
             records = export_vtk.parse_records(args.records, len(rec))
@@ -29,8 +50,13 @@ def _export(args) -> int:
                 raise
             raise ValueError(f"--records {args.records!r}: give 'all', a:b[:c] or a comma list of record indices "
                              f"(integers)") from None
-        pvd = export_vtk.export(rec, args.vtk, records=records, order=not args.no_order, cells=not args.no_cells)
-    print(f"wrote {len(records)} records ({3 * len(records)} .vtp files) and {pvd}")
+        name = os.path.splitext(os.path.basename(rec.path))[0]
+        with progress("export", "record", args.quiet) as tick:
+            written = export_records(rec, records, outputs, order=not args.no_order, progress=tick, vtk_name=name,
+                                     cells=not args.no_cells)
+    for fmt, path in written.items():
+        what = f"{len(PARTS) * len(records)} .vtp files and the .pvd collections, " if fmt == "vtk" else ""
+        print(f"wrote {len(records)} records as {fmt}: {what}{path}")
     return 0
 
 
@@ -38,7 +64,7 @@ def add_state_choice(p):
     """--record / --step / --rho: which recorded state a command looks at (default the last)."""
     which = p.add_mutually_exclusive_group()
     which.add_argument("--record", type=int, default=None, help="record index (negative from the end; default -1)")
-    which.add_argument("--step", type=int, default=None, help="the recorded scene step")
+    which.add_argument("--step", type=int, default=None, help="the recorded step (steps count from 0, as the compaction curve prints them)")
     which.add_argument("--rho", type=float, default=None, help="the record nearest this relative density")
 
 
@@ -67,10 +93,12 @@ def add_render_parser(sub):
                         "contacts), order (q6), height (z), density (local density in the Laguerre cell)")
     p.add_argument("--cut", action="store_true", help="remove the particles at y > 0: look at the cut face")
     p.add_argument("--force-network", action="store_true",
-                   help="draw the contacts of the slice |y| < R as lines whose width follows the force")
+                   help="draw the contacts of the slice |y| < R (with --cut: -R < y <= 0) as lines whose width "
+                        "follows the force, over the slice's spheres only")
     p.add_argument("--width", type=int, default=1200, help="image width of the bed in pixels (default 1200)")
     p.add_argument("--elevation", type=float, default=None,
                    help="camera elevation in degrees (default 20, or 0 with --cut / --force-network)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=_render)
 
 
@@ -79,6 +107,7 @@ MAX_RENDER_WIDTH = 20_000  # pixels: the ray caster holds a few arrays of width 
 
 def _render(args) -> int:
     from . import recording, validation
+    from .progress import progress
     from .render import render
     validation.output_path(args.out, "--out", inputs=[args.recording])
     if not args.out.lower().endswith(".png"):
@@ -88,9 +117,11 @@ def _render(args) -> int:
         validation.finite("--elevation", args.elevation, -90.0, 90.0, low_open=False, high_open=False)
     with recording.open(args.recording) as rec:
         state = chosen_state(rec, args)
-        info = render(state, args.out, color=args.color, cut=args.cut, force_network=args.force_network,
-                      width=args.width, elevation=args.elevation)
-    print(f"wrote {args.out}: {info['width']} x {info['height']} px bed, {info['visible']} spheres visible"
+        with progress("render", "sphere", args.quiet) as tick:
+            info = render(state, args.out, color=args.color, cut=args.cut, force_network=args.force_network,
+                          width=args.width, elevation=args.elevation, progress=tick)
+    print(f"wrote {args.out}: record {state.record} (step {state.step}, rho = {state.rho:.4f}), "
+          f"{info['width']} x {info['height']} px bed, {info['drawn']} spheres drawn, {info['visible']} visible"
           + (f", {info['lines']} force-network lines" if args.force_network else ""))
     return 0
 

@@ -250,8 +250,9 @@ class Recording:
             yield self[k]
 
     def at(self, *, rho: float | None = None, step: int | None = None, **options):
-        """The State at the recorded density nearest `rho`, or at recorded scene step `step`.
-        options (eps_tol, gap_in_radii) go to the State."""
+        """The State at the recorded density nearest `rho` (a ValueError outside the recorded range), or at
+        recorded step `step` (steps count from 0, as everywhere in compacta). options (eps_tol, gap_in_radii)
+        go to the State."""
         from .inspection import state_of_record
         if (rho is None) == (step is None):
             raise ValueError("give exactly one of rho= or step=")
@@ -264,8 +265,8 @@ class Recording:
             target = finite("rho", rho)
             low, high = float(density.min()), float(density.max())
             if not low - RHO_MATCH <= target <= high + RHO_MATCH:
-                raise ValueError(f"rho = {rho!r} lies outside the densities recorded in {self.path} "
-                                 f"({low:.4f} to {high:.4f})")
+                raise ValueError(f"{self.path}: rho = {rho} is outside the recorded densities {low:.4f}..{high:.4f} "
+                                 f"(records 0..{self._records - 1})")
             return state_of_record(self, int(np.argmin(np.abs(density - target))), **options)
         from .validation import integer
         step = integer("step", step)

@@ -27,6 +27,8 @@ Version 2, top level::
                              solid_fraction, hidden, local_density {bulk, near_wall}, profiles {axial, radial},
                              volume_fit, pores, local_law, seconds}]} (laguerre.summary; added within version 2)
   timing                     {seconds, ...}
+  branch, reliability        the loading branch the curve fits use; the reliability rules and verdicts
+                             (reliability.py); every estimate and fit also has reliability and warnings
 
 Version 2 changed from 1: pp forces, radii and fabric are of bulk contacts (were the whole bed); the
 near-wall pair contacts are pp_near_wall; not-identifiable parameters and goodness of fit were added.
