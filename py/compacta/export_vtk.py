@@ -5,6 +5,7 @@ that open them all as a time series.
     compacta export run.h5 --vtk out/      # then: paraview out/run.pvd (or out/run_rho.pvd)
 
 Per record k (files named by k):
+
 - particles_k.vtp: one vertex per particle with the point data of compacta.interchange.fields
   (PARTICLE_FIELDS: id, radius [m], contacts, overlap_sum [m], force_sum [N], net_force [N],
   wall_contacts, wall_force [N], bulk, rattler, q6, and the Laguerre cell's local_density and cell_volume
@@ -17,6 +18,7 @@ Per record k (files named by k):
   names), force [N], delta [m], overlap [m], contact_radius [m].
 - walls_k.vtp: the punches as discs and the die as an open cylinder, cell data wall (index into the
   recording's wall names) and force [N] (sum of the wall's contact forces).
+
 Field data of every file: step, record, rho, punch_travel [m], sigma_upper, sigma_lower, die_pressure.
 Three collections: RUN.pvd with time = the recorded step (every record), RUN_rho.pvd with time = rho and
 RUN_travel.pvd with time = the punch travel [m] (compacta.interchange.punch_travel). A time axis must

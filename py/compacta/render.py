@@ -12,7 +12,7 @@ View: the die axis is vertical; the camera looks at the bed from the +y side, ra
 degrees. `cut` removes the particles whose centre lies at y > 0 and looks at the cut face from the front.
 `force_network` draws the non-zero pair contacts of a slice through the axis as black lines whose width is
 proportional to the contact force (a width legend in N beside the picture), over the spheres, lightened so
-the lines read (the colour bar is lightened alike). The slice is the slab |y| < R, and only its spheres are
+the lines read (the colour bar is lightened alike). The slice is the slab `|y| < R`, and only its spheres are
 drawn, as OVITO's Slice modifier shows a slab; with `cut` it is the cut face's layer -R < y <= 0 in front
 of the remaining half.
 
@@ -169,7 +169,7 @@ def project(points, info) -> np.ndarray:
 
 
 def slice_mask(state, cut: bool) -> np.ndarray:
-    """The particles of the force network's slice: |y| < R, or with a cut the face's layer -R < y <= 0."""
+    """The particles of the force network's slice: `|y| < R`, or with a cut the face's layer -R < y <= 0."""
     y = state.positions[:, 1]
     radius = float(state.radii.mean())
     return ((y > -radius) & (y <= 0.0)) if cut else (np.abs(y) < radius)

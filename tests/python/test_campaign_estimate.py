@@ -9,6 +9,10 @@ from campaign_support import tiny_table
 from compacta import campaign
 from compacta.campaign import cost, table
 
+# Two compactions and their analyses (about 17 s), and a CPU-time measurement that other processes on the
+# cores inflate: it runs with the slow tests, which ctest runs alone (CMakeLists.txt: RUN_SERIAL).
+pytestmark = pytest.mark.slow
+
 
 def cpu_seconds() -> float:
     own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)

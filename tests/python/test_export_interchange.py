@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 from lammps_dump_reader import read_dump
-from small_compaction import small_compaction
 
 import compacta  # noqa: E402
 from compacta import cli  # noqa: E402
@@ -17,8 +16,8 @@ RECORDS = "0,5,-1"
 
 
 @pytest.fixture(scope="module")
-def exported(tmp_path_factory):
-    recording = small_compaction(tmp_path_factory)
+def exported(small_compaction, tmp_path_factory):
+    recording = small_compaction
     out = tmp_path_factory.mktemp("interchange")
     outputs = {"xyz": out / "run.xyz", "lammps": out / "run.dump", "gsd": out / "run.gsd", "vtk": out / "vtk"}
     argv = ["export", recording, "--records", RECORDS, "--quiet"]
@@ -144,8 +143,8 @@ def test_vtk_carries_ids_wall_contacts_and_time_values(exported):
         assert times == sorted(times)
 
 
-def test_export_needs_an_output(tmp_path_factory, capsys):
-    recording = small_compaction(tmp_path_factory)
+def test_export_needs_an_output(small_compaction, capsys):
+    recording = small_compaction
     assert cli.main(["export", recording]) == 2
     assert "give at least one output" in capsys.readouterr().err
 

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 import synthetic_recording as sr
-from small_compaction import small_compaction
 
 from compacta import cli
 from compacta.analyze_cli import _fmt
@@ -32,8 +31,8 @@ def estimates(node, path=""):
 
 
 @pytest.fixture(scope="module")
-def real(tmp_path_factory):
-    recording = small_compaction(tmp_path_factory)
+def real(small_compaction, tmp_path_factory):
+    recording = small_compaction
     out = tmp_path_factory.mktemp("reliability") / "analysis.json"
     return recording, out
 

@@ -17,7 +17,6 @@ if compacta._compacta is None:
     pytest.skip("the compiled module _compacta is not built", allow_module_level=True)
 
 from compacta import packing, presets, writelock  # noqa: E402
-from run_support import launcher  # noqa: E402
 
 R = 220e-6
 
@@ -35,9 +34,9 @@ def _env():
     return env
 
 
-def _start_writer(bed_file, out):
+def _start_writer(launcher, bed_file, out):
     """A compaction slow enough to be caught writing (the fine schedule to rho = 0.9, a few seconds)."""
-    writer = subprocess.Popen([launcher(), "compact", "--quiet", "--bed", bed_file, "--rho-max", "0.9",
+    writer = subprocess.Popen([launcher, "compact", "--quiet", "--bed", bed_file, "--rho-max", "0.9",
                                "--jamming-span", "0.3", "--out", str(out)], env=_env(),
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 60
@@ -52,14 +51,14 @@ SECOND_WRITERS = [["resume", "{out}"], ["resume", "{out}", "--rho-max", "0.6"], 
                   ["compact", "--bed", "{bed}", "--out", "{out}"]]
 
 
-def test_second_writer_is_refused_while_the_first_runs(bed_file, tmp_path):
+def test_second_writer_is_refused_while_the_first_runs(launcher, bed_file, tmp_path):
     out, other = tmp_path / "live.h5", tmp_path / "other.h5"
-    writer = _start_writer(bed_file, out)
+    writer = _start_writer(launcher, bed_file, out)
     try:
         seconds = []
         for command in SECOND_WRITERS:
             argv = [a.format(out=out, other=other, bed=bed_file) for a in command]
-            seconds.append(subprocess.run([launcher(), *argv, "--quiet"], env=_env(), capture_output=True,
+            seconds.append(subprocess.run([launcher, *argv, "--quiet"], env=_env(), capture_output=True,
                                           text=True, timeout=120))
         assert writer.poll() is None, "the writer ended before the second commands ran: the test proves nothing"
     finally:
@@ -79,15 +78,15 @@ def test_second_writer_is_refused_while_the_first_runs(bed_file, tmp_path):
     assert writelock.holder(out) is None and not os.path.exists(writelock.lock_path(out))
 
 
-def test_lock_of_a_killed_writer_is_free(bed_file, tmp_path):
+def test_lock_of_a_killed_writer_is_free(launcher, bed_file, tmp_path):
     """SIGKILL leaves the lock file behind, unlocked: resume takes it and continues the run."""
     out = tmp_path / "killed.h5"
-    writer = _start_writer(bed_file, out)
+    writer = _start_writer(launcher, bed_file, out)
     time.sleep(0.5)
     writer.send_signal(signal.SIGKILL)
     writer.communicate(timeout=30)
     assert os.path.exists(writelock.lock_path(out)) and writelock.holder(out) is None
-    resumed = subprocess.run([launcher(), "resume", str(out), "--rho-max", "0.6", "--quiet"], env=_env(),
+    resumed = subprocess.run([launcher, "resume", str(out), "--rho-max", "0.6", "--quiet"], env=_env(),
                              capture_output=True, text=True, timeout=300)
     assert resumed.returncode == 0 or "already at rho_max" in resumed.stderr, resumed.stderr
     assert not os.path.exists(writelock.lock_path(out))

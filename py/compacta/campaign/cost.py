@@ -31,6 +31,7 @@ The estimate is crude, and says how:
 - beyond the compactions of MEASURED, what a campaign also spends (`estimate`), measured on the tiny table of
   tests/python/campaign_support.py (200 spheres to rho = 0.70, one analysed state; 315-320 steps per run)
   with getrusage over the client and its workers:
+
   - per step, STEP_SECONDS of fixed cost (the Python step loop, the recorder's flush, the collider's
     bookkeeping): the tiny runs took 1.05 s of compaction CPU against 0.33 s from MEASURED scaled down, 2.3 ms
     per step more; negligible on a large bed, most of the cost of a small one;

@@ -1,7 +1,7 @@
 """GSD (HOOMD-blue's binary format, python3-gsd; OVITO and freud read it): one frame per record.
 
 Per frame: configuration.step = the record's step; configuration.box = [Lx, Ly, Lz, 0, 0, 0], the die's
-bounding box centred at the origin as HOOMD's box is, with Lz = 2 max(|z_lower|, |z_upper|) so that the
+bounding box centred at the origin as HOOMD's box is, with `Lz = 2 max(|z_lower|, |z_upper|)` so that the
 positions, kept as recorded, lie inside it; particles.position (float32, as the format stores it),
 particles.diameter = 2 R, one type "sphere"; the pair contacts as bonds of type "contact" (bonds.group =
 particle indices i, j). The per-particle fields go to log/particles/<name> (OVITO shows them as particle

@@ -1,9 +1,9 @@
 """The two-parameter limit of the contact-radius form, for the states whose four parameters are not
 identifiable (distributions.py, doc/statistics.md "What a number can be trusted for").
 
-The radius form is P(x) ~ x^(3(gamma-1)) exp[-(lambda |x^3 - a_0|)^alpha] with x = a/a_av. Its likelihood is
-flat along a_0 -> -inf with lambda -> 0: there (lambda (u - a_0))^alpha = (lambda |a_0|)^alpha (1 + u/|a_0|)^alpha
-~ const + k u for u = x^3 << |a_0|, with k = alpha lambda^alpha |a_0|^(alpha-1), so the form tends to
+The radius form is `P(x) ~ x^(3(gamma-1)) exp[-(lambda |x^3 - a_0|)^alpha]` with x = a/a_av. Its likelihood is
+flat along a_0 -> -inf with lambda -> 0: there `(lambda (u - a_0))^alpha = (lambda |a_0|)^alpha (1 + u/|a_0|)^alpha
+~ const + k u` for `u = x^3 << |a_0|`, with `k = alpha lambda^alpha |a_0|^(alpha-1)`, so the form tends to
 
     P_u(u) ~ u^e exp(-k u),    e = gamma + 1/3 - 2,
 

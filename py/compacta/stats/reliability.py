@@ -2,7 +2,7 @@
 applied to the analysis JSON after the fits.
 
 Every fitted parameter of the jamming, pressure, distribution and fabric fits gets
-    "reliability": "ok" | "doubtful" | "unreliable",  "warnings": [plain-text reasons]
+`"reliability": "ok" | "doubtful" | "unreliable", "warnings": [plain-text reasons]`,
 and every fit the worst of its parameters and its own reasons. The rules:
 
 - too few bulk particles: a fit over bulk means (the jamming fit of Z) needs at least MIN_BULK bulk particles
