@@ -47,6 +47,12 @@ def test_endpoints_stream_one_state(served):
         blocks = data.reshape(len(fields), rec.n_particles)
         np.testing.assert_allclose(blocks[fields.index("z")], rec.positions(k)[:, 2], rtol=1e-6)
         np.testing.assert_array_equal(blocks[fields.index("coordination")], state.particles.contacts)
+        np.testing.assert_allclose(blocks[fields.index("density")], state.particles.local_density, rtol=1e-6)
+        pores = np.frombuffer(get(server.url + f"api/pores?record={k}")[2], "<f4").reshape(4, -1)
+        cells = state.laguerre
+        assert pores.shape[1] == cells.pore_hole.size > 0
+        np.testing.assert_allclose(pores[3], cells.pore_hole, rtol=1e-6)
+        np.testing.assert_allclose(pores[:3].T, cells.pore_hole_centre, rtol=1e-6, atol=1e-9)
         assert summary["curves"]["Z"][k] == pytest.approx(state.z_bulk)
         assert summary["curves"]["n_bulk"] == [int(rec[j].bulk.sum()) for j in range(len(rec))]
         from compacta.stats import reliability
@@ -139,6 +145,13 @@ def test_page_draws_the_bed_and_follows_the_slider(served, browser):
         v = wait_for(browser, lambda v: v["cut"] and v["frames"] > frames, "the cut")
         assert v["instanceCount"] == hidden_half < n
         assert 0.05 < canvas_coverage(browser) < whole   # half the bed covers less of the canvas
+
+        browser.find_element(By.ID, "pores").click()     # the pores of the cut face's slab, -R < y <= 0
+        v = wait_for(browser, lambda v: v["pores"] and v["ready"] and v["poresShown"] > 0, "the pores")
+        cells = rec[last].laguerre
+        y = cells.pore_hole_centre[:, 1].astype("<f4").astype(float)     # as the page receives them
+        assert v["poresShown"] == int(((y <= 0) & (y > -float(rec.radii.mean()))).sum())
+        assert f"{v['poresShown']} pores in the cut face" in v["statusText"]
 
 
 def canvas_image(driver):

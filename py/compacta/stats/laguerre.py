@@ -104,6 +104,7 @@ class LaguerreCells:
         self.pore_power = power
         self.pore_radius = np.sqrt(power[power > 0])
         self.pore_hole = hole[hole > 0]
+        self.pore_hole_centre = self.pore_centre[hole > 0]  # the orthocentres of pore_hole's open pores
 
     def _need(self):
         if not self._computed:

@@ -11,7 +11,12 @@ Endpoints (all GET)::
                      the bulk particle count n_bulk (Z of fewer than min_bulk is marked on the page)
   /api/state?record=k
                      one record as little-endian float32, one block of N values per field of
-                     summary["state_fields"] (x, y, z, radius, then one block per colouring)
+                     summary["state_fields"] (x, y, z, radius, then one block per colouring; density is
+                     the Laguerre cell's local density, NaN for a hidden sphere)
+  /api/pores?record=k
+                     the record's open pores as little-endian float32, four blocks of M values: the
+                     centres x, y, z and the hole radii (compacta.stats.laguerre); the page draws those of
+                     the cut face's slab as translucent spheres
 
 The recording stays on the server; the page fetches a state when the slider moves. States are cached
 (the last few), the curves computed once.
@@ -29,7 +34,7 @@ from urllib.parse import parse_qs, urlparse
 import numpy as np
 
 WEB = os.path.join(os.path.dirname(__file__), "web")
-COLOURINGS = ("force", "overlap", "coordination", "order", "height")
+COLOURINGS = ("force", "overlap", "coordination", "order", "height", "density")
 STATE_FIELDS = ("x", "y", "z", "radius") + COLOURINGS
 CACHED_STATES = 8
 MIN_BULK = 100       # compacta.stats.reliability.MIN_BULK, read there without importing scipy
@@ -64,6 +69,7 @@ class RecordingSource:
             raise recording.RecordingError(f"{path}: the recording has no complete records")
         self._lock = threading.Lock()
         self._states: OrderedDict[int, bytes] = OrderedDict()
+        self._pores: OrderedDict[int, bytes] = OrderedDict()
         self._summary = None
 
     def close(self):
@@ -110,10 +116,29 @@ class RecordingSource:
             blocks = [s.positions[:, 0], s.positions[:, 1], s.positions[:, 2], s.radii]
             blocks += [colour_values(s, name) for name in COLOURINGS]
             data = np.concatenate([np.asarray(b, "<f4") for b in blocks]).tobytes()
-            self._states[k] = data
-            while len(self._states) > CACHED_STATES:
-                self._states.popitem(last=False)
-            return data
+            return self._cache(self._states, k, data)
+
+    def pores(self, k: int) -> bytes:
+        """The open pores of record k (compacta.stats.laguerre: the largest sphere about each orthocentre of the
+        weighted Delaunay tetrahedra that overlaps none of its four particles) as float32 blocks x, y, z [m] of
+        the centres and the hole radii [m]."""
+        with self._lock:
+            k = self.rec._index(k)
+            if k in self._pores:
+                self._pores.move_to_end(k)
+                return self._pores[k]
+            cells = self.rec[k].laguerre
+            centre = np.asarray(cells.pore_hole_centre, float).reshape(-1, 3)
+            blocks = [centre[:, 0], centre[:, 1], centre[:, 2], cells.pore_hole]
+            data = np.concatenate([np.asarray(b, "<f4") for b in blocks]).tobytes()
+            return self._cache(self._pores, k, data)
+
+    @staticmethod
+    def _cache(cache, k, data):
+        cache[k] = data
+        while len(cache) > CACHED_STATES:
+            cache.popitem(last=False)
+        return data
 
 
 LOCAL_NAMES = ("localhost", "127.0.0.1", "::1")
@@ -164,7 +189,7 @@ def make_handler(source: RecordingSource, bundle: str, allowed_hosts=LOCAL_NAMES
                         self._send(f.read(), "text/javascript; charset=utf-8")
                 elif url.path == "/api/summary":
                     self._send(json.dumps(source.summary()).encode(), "application/json")
-                elif url.path == "/api/state":
+                elif url.path in ("/api/state", "/api/pores"):
                     query = parse_qs(url.query)
                     if "record" not in query:
                         return self._error(HTTPStatus.BAD_REQUEST, "give ?record=k")
@@ -173,7 +198,7 @@ def make_handler(source: RecordingSource, bundle: str, allowed_hosts=LOCAL_NAMES
                     except ValueError:
                         return self._error(HTTPStatus.BAD_REQUEST, "record must be an integer")
                     try:
-                        data = source.state(k)
+                        data = source.state(k) if url.path == "/api/state" else source.pores(k)
                     except IndexError as err:
                         return self._error(HTTPStatus.NOT_FOUND, str(err))
                     except ValueError as err:  # RecordingError: a damaged record

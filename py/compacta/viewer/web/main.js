@@ -7,14 +7,15 @@ import { Lut } from 'three/addons/math/Lut.js';
 
 const viewer = window.compactaViewer = {
   ready: false, error: null, instanceCount: 0, record: -1, step: -1, colour: 'force', cut: false,
+  pores: false, poresShown: 0,
   statesLoaded: 0, frames: 0, trianglesDrawn: 0, curveMarker: null, curveDraws: 0, range: null,
 };
 const COLOURMAPS = { force: 'blackbody', overlap: 'cooltowarm', coordination: 'rainbow', order: 'cooltowarm',
-                     height: 'cooltowarm' };
+                     height: 'cooltowarm', density: 'cooltowarm' };
 // what each colouring shows and its unit (viewer/server.py's colour_values: render.py's quantities)
 const LEGENDS = { force: ['force carried, sum of contact forces', 'N'], overlap: ['summed contact overlap / R', '1'],
                   coordination: ['non-zero contacts per particle', 'contacts'], order: ['local order q6', '1'],
-                  height: ['height z', 'mm'] };
+                  height: ['height z', 'mm'], density: ['local density: sphere volume in its Laguerre cell / cell', '1'] };
 const $ = (id) => document.getElementById(id);
 
 function status(text) { $('status').textContent = text; }
@@ -203,12 +204,53 @@ class BedView {
     this.mesh.instanceColor.needsUpdate = true;
     viewer.instanceCount = this.mesh.count;
     viewer.range = [lo, hi];
+    viewer.poresShown = this.layoutPores(m);
     viewer.statusText = `${shown} of ${n} spheres shown` + (viewer.cut ? ' (cut: y > 0 hidden)' : '')
+      + (viewer.pores && viewer.cut ? `, ${viewer.poresShown} pores in the cut face` : '')
       + `; sigma_up = ${this.summary.curves.sigma_upper[this.record].toPrecision(4)} Pa`;
     status(viewer.statusText);
     viewer.layoutMs = performance.now() - started;
     this.drawLegend(lo, hi);
     this.requestRender();
+  }
+
+  // The open pores of a record (viewer/server.py's pores: the largest sphere about each orthocentre of the
+  // weighted Delaunay tetrahedra that overlaps none of its four particles), drawn translucent.
+  showPores(record, data) {
+    const m = data.length / 4;
+    this.pores = { record, x: data.subarray(0, m), y: data.subarray(m, 2 * m), z: data.subarray(2 * m, 3 * m),
+                   r: data.subarray(3 * m, 4 * m) };
+    if (this.poreMesh) {
+      this.scene.remove(this.poreMesh);
+      this.poreMesh.geometry.dispose();
+      this.poreMesh.material.dispose();
+    }
+    const material = new THREE.MeshBasicMaterial({ color: 0x2a7fff, transparent: true, opacity: 0.35, depthWrite: false });
+    this.poreMesh = new THREE.InstancedMesh(new THREE.SphereGeometry(1, 12, 8), material, Math.max(m, 1));
+    this.poreMesh.frustumCulled = false;
+    this.scene.add(this.poreMesh);
+    this.layout();
+  }
+
+  // Only with the cut, and only the pores of the cut face's slab one mean radius deep (-R < y <= 0): the
+  // pores behind it would hide each other.
+  layoutPores(m) {
+    if (!this.poreMesh) return 0;
+    let count = 0;
+    if (viewer.pores && viewer.cut && this.pores.record === this.record) {
+      const { x, y, z, r } = this.pores;
+      for (let i = 0; i < x.length; i++) {
+        if (y[i] > 0 || y[i] <= -this.R) continue;
+        const s = r[i] / this.R;
+        m.makeScale(s, s, s);
+        m.setPosition(x[i] / this.R, y[i] / this.R, z[i] / this.R);
+        this.poreMesh.setMatrixAt(count, m);
+        count += 1;
+      }
+    }
+    this.poreMesh.count = count;
+    this.poreMesh.instanceMatrix.needsUpdate = true;
+    return count;
   }
 
   drawLegend(lo, hi) {
@@ -314,6 +356,11 @@ async function main() {
       if (!r.ok) throw new Error(`state ${record}: HTTP ${r.status}`);
       const data = new Float32Array(await r.arrayBuffer());
       bed.show(record, data);
+      if (viewer.pores) {
+        const p = await fetch(`/api/pores?record=${record}`);
+        if (!p.ok) throw new Error(`pores ${record}: HTTP ${p.status}`);
+        bed.showPores(record, new Float32Array(await p.arrayBuffer()));
+      }
       viewer.record = record;
       viewer.step = summary.steps[record];
       viewer.statesLoaded += 1;
@@ -335,6 +382,10 @@ async function main() {
   slider.addEventListener('input', () => request(Number(slider.value)));
   $('colour').addEventListener('change', () => { viewer.colour = $('colour').value; bed.layout(); });
   $('cut').addEventListener('change', () => { viewer.cut = $('cut').checked; bed.layout(); });
+  $('pores').addEventListener('change', () => {
+    viewer.pores = $('pores').checked;
+    if (viewer.pores && (!bed.pores || bed.pores.record !== viewer.record)) request(viewer.record); else bed.layout();
+  });
   request(summary.records - 1);
 }
 
