@@ -61,13 +61,6 @@ def groups(paths, densities, fit_rho_max):
     return found
 
 
-def mean_sem(values):
-    v = np.asarray([x for x in values if np.isfinite(x)], float)
-    if v.size < 2:
-        return (float(v[0]) if v.size else np.nan), np.nan, v.size
-    return float(v.mean()), float(v.std(ddof=1) / np.sqrt(v.size)), v.size
-
-
 def cell(mu, se, key):
     if not np.isfinite(mu):
         return "–"
@@ -94,8 +87,8 @@ def main():
         print("| statistic | before | after | difference / combined SEM |")
         print("|---|---|---|---|")
         for name in names:
-            mb, sb, _ = mean_sem([r.get(name, np.nan) for r in b])
-            ma, sa, _ = mean_sem([r.get(name, np.nan) for r in a])
+            mb, sb, _ = path_study.mean_sem([r.get(name, np.nan) for r in b])
+            ma, sa, _ = path_study.mean_sem([r.get(name, np.nan) for r in a])
             combined = np.hypot(sb, sa)
             ratio = (ma - mb) / combined if combined > 0 else np.nan
             print(f"| {name} | {cell(mb, sb, name)} | {cell(ma, sa, name)} | {ratio:+.1f} |")

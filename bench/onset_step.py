@@ -20,16 +20,14 @@ from __future__ import annotations
 
 import argparse
 import os
-import resource
+import sys
 import tempfile
 
 import compacta as cp
 from compacta import resume
 
-
-def cpu_seconds():
-    usage = resource.getrusage(resource.RUSAGE_SELF)
-    return usage.ru_utime + usage.ru_stime
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from path_study import cpu_seconds  # noqa: E402  (CPU seconds of this process)
 
 
 def solver(name, newton_iterations, memory=8, max_iterations=None):

@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import os
-import resource
+import sys
 import tempfile
 import time
 
@@ -19,15 +19,16 @@ import numpy as np
 import compacta as cp
 from compacta import resume
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from path_study import cpu_seconds  # noqa: E402  (CPU seconds of this process)
+
 
 def one_step(recording, threads, out):
     cp.set_threads(threads)
     scene = resume.resume_scene(recording, out=out, rho_max=0.99)
-    usage = resource.getrusage(resource.RUSAGE_SELF)
-    cpu0, wall0 = usage.ru_utime + usage.ru_stime, time.perf_counter()
+    cpu0, wall0 = cpu_seconds(), time.perf_counter()
     scene.run(1)
-    usage = resource.getrusage(resource.RUSAGE_SELF)
-    cpu, wall = usage.ru_utime + usage.ru_stime - cpu0, time.perf_counter() - wall0
+    cpu, wall = cpu_seconds() - cpu0, time.perf_counter() - wall0
     digest = hashlib.sha1(np.ascontiguousarray(scene.positions).tobytes()).hexdigest()[:16]
     return scene.relaxation["iterations"], wall, cpu, digest
 

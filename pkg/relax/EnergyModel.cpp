@@ -314,7 +314,7 @@ EnergyModel::Evaluation EnergyModel::evaluateIn(const Scene& scene, Eigen::Vecto
     Evaluation ev;
     double forceSum = 0.0;
     const std::size_t touching = gatherTouchingPairs<Periodic>(scene);
-    pairForces(touching);
+    pairForces(0, touching);
     std::size_t touchingPairsWithHistory = 0, touchingWallsWithHistory = 0;
     if constexpr (History) touchingPairsWithHistory = unloadingForces(touching);
     // Scatter and statistics; the centre difference is read again rather than stored (fewer streams).
@@ -486,26 +486,12 @@ void EnergyModel::pairForcesThreaded(std::size_t touching) const {
     // The serial passes over blocks whose length is a multiple of any vector width: every pair goes through
     // the same (vector or scalar) arithmetic as in one pass over all of them.
     constexpr long kBlock = 4096;
-    PairScratch& p = scratch_;
     const long count = static_cast<long>(touching), blocks = (count + kBlock - 1) / kBlock;
 #pragma omp parallel for schedule(static)
     for (long b = 0; b < blocks; ++b) {
         const std::size_t first = static_cast<std::size_t>(b * kBlock);
         const std::size_t length = static_cast<std::size_t>(std::min(count, (b + 1) * kBlock) - b * kBlock);
-        touchingPairGeometry(length, &p.distance2[first], &p.reach[first], &p.overlap[first], &p.scale[first],
-                             &p.relative[first]);
-        if (uniformLaw_) {
-            uniformLawForces(length, pairLaws_.front(), &p.overlap[first], &p.power[first], &p.force[first],
-                             &p.energy[first], &p.scale[first]);
-            continue;
-        }
-        for (std::size_t t = first; t < first + length; ++t) {
-            double f, w;
-            pairLaws_[p.pair[t]].forceAndEnergy(p.overlap[t], f, w);
-            p.force[t] = f;
-            p.energy[t] = w;
-            p.scale[t] *= f;
-        }
+        pairForces(first, length);
     }
 }
 
@@ -529,16 +515,16 @@ std::size_t EnergyModel::gatherTouchingPairs(const Scene& scene) const {
     return t;
 }
 
-void EnergyModel::pairForces(std::size_t touching) const {
+void EnergyModel::pairForces(std::size_t first, std::size_t length) const {
     PairScratch& p = scratch_;
-    touchingPairGeometry(touching, p.distance2.data(), p.reach.data(), p.overlap.data(), p.scale.data(),
-                         p.relative.data());
+    touchingPairGeometry(length, p.distance2.data() + first, p.reach.data() + first, p.overlap.data() + first,
+                         p.scale.data() + first, p.relative.data() + first);
     if (uniformLaw_) {
-        uniformLawForces(touching, pairLaws_.front(), p.overlap.data(), p.power.data(), p.force.data(),
-                         p.energy.data(), p.scale.data());
+        uniformLawForces(length, pairLaws_.front(), p.overlap.data() + first, p.power.data() + first,
+                         p.force.data() + first, p.energy.data() + first, p.scale.data() + first);
         return;
     }
-    for (std::size_t t = 0; t < touching; ++t) {  // unequal radii: a law per pair, scalar
+    for (std::size_t t = first; t < first + length; ++t) {  // unequal radii: a law per pair, scalar
         double f, w;
         pairLaws_[p.pair[t]].forceAndEnergy(p.overlap[t], f, w);
         p.force[t] = f;

@@ -99,7 +99,9 @@ private:
     template <bool History>
     std::size_t addWallContacts(const Scene& scene, Eigen::VectorXd& gradient, Evaluation& ev,
                                 double& forceSum) const;
-    void pairForces(std::size_t touching) const;
+    // Force, energy and F/d of the touching pairs first .. first + length - 1 of the scratch (the serial pass
+    // takes them all; the threaded one a block each).
+    void pairForces(std::size_t first, std::size_t length) const;
     // History: the unloaded pairs' branch over the plastic values of pairForces (returns how many touching
     // pairs have history), and the energy of contacts with history that do not touch (the candidates' only
     // if some pair, or wall contact, is apart).

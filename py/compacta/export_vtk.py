@@ -215,14 +215,22 @@ def parse_records(text: str | None, n_records: int) -> list[int]:
     """'all' (or None), 'a:b[:c]' or a comma list of record indices (negative counts from the end)."""
     if text is None or text == "all":
         return list(range(n_records))
+
+    def integer(item: str) -> int:
+        try:
+            return int(item)
+        except ValueError:
+            raise ValueError(f"--records {text!r}: give 'all', a:b[:c] or a comma list of record indices "
+                             f"(integers)") from None
+
     if ":" in text:
-        parts = [int(x) if x else None for x in text.split(":")]
+        parts = [integer(x) if x else None for x in text.split(":")]
         if len(parts) > 3:
             raise ValueError(f"records {text!r}: use a:b or a:b:c")
         return list(range(n_records))[slice(*parts)]
     chosen = []
     for item in text.split(","):
-        k = int(item)
+        k = integer(item)
         k = k + n_records if k < 0 else k
         if not 0 <= k < n_records:
             raise ValueError(f"record {item} out of range: the recording has {n_records} records")

@@ -43,13 +43,7 @@ def _export(args) -> int:
         else:
             validation.output_path(path, f"--{fmt}", inputs=[args.recording])
     with recording.open(args.recording) as rec:
-        try:
-            records = export_vtk.parse_records(args.records, len(rec))
-        except ValueError as err:
-            if "invalid literal" not in str(err):
-                raise
-            raise ValueError(f"--records {args.records!r}: give 'all', a:b[:c] or a comma list of record indices "
-                             f"(integers)") from None
+        records = export_vtk.parse_records(args.records, len(rec))
         name = os.path.splitext(os.path.basename(rec.path))[0]
         with progress("export", "record", args.quiet) as tick:
             written = export_records(rec, records, outputs, order=not args.no_order, progress=tick, vtk_name=name,

@@ -10,13 +10,12 @@ import sys
 class Progress:
     """A callable(done, total) that moves a tqdm bar to `done` of `total` units."""
 
-    def __init__(self, desc: str, unit: str, quiet: bool = False, stream=None, terminal_only: bool = True,
-                 mininterval: float = 0.1):
+    def __init__(self, desc: str, unit: str, quiet: bool = False, stream=None, mininterval: float = 0.1):
         self._bar = None
         self._mininterval = mininterval
         self._desc, self._unit, self._stream = desc, unit, stream or sys.stderr
         isatty = getattr(self._stream, "isatty", None)
-        self._quiet = quiet or (terminal_only and not (isatty and isatty()))
+        self._quiet = quiet or not (isatty and isatty())   # a bar only on a terminal: a log keeps one-line errors
 
     def __call__(self, done: int, total: int):
         if self._quiet:

@@ -9,14 +9,10 @@ compacta = pytest.importorskip("compacta")
 if compacta._compacta is None:
     pytest.skip("the compiled module _compacta is not built", allow_module_level=True)
 
-LAUNCHER = os.path.join(os.path.dirname(__file__), "..", "..", "build", "bin", "compacta")
 
-
-def test_interrupt_names_compacta_resume(tmp_path):
-    if not os.path.exists(LAUNCHER):
-        pytest.skip("build/bin/compacta is not built")
+def test_interrupt_names_compacta_resume(tmp_path, launcher):
     out = tmp_path / "run.h5"
-    proc = subprocess.Popen([LAUNCHER, "compact", "--n", "300", "--diameter", "3.5e-3", "--radius", "220e-6",
+    proc = subprocess.Popen([launcher, "compact", "--n", "300", "--diameter", "3.5e-3", "--radius", "220e-6",
                              "--rho-max", "0.9", "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, env=dict(os.environ, OMP_NUM_THREADS="1"))
     for line in proc.stdout:

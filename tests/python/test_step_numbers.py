@@ -1,5 +1,7 @@
 """One step count everywhere: a run's printed curve, its recording, rec[k], rec.at(step=), render --step,
 the viewer's API and a failure's message number the steps alike, from 0."""
+import contextlib
+import io
 import json
 import re
 import urllib.request
@@ -15,16 +17,24 @@ CURVE_LINE = re.compile(r"^\s*(\d+)\s+(\d\.\d{4})\s")
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory):
+def compacted(tmp_path_factory):
+    """One small compaction, made once whichever test asks first: its recording and the lines it printed."""
     if compacta._compacta is None:
         pytest.skip("needs the compiled module _compacta")
     out = tmp_path_factory.mktemp("steps") / "run.h5"
-    return out
+    stdout = io.StringIO()
+    with contextlib.redirect_stdout(stdout):
+        assert cli.main(["compact", *BED, "--rho-max", "0.5", "--out", str(out)]) == 0
+    return out, stdout.getvalue().splitlines()
 
 
-def test_one_run_numbered_alike_everywhere(run, capsys, tmp_path):
-    assert cli.main(["compact", *BED, "--rho-max", "0.5", "--out", str(run)]) == 0
-    printed = capsys.readouterr().out.splitlines()
+@pytest.fixture(scope="module")
+def run(compacted):
+    return compacted[0]
+
+
+def test_one_run_numbered_alike_everywhere(run, compacted, capsys, tmp_path):
+    printed = compacted[1]
     curve = [(int(m.group(1)), float(m.group(2))) for m in map(CURVE_LINE.match, printed) if m]
     steps = [s for s, _ in curve]
     assert steps[0] == 0 and steps == list(range(len(steps)))

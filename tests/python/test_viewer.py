@@ -94,16 +94,19 @@ def wait_for(driver, condition, what, timeout=60):
     pytest.fail(f"timed out waiting for {what}; viewer state: {viewer}")
 
 
-def canvas_coverage(driver):
-    """Fraction of the 3D canvas that is not the white background (from a screenshot of the element)."""
+def canvas_image(driver):
     import io
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.image
     from selenium.webdriver.common.by import By
     png = driver.find_element(By.CSS_SELECTOR, "#view canvas").screenshot_as_png
-    image = matplotlib.image.imread(io.BytesIO(png), format="png")[..., :3]
-    return float(np.any(image < 0.9, axis=2).mean())
+    return matplotlib.image.imread(io.BytesIO(png), format="png")[..., :3]
+
+
+def canvas_coverage(driver):
+    """Fraction of the 3D canvas that is not the white background (from a screenshot of the element)."""
+    return float(np.any(canvas_image(driver) < 0.9, axis=2).mean())
 
 
 def test_page_draws_the_bed_and_follows_the_slider(served, browser):
@@ -152,16 +155,6 @@ def test_page_draws_the_bed_and_follows_the_slider(served, browser):
         y = cells.pore_hole_centre[:, 1].astype("<f4").astype(float)     # as the page receives them
         assert v["poresShown"] == int(((y <= 0) & (y > -float(rec.radii.mean()))).sum())
         assert f"{v['poresShown']} pores in the cut face" in v["statusText"]
-
-
-def canvas_image(driver):
-    import io
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.image
-    from selenium.webdriver.common.by import By
-    png = driver.find_element(By.CSS_SELECTOR, "#view canvas").screenshot_as_png
-    return matplotlib.image.imread(io.BytesIO(png), format="png")[..., :3]
 
 
 def test_cut_face_faces_the_default_camera_and_counts_are_true(served, browser):

@@ -166,17 +166,22 @@ def parse(text: str, name: str = "campaign") -> Campaign:
     return Campaign(name=str(head.get("name", name)), runs=runs, source=text)
 
 
+def compaction_settings(spec: RunSpec):
+    """The run's CompactionSettings (its fields as the tuple the settings hold)."""
+    from ..compaction import CompactionSettings
+    values = dict(spec.compaction)
+    values["fields"] = tuple(values["fields"])
+    return CompactionSettings(**values)
+
+
 def _check_ranges(spec: RunSpec) -> None:
     """The run's settings through the checks `compacta compact` and `compacta analyze` make
     (compacta.validation), so a value out of range stops the table rather than failing on the workers. The
     checks against the bed's initial density wait for the bed (the worker makes them)."""
     from .. import validation
-    from ..compaction import CompactionSettings
     where = f"run {spec.bed['name']} m={spec.law['m']:g} seed={spec.bed['seed']}"
     try:
-        values = dict(spec.compaction)
-        values["fields"] = tuple(values["fields"])
-        validation.compaction(CompactionSettings(**values), None, lambda key: f"[compaction] {key}")
+        validation.compaction(compaction_settings(spec), None, lambda key: f"[compaction] {key}")
         a = spec.analysis
         validation.analysis_settings(a["eps_tol"], a["gap_in_radii"], a["bins"], a["cutoff"],
                                      lambda key: f"[analysis] {key}")

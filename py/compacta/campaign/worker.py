@@ -107,10 +107,9 @@ def _bed(spec):
 
 def _scene(spec, bed, name, recording):
     from .. import validation
-    from ..compaction import CompactionSettings, build_scene, law_from
-    values = dict(spec.compaction)
-    values["fields"] = tuple(values["fields"])
-    settings = CompactionSettings(**values)
+    from ..compaction import build_scene, law_from
+    from .table import compaction_settings
+    settings = compaction_settings(spec)
     # The table's checks (table._check_ranges) again, now with the bed's rho0: rho_max below it is refused
     # here, naming the setting, rather than recording nothing.
     validation.compaction(settings, bed.relative_density(), lambda key: f"[compaction] {key}")

@@ -14,6 +14,8 @@ import warnings
 
 import numpy as np
 
+from .fields import box
+
 
 def _gsd():
     try:
@@ -35,9 +37,8 @@ class GsdWriter:
         frame = self._hoomd.Snapshot()
         frame.configuration.step = int(values["step"])
         x = state.positions
-        half = np.max(np.abs(x[:, :2])) + state.radii.max() if state.n else 0.0
-        half_xy = state.die_radius if state.die_radius > 0 else half
-        half_z = max(abs(state.lower_z), abs(state.upper_z))
+        (_, half_xy), _, (lower_z, upper_z) = box(state)
+        half_z = max(abs(lower_z), abs(upper_z))
         frame.configuration.box = [2 * half_xy, 2 * half_xy, 2 * half_z, 0, 0, 0]
         frame.particles.N = state.n
         frame.particles.types = ["sphere"]

@@ -13,8 +13,8 @@ class TextWriter:
     def write_rows(self, columns, prefix: str = ""):
         """One line per row of the equal-length columns (numpy arrays), each line starting with prefix."""
         row = prefix + " ".join("%d" if c.dtype.kind in "iu" else "%.17g" for c in columns) + "\n"
-        for k in range(len(columns[0]) if columns else 0):
-            self._file.write(row % tuple(c[k] for c in columns))
+        # Python numbers (tolist) rather than a numpy scalar per cell: the same text, far fewer lookups.
+        self._file.writelines(row % r for r in zip(*(c.tolist() for c in columns)))
 
     def close(self):
         self._file.close()

@@ -177,12 +177,3 @@ def _mark_fabric(node):
             _mark_fabric(value)
 
 
-def count(j: dict) -> dict:
-    """{level: number of parameter entries} over the distribution fits of j (after mark)."""
-    out = dict.fromkeys(LEVELS, 0)
-    for what in ("forces", "radii"):
-        for state in j[what]["states"]:
-            for kind in ("pp", "pp_near_wall", "pw"):
-                fit = state.get(kind, {})
-                out[fit.get("reliability", "unreliable")] += 1
-    return out

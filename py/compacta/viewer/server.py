@@ -33,8 +33,10 @@ from urllib.parse import parse_qs, urlparse
 
 import numpy as np
 
+from ..render import COLORINGS as RENDER_COLORINGS
+
 WEB = os.path.join(os.path.dirname(__file__), "web")
-COLOURINGS = ("force", "overlap", "coordination", "order", "height", "density")
+COLOURINGS = tuple(RENDER_COLORINGS)   # render's colourings, in its order
 STATE_FIELDS = ("x", "y", "z", "radius") + COLOURINGS
 CACHED_STATES = 8
 MIN_BULK = 100       # compacta.stats.reliability.MIN_BULK, read there without importing scipy
