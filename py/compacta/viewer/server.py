@@ -72,6 +72,7 @@ class RecordingSource:
         self._lock = threading.Lock()
         self._states: OrderedDict[int, bytes] = OrderedDict()
         self._pores: OrderedDict[int, bytes] = OrderedDict()
+        self._last = (None, None)  # (record, State) last read: its Laguerre cells serve the state and its pores
         self._summary = None
 
     def close(self):
@@ -114,7 +115,7 @@ class RecordingSource:
                 self._states.move_to_end(k)
                 return self._states[k]
             from ..render import colour_values
-            s = self.rec[k]
+            s = self._state_of(k)
             blocks = [s.positions[:, 0], s.positions[:, 1], s.positions[:, 2], s.radii]
             blocks += [colour_values(s, name) for name in COLOURINGS]
             data = np.concatenate([np.asarray(b, "<f4") for b in blocks]).tobytes()
@@ -129,11 +130,17 @@ class RecordingSource:
             if k in self._pores:
                 self._pores.move_to_end(k)
                 return self._pores[k]
-            cells = self.rec[k].laguerre
+            cells = self._state_of(k).laguerre
             centre = np.asarray(cells.pore_hole_centre, float).reshape(-1, 3)
             blocks = [centre[:, 0], centre[:, 1], centre[:, 2], cells.pore_hole]
             data = np.concatenate([np.asarray(b, "<f4") for b in blocks]).tobytes()
             return self._cache(self._pores, k, data)
+
+    def _state_of(self, k: int):
+        """The State of record k (under the lock), kept until another record is read."""
+        if self._last[0] != k:
+            self._last = (k, self.rec[k])
+        return self._last[1]
 
     @staticmethod
     def _cache(cache, k, data):
