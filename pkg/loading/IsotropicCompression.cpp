@@ -16,12 +16,8 @@ constexpr double kTargetSlack = 1e-12;
 }  // namespace
 
 IsotropicCompression::IsotropicCompression(Params p, std::string label) : Engine(std::move(label)), params_(p) {
-    if (!(std::abs(p.strain) > 0.0 && std::abs(p.strain) < 0.5))
-        throw InputError("IsotropicCompression: strain must be non-zero and lie in (-0.5, 0.5) (> 0 compresses)");
-    if (!(p.targetPackingFraction >= 0.0 && p.targetPackingFraction < 1.0))
-        throw InputError("IsotropicCompression: the target packing fraction must lie in [0, 1)");
-    if (!(p.targetPressure >= 0.0) || !std::isfinite(p.targetPressure))
-        throw InputError("IsotropicCompression: the target pressure must be a finite pressure >= 0 [Pa]");
+    checkParameters(p, "IsotropicCompression");
+    if (p.strain == 0.0) throw InputError("IsotropicCompression: strain must be non-zero (> 0 compresses)");
 }
 
 bool IsotropicCompression::targetReached(Scene& scene) const {

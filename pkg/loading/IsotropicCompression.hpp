@@ -1,5 +1,6 @@
 #pragma once
 #include "core/Engine.hpp"
+#include "core/Parameters.hpp"
 
 namespace compacta {
 
@@ -16,6 +17,17 @@ public:
         double strain = 0.0;                 // per step, in (-0.5, 0.5) and not 0; > 0 compresses
         double targetPackingFraction = 0.0;  // stop at this packing fraction (0: none)
         double targetPressure = 0.0;         // [Pa] stop when the virial pressure reaches it (0: none)
+
+        // The one declaration of these fields (core/Parameters.hpp).
+        template <class Visitor>
+        static void declare(Visitor& v) {
+            v(&Params::strain, "strain", Range::open(-0.5, 0.5),
+              "cell strain per step, not 0: > 0 compresses, < 0 dilates");
+            v(&Params::targetPackingFraction, "target_packing_fraction", Range::closedOpen(0.0, 1.0),
+              "stop at this packing fraction (0: none)");
+            v(&Params::targetPressure, "target_pressure", Range::atLeast(0.0),
+              "[Pa] stop when the virial pressure reaches it (0: none)");
+        }
     };
     explicit IsotropicCompression(Params p, std::string label = "");
     void run(Scene& scene) override;

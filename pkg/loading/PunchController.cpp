@@ -24,28 +24,8 @@ constexpr double kNominalRamp = 1e6;
 }  // namespace
 
 PunchController::PunchController(Params p, std::string label) : Engine(std::move(label)), params_(p) {
-    const bool byStep = p.step > 0.0, byStrain = p.strainIncrement > 0.0;
-    if (byStep == byStrain)
-        throw InputError("PunchController: give exactly one of step (> 0, metres) or strain_increment "
-                         "(> 0, per step)");
-    if (!std::isfinite(p.step) || !std::isfinite(p.strainIncrement) || p.strainIncrement >= 0.5)
-        throw InputError("PunchController: step must be finite and strain_increment must lie in (0, 0.5)");
-    if (!(p.targetDensity >= 0.0 && p.targetDensity < 2.0))
-        throw InputError("PunchController: target density must lie in [0, 2)");
-    if (!(p.targetPressure >= 0.0) || !std::isfinite(p.targetPressure))
-        throw InputError("PunchController: target pressure must be a finite pressure >= 0 [Pa]");
-    if (!(p.jammingIncrement >= 0.0 && p.jammingIncrement < 0.5))
-        throw InputError("PunchController: jamming_increment must lie in [0, 0.5) (0: no jamming schedule)");
-    if (!(p.jammingSpan >= 0.0) || !std::isfinite(p.jammingSpan))
-        throw InputError("PunchController: jamming_span must be a finite density span >= 0");
-    if (!(p.jammingRamp >= 1.0 && p.jammingRamp <= 16.0))
-        throw InputError("PunchController: jamming_ramp must lie in [1, 16] (the increment's growth per jammed step)");
-    if (!(p.jammingFrom >= 0.0 && p.jammingFrom < 2.0))
-        throw InputError("PunchController: jamming_from must be a density in [0, 2) "
-                         "(0: the schedule starts at once)");
-    if (!(p.unjammedFraction >= 0.0 && p.unjammedFraction <= 0.5))
-        throw InputError("PunchController: unjammed_fraction must lie in [0, 0.5] (0: the solvers' force threshold)");
-    beforeSchedule_ = p.jammingIncrement > 0.0 && p.jammingFrom > 0.0;
+    checkParameters(p, "PunchController");
+    beforeSchedule_ = scheduled() && p.jammingFrom > 0.0;
 }
 
 bool PunchController::targetReached(Scene& scene) const {
@@ -86,7 +66,7 @@ void PunchController::beginStep(bool jammed, double density) {
     refinement_ = std::min(1.0, 2.0 * refinement_);  // the last step succeeded: grow back
     failuresThisStep_ = 0;
     stepStartDensity_ = density;
-    if (params_.jammingIncrement > 0.0) advanceSchedule(jammed, density);
+    if (scheduled()) advanceSchedule(jammed, density);
 }
 
 void PunchController::replay(double initialDensity, const std::vector<double>& density,
@@ -110,7 +90,7 @@ void PunchController::replay(double initialDensity, const std::vector<double>& d
 }
 
 void PunchController::advanceSchedule(bool jammed, double density) {
-    if (params_.jammingIncrement <= 0.0) return;
+    if (!scheduled()) return;
     if (beforeSchedule_) beforeSchedule_ = density < params_.jammingFrom;
     if (beforeSchedule_) return;  // a bed jammed below jammingFrom starts its span there
     if (scheduleCutAt_ > 0.0) return;  // a retry cut the schedule: nominal increments to the end
@@ -134,7 +114,7 @@ void PunchController::advanceSchedule(bool jammed, double density) {
 double PunchController::increment(const Scene& scene, double gap) const {
     const double nominal = params_.step > 0.0 ? params_.step : params_.strainIncrement * gap;
     double dh = nominal;
-    if (params_.jammingIncrement > 0.0 && !beforeSchedule_)
+    if (scheduled() && !beforeSchedule_)
         dh = std::min(nominal, rampFactor_ * params_.jammingIncrement * gap);
     dh *= refinement_;
     if (params_.targetDensity > 0.0) {
@@ -152,10 +132,10 @@ void PunchController::run(Scene& scene) {
         throw InputError("PunchController: the scene has no 'lower_punch' and 'upper_punch' planes");
     if (params_.targetDensity > 0.0 && w.die < 0)
         throw InputError("PunchController: a density target needs a die wall (a cylinder named 'die')");
-    if (params_.jammingIncrement > 0.0 && w.die < 0)
+    if (scheduled() && w.die < 0)
         throw InputError("PunchController: a jamming schedule needs a die wall (a cylinder named 'die')");
     if (!stepBegun_)
-        beginStep(scene.relaxation.jammed, params_.jammingIncrement > 0.0 ? measureDie(scene).density : 0.0);
+        beginStep(scene.relaxation.jammed, scheduled() ? measureDie(scene).density : 0.0);
     stepBegun_ = false;
     if (targetReached(scene)) {
         done_ = true;

@@ -11,8 +11,7 @@
 namespace compacta {
 
 PunchWithdrawal::PunchWithdrawal(Params p, std::string label) : Engine(std::move(label)), params_(p) {
-    if (!(p.step > 0.0) || !std::isfinite(p.step))
-        throw InputError("PunchWithdrawal: step must be a positive finite punch displacement per step [m]");
+    checkParameters(p, "PunchWithdrawal");
 }
 
 double PunchWithdrawal::upperPunchForce(Scene& scene) {

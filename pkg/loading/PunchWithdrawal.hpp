@@ -1,5 +1,6 @@
 #pragma once
 #include "core/Engine.hpp"
+#include "core/Parameters.hpp"
 
 namespace compacta {
 
@@ -15,6 +16,14 @@ public:
         double step = 0.0;            // [m] upward punch displacement per step (the gap grows by this much)
         bool affinePredictor = true;  // map axial coordinates with the gap before the solve
         bool adaptive = true;         // retry a step that failed to converge with half the increment
+
+        // The one declaration of these fields (core/Parameters.hpp).
+        template <class Visitor>
+        static void declare(Visitor& v) {
+            v(&Params::step, "step", Range::above(0.0), "[m] upward punch displacement per step");
+            v(&Params::affinePredictor, "affine_predictor", "map axial coordinates with the gap before the solve");
+            v(&Params::adaptive, "adaptive", "retry a step that failed to converge with half the increment");
+        }
     };
     explicit PunchWithdrawal(Params p, std::string label = "");
     void run(Scene& scene) override;

@@ -39,19 +39,9 @@ void advance(const Eigen::VectorXd& g, double dt, double alpha, double maxStep, 
 }
 
 void checkParams(const FireRelaxation::Params& p) {
-    checkMatrixFreeParams(p, "FireRelaxation");
-    auto fail = [](const char* what) { throw InputError(std::string("FireRelaxation: ") + what); };
-    if (p.nMin < 0) fail("n_min must be >= 0");
-    if (!(p.fInc > 1.0 && p.fInc < 10.0)) fail("f_inc must lie in (1, 10)");
-    if (!(p.fDec > 0.0 && p.fDec < 1.0)) fail("f_dec must lie in (0, 1)");
-    if (!(p.alphaStart > 0.0 && p.alphaStart < 1.0)) fail("alpha_start must lie in (0, 1)");
-    if (!(p.fAlpha > 0.0 && p.fAlpha <= 1.0)) fail("f_alpha must lie in (0, 1]");
-    if (!(p.dtScale > 0.0 && p.dtScale <= 1.0)) fail("dt_scale must lie in (0, 1] (units of 1/sqrt(k_max))");
-    if (!(p.dtMaxFactor >= 1.0 && p.dtScale * p.dtMaxFactor <= 1.4))
-        fail("dt_max_factor must be >= 1 with dt_scale * dt_max_factor <= 1.4 (explicit stability bound sqrt(2))");
-    if (!(p.dtMinFactor > 0.0 && p.dtMinFactor <= 1.0)) fail("dt_min_factor must lie in (0, 1]");
-    if (p.initialDelay < 0) fail("initial_delay must be >= 0");
-    if (p.stiffnessEvery < 1) fail("stiffness_every must be >= 1");
+    checkParameters(p, "FireRelaxation");
+    if (!(p.dtScale * p.dtMaxFactor <= 1.4))
+        throw InputError("FireRelaxation: dt_scale * dt_max_factor must be <= 1.4 (explicit stability bound sqrt(2))");
 }
 }  // namespace
 

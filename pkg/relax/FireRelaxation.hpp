@@ -2,6 +2,7 @@
 #include "core/Engine.hpp"
 #include "pkg/relax/Convergence.hpp"
 #include "pkg/relax/EnergyModel.hpp"
+#include "pkg/relax/SolverParameters.hpp"
 
 #include <cstddef>
 #include <optional>
@@ -54,6 +55,26 @@ public:
         int stiffnessEvery = 100;       // recompute k_max (and dt0, dt_max, dt_min) every this many steps
         bool fire2 = true;              // FIRE 2.0 refinements; false: Bitzek et al. 2006 (Euler integration)
         std::optional<int> stallWindow;  // FIRE steps without progress before ConvergenceError; none: automatic
+
+        // The one declaration of these fields (core/Parameters.hpp).
+        template <class Visitor>
+        static void declare(Visitor& v) {
+            declareSolverFields<Params>(v);
+            v(&Params::nMin, "n_min", Range::atLeast(0), "steps with F.v > 0 before dt may grow and alpha shrink");
+            v(&Params::fInc, "f_inc", Range::open(1.0, 10.0), "dt growth factor");
+            v(&Params::fDec, "f_dec", Range::open(0.0, 1.0), "dt reduction factor when F.v <= 0");
+            v(&Params::alphaStart, "alpha_start", Range::open(0.0, 1.0), "velocity mixing parameter after a reset");
+            v(&Params::fAlpha, "f_alpha", Range::openClosed(0.0, 1.0), "alpha reduction factor");
+            v(&Params::dtScale, "dt_scale", Range::openClosed(0.0, 1.0),
+              "dt0 = dt_scale / sqrt(k_max), k_max the stiffest particle's stiffness (unit masses)");
+            v(&Params::dtMaxFactor, "dt_max_factor", Range::atLeast(1.0),
+              "dt_max = dt_max_factor dt0, with dt_scale dt_max_factor <= 1.4 (explicit stability, sqrt(2))");
+            v(&Params::dtMinFactor, "dt_min_factor", Range::openClosed(0.0, 1.0), "dt_min = dt_min_factor dt0 (FIRE 2.0)");
+            v(&Params::initialDelay, "initial_delay", Range::atLeast(0), "FIRE 2.0: steps without dt decrease at the start");
+            v(&Params::stiffnessEvery, "stiffness_every", Range::atLeast(1), "steps between updates of k_max and dt0");
+            v(&Params::fire2, "fire2", "FIRE 2.0 refinements (Guenole et al. 2020); false: Bitzek et al. 2006");
+            declareStallWindow<Params>(v);
+        }
     };
     explicit FireRelaxation(Params p, std::string label = "");
     // The budget when Params::maxIterations is not set: max(1 000 000, 25 N) FIRE steps per scene step. The

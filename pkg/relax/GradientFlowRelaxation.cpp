@@ -16,18 +16,11 @@
 namespace compacta {
 
 namespace {
-void checkParams(const GradientFlowRelaxation::Params& p) {
-    checkMatrixFreeParams(p, "GradientFlowRelaxation");
-    auto fail = [](const char* what) { throw InputError(std::string("GradientFlowRelaxation: ") + what); };
-    // dt k_max <= 1 keeps dt lambda_max <= 2: the edge of explicit Euler's stability (lambda_max <= 2 k_max).
-    if (!(p.dtScale > 0.0 && p.dtScale <= 1.0)) fail("dt_scale must lie in (0, 1] (units of 1/k_max)");
-    if (p.stiffnessEvery < 1) fail("stiffness_every must be >= 1");
-}
 }  // namespace
 
 GradientFlowRelaxation::GradientFlowRelaxation(Params p, std::string label)
     : Engine(std::move(label)), params_(p), energy_(p.forceThreshold) {
-    checkParams(p);
+    checkParameters(p, "GradientFlowRelaxation");
 }
 
 long GradientFlowRelaxation::automaticBudget(std::size_t particles) {

@@ -2,6 +2,7 @@
 #include "core/Engine.hpp"
 #include "pkg/relax/Convergence.hpp"
 #include "pkg/relax/EnergyModel.hpp"
+#include "pkg/relax/SolverParameters.hpp"
 
 #include <optional>
 #include <string>
@@ -33,6 +34,17 @@ public:
         double dtScale = 0.5;              // time step in units of 1 / k_max
         int stiffnessEvery = 10;           // Euler steps between updates of k_max (and after collider rebuilds)
         std::optional<long> stallWindow;   // steps without progress before ConvergenceError; none: automatic
+
+        // The one declaration of these fields (core/Parameters.hpp). dt k_max <= 1 keeps dt lambda_max <= 2,
+        // the edge of explicit Euler's stability (lambda_max <= 2 k_max).
+        template <class Visitor>
+        static void declare(Visitor& v) {
+            declareSolverFields<Params>(v);
+            v(&Params::dtScale, "dt_scale", Range::openClosed(0.0, 1.0), "Euler time step in units of 1 / k_max");
+            v(&Params::stiffnessEvery, "stiffness_every", Range::atLeast(1),
+              "Euler steps between updates of k_max (and after collider rebuilds)");
+            declareStallWindow<Params>(v);
+        }
     };
     explicit GradientFlowRelaxation(Params p, std::string label = "");
     // Budget when Params::maxIterations is unset: max(2 000 000, 250 N) Euler steps per scene step, ten times

@@ -18,13 +18,6 @@
 namespace compacta {
 
 namespace {
-void checkParams(const LbfgsRelaxation::Params& p) {
-    checkMatrixFreeParams(p, "LbfgsRelaxation");
-    auto fail = [](const char* what) { throw InputError(std::string("LbfgsRelaxation: ") + what); };
-    if (p.memory < 1 || p.memory > 100) fail("memory must lie in [1, 100]");
-    if (!(p.armijo > 0.0 && p.armijo < 0.5)) fail("armijo must lie in (0, 0.5)");
-}
-
 void readPositions(const Scene& scene, Eigen::VectorXd& x) {
     for (std::size_t i = 0; i < scene.spheres.size(); ++i) x.segment<3>(3 * i) = scene.spheres[i].position;
 }
@@ -37,7 +30,7 @@ void writePositions(const Eigen::VectorXd& x0, double step, const Eigen::VectorX
 
 LbfgsRelaxation::LbfgsRelaxation(Params p, std::string label)
     : Engine(std::move(label)), params_(p), energy_(p.forceThreshold) {
-    checkParams(p);
+    checkParameters(p, "LbfgsRelaxation");
 }
 
 long LbfgsRelaxation::automaticBudget(std::size_t particles) {

@@ -2,6 +2,7 @@
 #include "core/Engine.hpp"
 #include "pkg/relax/Convergence.hpp"
 #include "pkg/relax/EnergyModel.hpp"
+#include "pkg/relax/SolverParameters.hpp"
 
 #include <Eigen/Core>
 #include <optional>
@@ -39,6 +40,15 @@ public:
         int memory = 8;                    // curvature pairs kept
         double armijo = 1e-4;              // sufficient-decrease constant c1
         std::optional<int> stallWindow;    // iterations without progress before ConvergenceError; none: automatic
+
+        // The one declaration of these fields (core/Parameters.hpp).
+        template <class Visitor>
+        static void declare(Visitor& v) {
+            declareSolverFields<Params>(v);
+            v(&Params::memory, "memory", Range::closed(1, 100), "curvature pairs kept");
+            v(&Params::armijo, "armijo", Range::open(0.0, 0.5), "sufficient-decrease constant c1 of the line search");
+            declareStallWindow<Params>(v);
+        }
     };
     explicit LbfgsRelaxation(Params p, std::string label = "");
     // The budget when Params::maxIterations is not set: FireRelaxation's, max(200 000, 25 N) iterations per

@@ -39,17 +39,6 @@ double meanPositiveDiagonal(const Eigen::SparseMatrix<double>& h, const std::vec
     return count > 0 ? sum / count : 0.0;
 }
 
-void checkParams(const NewtonRelaxation::Params& p) {
-    if (!(p.tol > 0.0 && p.tol < 1.0)) throw InputError("NewtonRelaxation: tol must lie in (0, 1)");
-    if (p.maxIterations < 1) throw InputError("NewtonRelaxation: max_iterations must be >= 1");
-    if (!(p.forceThreshold > 0.0 && p.forceThreshold < 0.1))
-        throw InputError("NewtonRelaxation: force_threshold must lie in (0, 0.1)");
-    if (!(p.maxStep > 0.0 && p.maxStep <= 1.0))
-        throw InputError("NewtonRelaxation: max_step must lie in (0, 1] (fraction of the radius)");
-    if (!(p.minShift > 0.0 && p.minShift < 1.0))
-        throw InputError("NewtonRelaxation: min_shift must lie in (0, 1)");
-    if (p.fireAfter < 0) throw InputError("NewtonRelaxation: fire_after must be >= 0 (0: never)");
-}
 }  // namespace
 
 NewtonRelaxation::NewtonRelaxation(Params p, std::string label)
@@ -58,7 +47,7 @@ NewtonRelaxation::NewtonRelaxation(Params p, std::string label)
       energy_(p.forceThreshold),
       linear_(LinearSolver::parseKind(p.linearSolver)),
       shift_(1e-6) {
-    checkParams(p);
+    checkParameters(p, "NewtonRelaxation");
     FireRelaxation::Params f;
     f.tol = p.tol;
     f.forceThreshold = p.forceThreshold;

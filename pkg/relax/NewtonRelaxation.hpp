@@ -3,6 +3,7 @@
 #include "core/RelaxationStats.hpp"
 #include "pkg/relax/Convergence.hpp"
 #include "pkg/relax/EnergyModel.hpp"
+#include "pkg/relax/SolverParameters.hpp"
 #include "pkg/relax/FireRelaxation.hpp"
 #include "pkg/relax/LinearSolver.hpp"
 
@@ -34,6 +35,20 @@ public:
         int fireAfter = 20;             // Newton iterations in one step before FIRE finishes it (0: never);
                                         // a stalled Newton solve (shift saturated) is handed to FIRE always
         bool lineSearch = true;         // up to 14 energy evaluations along each step (else 3)
+
+        // The one declaration of these fields (core/Parameters.hpp).
+        template <class Visitor>
+        static void declare(Visitor& v) {
+            declareSolverFields<Params>(v);
+            v(&Params::linearSolver, "linear_solver", Choices{{"cholmod", "cg"}},
+              "the Newton step's linear solve: CHOLMOD's Cholesky factorization or conjugate gradients");
+            v(&Params::gaussNewton, "gauss_newton", "drop the negative geometric Hessian term (a PSD model)");
+            v(&Params::minShift, "min_shift", Range::open(0.0, 1.0),
+              "smallest Levenberg-Marquardt shift, relative to the mean Hessian diagonal");
+            v(&Params::fireAfter, "fire_after", Range::atLeast(0),
+              "Newton iterations in one step before FIRE finishes it (0: never)");
+            v(&Params::lineSearch, "line_search", "up to 14 energy evaluations along each step (else 3)");
+        }
     };
     explicit NewtonRelaxation(Params p, std::string label = "");
     void run(Scene& scene) override;

@@ -19,18 +19,6 @@ namespace compacta {
 
 // Small pieces the static solvers share (NewtonRelaxation, FireRelaxation, LbfgsRelaxation).
 
-// The checks on the Params fields that every matrix-free solver (FIRE, L-BFGS, gradient flow) carries under the
-// same names; `solver` starts each message. A solver's own fields are checked by the solver.
-template <class Params>
-void checkMatrixFreeParams(const Params& p, const char* solver) {
-    auto fail = [solver](const char* what) { throw InputError(std::string(solver) + ": " + what); };
-    if (!(p.tol > 0.0 && p.tol < 1.0)) fail("tol must lie in (0, 1)");
-    if (p.maxIterations && *p.maxIterations < 1) fail("max_iterations must be >= 1 (or unset: automatic)");
-    if (!(p.forceThreshold > 0.0 && p.forceThreshold < 0.1)) fail("force_threshold must lie in (0, 0.1)");
-    if (!(p.maxStep > 0.0 && p.maxStep <= 1.0)) fail("max_step must lie in (0, 1] (fraction of the radius)");
-    if (p.stallWindow && *p.stallWindow < 1) fail("stall_window must be >= 1 (or unset: automatic)");
-}
-
 // Wall time since construction, for the per-part timings of RelaxationStats.
 class Stopwatch {
 public:

@@ -74,21 +74,10 @@ double periodicCandidates(Scene& scene, double skin, bool checkBruteForce) {
 
 NeighbourCollider::NeighbourCollider(Params p, std::string label)
     : Collider(std::move(label)), params_(p) {
-    if (!(p.skin >= 0.0) || !std::isfinite(p.skin))
-        throw InputError("NeighbourCollider: skin must be a finite length >= 0 [m]");
+    checkParameters(p, "NeighbourCollider");
 #ifdef COMPACTA_CHECK_COLLIDER
     params_.checkBruteForce = true;
 #endif
-}
-
-NeighbourCollider::Search NeighbourCollider::searchNamed(const std::string& name) {
-    if (name == "grid") return Search::Grid;
-    if (name == "triangulation") return Search::Triangulation;
-    throw InputError("NeighbourCollider: search must be 'grid' or 'triangulation', got '" + name + "'");
-}
-
-const char* NeighbourCollider::searchName(Search search) {
-    return search == Search::Grid ? "grid" : "triangulation";
 }
 
 double NeighbourCollider::overlapBound() const {

@@ -1,5 +1,6 @@
 #pragma once
 #include "core/Collider.hpp"
+#include "core/Parameters.hpp"
 
 #include <Eigen/Core>
 #include <vector>
@@ -19,6 +20,15 @@ public:
         double skin = 0.0;           // [m] verlet distance; 0 means 0.3 x the mean radius
         Search search = Search::Grid;  // how candidate pairs are found (the same pairs either way)
         bool checkBruteForce = false;  // compare every rebuild with an O(N^2) search (tests, debug builds)
+
+        // The one declaration of these fields (core/Parameters.hpp); the choices name Search's values in order.
+        template <class Visitor>
+        static void declare(Visitor& v) {
+            v(&Params::skin, "skin", Range::atLeast(0.0), "[m] Verlet distance; 0: 0.3 x the mean radius");
+            v(&Params::search, "search", Choices{{"grid", "triangulation"}},
+              "how candidate pairs are found: a cell grid or CGAL's regular triangulation (the same pairs)");
+            v(&Params::checkBruteForce, "check_brute_force", "compare every rebuild with an O(N^2) search (tests)");
+        }
     };
     struct Stats {
         long builds = 0;
@@ -39,9 +49,6 @@ public:
     const Stats& stats() const { return stats_; }
     const Params& params() const { return params_; }
     double skin() const { return skin_; }
-    // "grid" or "triangulation" (the names Python and the CLI use); InputError for any other name.
-    static Search searchNamed(const std::string& name);
-    static const char* searchName(Search search);
     // Overlap (as a fraction of the smallest radius) below which triangulation edges are provably complete.
     double overlapBound() const;
 

@@ -1,4 +1,5 @@
 #include "bindings.hpp"
+#include "ParameterBinding.hpp"
 
 #include "core/Scene.hpp"
 #include "pkg/contact/ContactEvaluation.hpp"
@@ -15,48 +16,21 @@ namespace py = pybind11;
 using namespace compacta;
 
 void bind_loading(py::module_& m) {
+    // Each engine with its Params from the Params' one declaration (ParameterBinding.hpp).
     using P = PunchController;
-    // Params bound once by field name (as the solvers' in bind_relax.cpp); py/compacta/engines.py forwards
-    // keywords to it.
     py::class_<P, Engine, std::shared_ptr<P>> cls(m, "PunchController");
-    py::class_<P::Params>(cls, "Params")
-        .def(py::init<>())
-        .def_readwrite("step", &P::Params::step)
-        .def_readwrite("strain_increment", &P::Params::strainIncrement)
-        .def_readwrite("double_ended", &P::Params::doubleEnded)
-        .def_readwrite("target_density", &P::Params::targetDensity)
-        .def_readwrite("target_pressure", &P::Params::targetPressure)
-        .def_readwrite("affine_predictor", &P::Params::affinePredictor)
-        .def_readwrite("adaptive", &P::Params::adaptive)
-        .def_readwrite("jamming_increment", &P::Params::jammingIncrement)
-        .def_readwrite("jamming_span", &P::Params::jammingSpan)
-        .def_readwrite("jamming_ramp", &P::Params::jammingRamp)
-        .def_readwrite("jamming_restart", &P::Params::jammingRestart)
-        .def_readwrite("jamming_from", &P::Params::jammingFrom)
-        .def_readwrite("unjammed_fraction", &P::Params::unjammedFraction);
-    defFromParams<P>(cls);
+    defDeclaredParams<P>(cls, "PunchController's parameters; the defaults are the reference path's");
     cls.def_property_readonly("done", &P::done)
         .def_property_readonly("refinement", &P::refinement)
         .def_property_readonly("in_jamming_schedule", &P::inJammingSchedule)
         .def_property_readonly("schedule_cut_at", &P::scheduleCutAt)
         .def("replay", &P::replay, py::arg("initial_density"), py::arg("density"), py::arg("jammed"),
-             py::arg("retries"))
-        .def_property_readonly("step", [](const P& p) { return p.params().step; })
-        .def_property_readonly("strain_increment", [](const P& p) { return p.params().strainIncrement; })
-        .def_property_readonly("target_density", [](const P& p) { return p.params().targetDensity; })
-        .def_property_readonly("target_pressure", [](const P& p) { return p.params().targetPressure; });
+             py::arg("retries"));
 
     using W = PunchWithdrawal;
     py::class_<W, Engine, std::shared_ptr<W>> withdrawal(m, "PunchWithdrawal");
-    py::class_<W::Params>(withdrawal, "Params")
-        .def(py::init<>())
-        .def_readwrite("step", &W::Params::step)
-        .def_readwrite("affine_predictor", &W::Params::affinePredictor)
-        .def_readwrite("adaptive", &W::Params::adaptive);
-    defFromParams<W>(withdrawal);
-    withdrawal.def_property_readonly("done", &W::done)
-        .def_property_readonly("refinement", &W::refinement)
-        .def_property_readonly("step", [](const W& w) { return w.params().step; });
+    defDeclaredParams<W>(withdrawal, "PunchWithdrawal's parameters");
+    withdrawal.def_property_readonly("done", &W::done).def_property_readonly("refinement", &W::refinement);
 
     m.def(
         "measure_die",
@@ -79,16 +53,8 @@ void bind_loading(py::module_& m) {
 
     using I = IsotropicCompression;
     py::class_<I, Engine, std::shared_ptr<I>> iso(m, "IsotropicCompression");
-    py::class_<I::Params>(iso, "Params")
-        .def(py::init<>())
-        .def_readwrite("strain", &I::Params::strain)
-        .def_readwrite("target_packing_fraction", &I::Params::targetPackingFraction)
-        .def_readwrite("target_pressure", &I::Params::targetPressure);
-    defFromParams<I>(iso);
-    iso.def_property_readonly("done", &I::done)
-        .def_property_readonly("strain", [](const I& i) { return i.params().strain; })
-        .def_property_readonly("target_packing_fraction", [](const I& i) { return i.params().targetPackingFraction; })
-        .def_property_readonly("target_pressure", [](const I& i) { return i.params().targetPressure; });
+    defDeclaredParams<I>(iso, "IsotropicCompression's parameters");
+    iso.def_property_readonly("done", &I::done);
 
     m.def(
         "measure_periodic",

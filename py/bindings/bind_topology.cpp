@@ -1,4 +1,5 @@
 #include "bindings.hpp"
+#include "ParameterBinding.hpp"
 
 #include "core/Scene.hpp"
 #include "core/Errors.hpp"
@@ -102,20 +103,11 @@ void bind_topology(py::module_& m) {
           "Laguerre cells of spheres in the periodic cell [0, box) (pkg/topology/LaguerreCells.hpp)");
 
     using C = NeighbourCollider;
-    // Params bound once by field name (as the solvers' in bind_relax.cpp); py/compacta/engines.py forwards
-    // keywords to it.
+    // With its Params from the Params' one declaration (ParameterBinding.hpp).
     py::class_<C, Collider, std::shared_ptr<C>> cls(m, "NeighbourCollider");
-    py::class_<C::Params>(cls, "Params")
-        .def(py::init<>())
-        .def_readwrite("skin", &C::Params::skin)
-        .def_property(
-            "search", [](const C::Params& p) { return std::string(C::searchName(p.search)); },
-            [](C::Params& p, const std::string& name) { p.search = C::searchNamed(name); },
-            "how candidate pairs are found: 'grid' (default) or 'triangulation'")
-        .def_readwrite("check_brute_force", &C::Params::checkBruteForce);
-    defFromParams<C>(cls);
+    defDeclaredParams<C>(cls, "NeighbourCollider's parameters");
+    // The skin in use (params.skin 0 resolves to 0.3 x the mean radius), in place of the declared field's.
     cls.def_property_readonly("skin", &C::skin)
-        .def_property_readonly("search", [](const C& c) { return std::string(C::searchName(c.params().search)); })
         .def_property_readonly("overlap_bound", &C::overlapBound)
         .def_property_readonly("stats", [](const C& c) {
             const auto& s = c.stats();

@@ -356,10 +356,10 @@ TEST(Collider, TinyScenesAndBruteForceCheckMode) {
     Built grid = build(randomBed(500, 17.0 * R, 0.9, 0.0, 17), NeighbourCollider::Params{});
     EXPECT_TRUE(grid.collider->stats().lastUsedGrid);
     expectComplete(grid, "grid search");
-    EXPECT_EQ(NeighbourCollider::searchNamed("grid"), NeighbourCollider::Search::Grid);
-    EXPECT_EQ(NeighbourCollider::searchNamed("triangulation"), NeighbourCollider::Search::Triangulation);
-    EXPECT_STREQ(NeighbourCollider::searchName(NeighbourCollider::Search::Triangulation), "triangulation");
-    EXPECT_THROW(NeighbourCollider::searchNamed("force_grid"), InputError);
+    // The declaration names the searches in order; a value past them is no search.
+    NeighbourCollider::Params unknown;
+    unknown.search = static_cast<NeighbourCollider::Search>(2);
+    EXPECT_THROW(NeighbourCollider(unknown, ""), InputError);
 }
 
 TEST(Collider, BadInputThrows) {

@@ -45,11 +45,14 @@ PunchController::Params byStep(double step) {
     return p;
 }
 
-// The default schedule: 1e-3 per step through jamming, 1.6e-2 nominal.
-PunchController::Params fineSchedule() {
+// The default schedule: 1e-3 per step through jamming, 1.6e-2 nominal (the Params' defaults).
+PunchController::Params fineSchedule() { return PunchController::Params{}; }
+
+// Every step the nominal strain increment: no jamming schedule.
+PunchController::Params byStrain(double strain) {
     PunchController::Params p;
-    p.strainIncrement = 0.016;
-    p.jammingIncrement = 0.001;
+    p.strainIncrement = strain;
+    p.jammingIncrement = 0.0;
     return p;
 }
 
@@ -122,9 +125,7 @@ TEST(PunchController, DoubleEndedMovesBothPunchesByHalf) {
 
 TEST(PunchController, StrainShrinksTheGapGeometrically) {
     Scene scene = dieScene(fewSpheres());
-    PunchController::Params p;
-    p.strainIncrement = 0.01;
-    PunchController punch(p);
+    PunchController punch(byStrain(0.01));
     for (int k = 0; k < 5; ++k) punch.run(scene);
     EXPECT_NEAR(upperZ(scene) - lowerZ(scene), H0 * std::pow(0.99, 5), 1e-14 * H0);
 }
@@ -132,8 +133,7 @@ TEST(PunchController, StrainShrinksTheGapGeometrically) {
 // The step's contact resolution (what the solvers count as unjammed) is the fraction of its log strain.
 TEST(PunchController, SetsTheContactResolutionFromItsIncrement) {
     Scene scene = dieScene(fewSpheres());
-    PunchController::Params p;
-    p.strainIncrement = 0.01;
+    PunchController::Params p = byStrain(0.01);
     PunchController punch(p);
     punch.run(scene);
     EXPECT_DOUBLE_EQ(scene.contactResolution, p.unjammedFraction * std::log(1.0 / 0.99));
@@ -344,9 +344,7 @@ TEST(PunchController, AJammingScheduleFromADensityTakesNominalStepsBelowIt) {
 
 TEST(PunchController, WithoutAJammingScheduleEveryStepIsNominal) {
     Scene scene = dieScene(fewSpheres());
-    PunchController::Params p;
-    p.strainIncrement = 0.016;
-    PunchController punch(p);
+    PunchController punch(byStrain(0.016));
     EXPECT_FALSE(punch.inJammingSchedule());
     punch.run(scene);
     EXPECT_NEAR(upperZ(scene) - lowerZ(scene), H0 * (1.0 - 0.016), 1e-14 * H0);
@@ -354,16 +352,20 @@ TEST(PunchController, WithoutAJammingScheduleEveryStepIsNominal) {
 
 TEST(PunchController, BadParametersThrowInputError) {
     auto bad = [](PunchController::Params p) { EXPECT_THROW(PunchController(p, ""), InputError); };
-    PunchController::Params none;
-    bad(none);  // neither step nor strain
-    PunchController::Params both = byStep(1e-6);
-    both.strainIncrement = 1e-3;
-    bad(both);
+    // The defaults are the reference path's: the 1.6e-2 strain increment with the 1e-3 jamming schedule.
+    PunchController::Params defaults;
+    EXPECT_EQ(defaults.strainIncrement, 0.016);
+    EXPECT_EQ(defaults.jammingIncrement, 1e-3);
+    EXPECT_TRUE(PunchController(defaults, "").inJammingSchedule());
+    // A fixed step replaces the strain increment and the schedule.
+    EXPECT_FALSE(PunchController(byStep(1e-6), "").inJammingSchedule());
     bad(byStep(-1e-6));
     bad(byStep(std::nan("")));
     bad(byStep(INFINITY));
     PunchController::Params strain;
     strain.strainIncrement = 0.5;
+    bad(strain);
+    strain.strainIncrement = 0.0;
     bad(strain);
     strain.strainIncrement = -0.1;
     bad(strain);
@@ -408,9 +410,7 @@ TEST(PunchController, SceneErrorsThrowInputError) {
     p.targetDensity = 0.5;
     EXPECT_THROW(PunchController(p).run(noDie), InputError);
     // So does the jamming schedule, which follows the density.
-    PunchController::Params scheduled = byStep(R);
-    scheduled.jammingIncrement = 1e-3;
-    EXPECT_THROW(PunchController(scheduled).run(noDie), InputError);
+    EXPECT_THROW(PunchController(fineSchedule()).run(noDie), InputError);
     // Without a target, no die is needed.
     EXPECT_NO_THROW(PunchController(byStep(R)).run(noDie));
     // An increment that closes the die.

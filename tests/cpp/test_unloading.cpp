@@ -396,6 +396,7 @@ TEST(Unloading, MonotonicLoadingIsBitForBitThePlasticLaw) {
             for (Scene* sc : {&a, &b}) {
                 PunchController::Params p;
                 p.strainIncrement = 2e-3;
+                p.jammingIncrement = 0.0;  // uniform steps: the chain has no die, by which the schedule measures density
                 sc->engines.insert(sc->engines.begin(), std::make_shared<PunchController>(p));
             }
             long iterations = 0;
