@@ -90,8 +90,9 @@ inline std::string show(double v) {
 // The checks of one value, each an InputError "<owner>: <name> must ..., got <value>".
 template <class T>
 void check(const T& value, const std::string& owner, const char* name, const Range& range) {
-    if (!range.contains(static_cast<double>(value)))
-        throw InputError(owner + ": " + name + " must " + range.text() + ", got " + show(static_cast<double>(value)));
+    const double v = static_cast<double>(value);
+    if (!std::isfinite(v)) throw InputError(owner + ": " + name + " must be finite, got " + show(v));
+    if (!range.contains(v)) throw InputError(owner + ": " + name + " must " + range.text() + ", got " + show(v));
 }
 template <class T>
 void check(const std::optional<T>& value, const std::string& owner, const char* name, const Range& range) {

@@ -159,6 +159,11 @@ void Hdf5Recorder::writeHeader(Hdf5File& f, const Scene& scene) const {
     f.setAttribute("/parameters", "fields", params_.fields);
     const int die = DieWalls::find(scene).die;
     f.setAttribute("/parameters", "die_radius", die >= 0 ? std::get<Cylinder>(scene.walls[die].shape).radius : 0.0);
+    auto scriptGives = [this](const std::string& k) { return params_.numbers.count(k) || params_.texts.count(k); };
+    for (const auto& [k, v] : sceneNumbers_)
+        if (!scriptGives(k)) f.setAttribute("/parameters", k, v);
+    for (const auto& [k, v] : sceneTexts_)
+        if (!scriptGives(k)) f.setAttribute("/parameters", k, v);
     for (const auto& [k, v] : params_.numbers) f.setAttribute("/parameters", k, v);
     for (const auto& [k, v] : params_.texts) f.setAttribute("/parameters", k, v);
     std::vector<std::string> names, kinds;

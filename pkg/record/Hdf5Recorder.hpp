@@ -43,6 +43,13 @@ public:
     const Params& params() const { return params_; }
     // Closes the file; a later run starts a new file.
     void close();
+    // The /parameters attributes that describe the scene's engines and bed (py/compacta/settings.py sets them
+    // whenever a scene's engine list changes), written before the script's own numbers and texts, which win
+    // where a name is in both. Without effect on a file already open, whose header is written.
+    void setSceneParameters(std::map<std::string, double> numbers, std::map<std::string, std::string> texts) {
+        sceneNumbers_ = std::move(numbers);
+        sceneTexts_ = std::move(texts);
+    }
 
 private:
     struct Output;
@@ -54,6 +61,8 @@ private:
     void checkRows(const Output& out, long records) const;
 
     Params params_;
+    std::map<std::string, double> sceneNumbers_;
+    std::map<std::string, std::string> sceneTexts_;
     std::unique_ptr<Output> out_;
     long records_ = 0;
 };

@@ -28,7 +28,10 @@ void bind_record(py::module_& m) {
         .def_property_readonly("records", &R::records)
         .def_property_readonly("path", [](const R& r) { return r.params().path; })
         .def_property_readonly("fields", [](const R& r) { return r.params().fields; })
-        .def("close", &R::close);
+        .def("close", &R::close)
+        .def("set_scene_parameters", &R::setSceneParameters, py::arg("numbers"), py::arg("texts"),
+             "the /parameters attributes the scene's engines and bed describe (compacta.settings), written before "
+             "the recorder's own parameters; without effect once the file is open");
     m.attr("RECORDER_FIELDS") = R::knownFields();
     m.attr("CONTACT_HISTORY_COLUMN") = std::string(R::historyColumn);
 }

@@ -1,12 +1,13 @@
 """A die compaction from a bed to a target density: what `compacta compact` and the scenes run."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+import dataclasses
 import sys
 import time
 
 import _compacta
 
+from . import parameters
 from .bed import Bed
 from .engines import (FireRelaxation, GradientFlowRelaxation, Hdf5Recorder, LbfgsRelaxation, PunchController,
                       NewtonRelaxation, NeighbourCollider, density)
@@ -17,34 +18,63 @@ CURVE_HEADER = (f"{'step':>5} {'rho':>7} {'sigma_up[Pa]':>12} {'sigma_low[Pa]':>
                 f"{'iter':>4} {'residual':>9} {'time[s]':>8}")
 
 
-@dataclass
-class CompactionSettings:
-    strain_increment: float = 1.6e-2  # punch increment, a fraction of the current gap (studies/accuracy.md); the
-                                      # recording's /parameters@strain_increment
-    jamming_increment: float = 1e-3  # increment from the start until the bed has stayed jammed over jamming_span
-                                     # (PunchController's schedule; 0: none), studies/physics_validation.md
-    jamming_span: float = 0.0     # density span past the jamming onset kept at jamming_increment
-    jamming_ramp: float = 10 ** 0.1  # then the increment grows by this per jammed step to strain_increment:
-                                     # ten states per decade of rho - rho_c (PunchController)
-    jamming_restart: bool = True  # an unjammed state past the span takes the fine increment again
-    jamming_from: float = 0.0     # the schedule's fine steps start at this density (0: at the first step)
-    unjammed_fraction: float = 0.05  # a state is unjammed when no overlap gamma/(2R) exceeds this fraction of its
-                                     # step's strain (PunchController; 0: the solvers' 1e-9), doc/physics.md
-    rho_max: float = 0.85         # stop at this relative density
-    tol: float = _compacta.DEFAULT_TOLERANCE  # |r|_inf / f_mean (pkg/relax/Convergence.hpp)
-    linear_solver: str = "cholmod"
-    relaxation: str = "lbfgs"     # "lbfgs" (L-BFGS: FIRE takes 1.2-2.3x its CPU on the 6k bed to rho = 0.95),
-                                  # "fire" (FIRE alone) or "newton" (FIRE finishes solves Newton crawls through;
-                                  # 3x slower than FIRE on 1000 spheres), studies/performance.md
-    neighbours: str = "grid"      # candidate pairs from a cell "grid" or the CGAL "triangulation" (same pairs;
-                                  # the grid rebuilds 10x faster for monodisperse beds, studies/performance.md)
-    double_ended: bool = False
-    die_curvature: bool = False
-    max_iterations: int | None = None  # solver iterations per step before ConvergenceError; None: the solver's
-                                       # default (FIRE and L-BFGS max(1 000 000, 25 N), Newton 1 000). Onset
-                                       # steps take up to ~7e5 iterations on the 6k bed (studies/performance.md)
-    fields: tuple = tuple(_compacta.RECORDER_FIELDS)  # every field the recorder knows
-    record_every: int = 1
+# The settings of a compaction, each named once. Most are engine parameters: their defaults, ranges and docs are
+# the C++ declaration's (compacta.parameters), so a scene script that builds the same engines with their defaults
+# takes the path `compacta compact` takes. The setting's name is the recording's /parameters attribute and,
+# with dashes, the CLI option.
+ENGINE_SETTINGS = {  # setting: (engine class, its field)
+    "strain_increment": (PunchController, "strain_increment"),
+    "jamming_increment": (PunchController, "jamming_increment"),
+    "jamming_span": (PunchController, "jamming_span"),
+    "jamming_ramp": (PunchController, "jamming_ramp"),
+    "jamming_restart": (PunchController, "jamming_restart"),
+    "jamming_from": (PunchController, "jamming_from"),
+    "unjammed_fraction": (PunchController, "unjammed_fraction"),
+    "double_ended": (PunchController, "double_ended"),
+    "rho_max": (PunchController, "target_density"),
+    "tol": (LbfgsRelaxation, "tol"),  # every solver's tol has the same declaration (SolverParameters.hpp)
+    "max_iterations": (LbfgsRelaxation, "max_iterations"),  # None: the solver's automatic budget
+    "linear_solver": (NewtonRelaxation, "linear_solver"),
+    "neighbours": (NeighbourCollider, "search"),
+}
+# The settings that are no engine parameter: which engines to build, how the die wall bends, and what to record.
+# (rho_max is the punch's target_density, but a compaction needs one: its default is the study's.)
+SOLVERS = {"lbfgs": LbfgsRelaxation, "fire": FireRelaxation, "newton": NewtonRelaxation,
+           "gradient_flow": GradientFlowRelaxation}
+COMPACTION_DEFAULTS = {
+    "rho_max": 0.85,  # stop at this relative density
+    "relaxation": "lbfgs",  # the static solver (SOLVERS): L-BFGS is the fastest on the study's beds
+                            # (studies/performance.md)
+    "die_curvature": False,  # concave die wall radius correction (Scene.die)
+    "fields": tuple(_compacta.RECORDER_FIELDS),  # every field the recorder knows
+    "record_every": 1,
+}
+
+
+def setting_declaration(name: str) -> dict:
+    """The C++ declaration of an engine setting (compacta.parameters.field)."""
+    engine, field_name = ENGINE_SETTINGS[name]
+    return parameters.field(engine, field_name)
+
+
+def _settings_fields():
+    fields = []
+    for name in ENGINE_SETTINGS:
+        default = COMPACTION_DEFAULTS.get(name, setting_declaration(name)["default"])
+        fields.append((name, object, dataclasses.field(default=default)))
+    for name, default in COMPACTION_DEFAULTS.items():
+        if name not in ENGINE_SETTINGS:
+            fields.append((name, object, dataclasses.field(default=default)))
+    return fields
+
+
+CompactionSettings = dataclasses.make_dataclass("CompactionSettings", _settings_fields())
+CompactionSettings.__module__ = __name__
+CompactionSettings.ENGINE_SETTINGS = tuple(ENGINE_SETTINGS)
+CompactionSettings.declaration = staticmethod(setting_declaration)  # what validation.compaction checks against
+CompactionSettings.__doc__ = ("The settings of a compaction (what `compacta compact` takes): "
+                              + ", ".join(f"{f.name} = {f.default!r}" for f in dataclasses.fields(CompactionSettings))
+                              + ". The engine settings' defaults are the engines' own (ENGINE_SETTINGS).")
 
 
 def law_from(name: str, *, m: float = 5.0, kappa: float = 245e9, E: float = 10e9, nu: float = 0.3):
@@ -64,34 +94,38 @@ def law_defaults() -> dict:
 
 
 def relaxation_engine(settings: CompactionSettings):
-    """The static solver a setting names; both stop at the same criterion (pkg/relax/Convergence.hpp)."""
-    budget = {} if settings.max_iterations is None else {"max_iterations": settings.max_iterations}
-    if settings.relaxation == "newton":
-        return NewtonRelaxation(tol=settings.tol, linear_solver=settings.linear_solver, label="relax", **budget)
-    if settings.relaxation == "fire":
-        return FireRelaxation(tol=settings.tol, label="relax", **budget)
-    if settings.relaxation == "lbfgs":
-        return LbfgsRelaxation(tol=settings.tol, label="relax", **budget)
-    if settings.relaxation == "gradient_flow":
-        return GradientFlowRelaxation(tol=settings.tol, label="relax", **budget)
-    raise ValueError(f"relaxation must be 'fire', 'lbfgs', 'newton' or 'gradient_flow', got {settings.relaxation!r}")
+    """The static solver a setting names; all stop at the same criterion (pkg/relax/Convergence.hpp)."""
+    if settings.relaxation not in SOLVERS:
+        raise ValueError(f"relaxation must be one of {', '.join(map(repr, SOLVERS))}, got {settings.relaxation!r}")
+    solver = SOLVERS[settings.relaxation]
+    given = {"max_iterations": settings.max_iterations} if settings.max_iterations is not None else {}
+    if "linear_solver" in parameters.names(solver):
+        given["linear_solver"] = settings.linear_solver
+    return solver(tol=settings.tol, label="relax", **given)
 
 
 def punch_engine(settings: CompactionSettings):
     """The punch a setting names: its increment, jamming schedule, direction and density target."""
-    return PunchController(strain_increment=settings.strain_increment, until=density(settings.rho_max),
-                           double_ended=settings.double_ended, jamming_increment=settings.jamming_increment,
-                           jamming_span=settings.jamming_span, jamming_ramp=settings.jamming_ramp,
-                           jamming_restart=settings.jamming_restart,
-                           jamming_from=settings.jamming_from, unjammed_fraction=settings.unjammed_fraction,
-                           label="punch")
+    given = {field_name: getattr(settings, name) for name, (engine, field_name) in ENGINE_SETTINGS.items()
+             if engine is PunchController and name != "rho_max"}
+    return PunchController(until=density(settings.rho_max), label="punch", **given)
 
 
 def collider_engine(settings: CompactionSettings):
     """The candidate-pair search a setting names; both give every pair within the skin."""
-    if settings.neighbours not in ("grid", "triangulation"):
-        raise ValueError(f"neighbours must be 'grid' or 'triangulation', got {settings.neighbours!r}")
     return NeighbourCollider(search=settings.neighbours, label="collider")
+
+
+def recorded_settings(settings: CompactionSettings) -> dict:
+    """A compaction's settings as its recording's /parameters attributes: every setting under its own name
+    (flags as 0 or 1; an automatic max_iterations left out), the recorder's fields and interval aside."""
+    attrs = {}
+    for f in dataclasses.fields(settings):
+        value = getattr(settings, f.name)
+        if f.name in ("fields", "record_every") or value is None:
+            continue
+        attrs[f.name] = int(value) if isinstance(value, bool) else value
+    return attrs
 
 
 def build_scene(bed: Bed, law, settings: CompactionSettings | None = None, out: str | None = None,
@@ -106,17 +140,9 @@ def build_scene(bed: Bed, law, settings: CompactionSettings | None = None, out: 
         relaxation_engine(settings),
     ]
     if out is not None:
-        attrs = {"strain_increment": settings.strain_increment, "jamming_increment": settings.jamming_increment,
-                 "jamming_span": settings.jamming_span, "jamming_from": settings.jamming_from,
-                 "jamming_ramp": settings.jamming_ramp, "jamming_restart": int(settings.jamming_restart),
-                 "unjammed_fraction": settings.unjammed_fraction,
-                 "rho_max": settings.rho_max, "tolerance": settings.tol,
-                 "relaxation": settings.relaxation, "neighbours": settings.neighbours,
-                 "linear_solver": settings.linear_solver, "double_ended": settings.double_ended,
-                 "radius": bed.radius, "die_diameter": bed.die_diameter, "bed_method": bed.method,
-                 "initial_density": bed.relative_density()}  # compacta.resume replays the schedule from it
-        if settings.max_iterations is not None:
-            attrs["max_iterations"] = settings.max_iterations
+        attrs = recorded_settings(settings)
+        attrs.update({"radius": bed.radius, "die_diameter": bed.die_diameter, "bed_method": bed.method,
+                      "initial_density": bed.relative_density()})  # compacta.resume replays the schedule from it
         if bed.seed is not None:
             attrs["seed"] = bed.seed
         for key in ("radius_spread", "radius_distribution"):  # a polydisperse deposition

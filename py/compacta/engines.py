@@ -1,18 +1,18 @@
-"""The engines a scene script puts in scene.engines, with Python-side argument checks.
+"""The engines a scene script puts in scene.engines.
 
-Each class is the compiled engine with keyword arguments that read like a script. The keywords are the
-fields of the engine's C++ Params struct, bound by name (e.g. compacta.FireRelaxation.Params()), and set on
-it by name: the defaults are the C++ ones, written once in the struct. Numeric ranges are checked in C++,
-which raises compacta.InputError (a ValueError) naming the parameter."""
+Each class is the compiled engine with keyword arguments that read like a script. The keywords are the fields
+of the engine's C++ Params struct, declared there once with their defaults, ranges and docs
+(core/Parameters.hpp), and set on it by name (compacta.parameters): a wrong type is a TypeError and a value out
+of range a compacta.InputError (a ValueError), each naming the parameter. Each class's docstring lists its
+parameters from that declaration."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-import math
 import numbers
 
 import _compacta
 
-from . import writelock
+from . import parameters, writelock
 
 FIELDS = list(_compacta.RECORDER_FIELDS)
 
@@ -47,17 +47,6 @@ def _positive(name, value):
         raise ValueError(f"{name} must be a positive number, got {value!r}")
 
 
-def _integers(**values):
-    """TypeError unless every value given is an integer (not a bool); None stands for "automatic"."""
-    for name, value in values.items():
-        if value is not None and (not isinstance(value, numbers.Integral) or isinstance(value, bool)):
-            raise TypeError(f"{name} must be an integer")
-
-
-def _optional_int(value):
-    return None if value is None else int(value)
-
-
 def _label(label):
     if not isinstance(label, str):
         raise TypeError(f"label must be a string, got {type(label).__name__}")
@@ -65,34 +54,27 @@ def _label(label):
 
 
 def params_fields(engine_class) -> list[str]:
-    """The keyword parameters of an engine class: the fields of its C++ Params struct."""
+    """The keyword parameters of an engine class: the declared fields of its C++ Params struct, sorted (for a
+    compiled class whose Params has no declaration, such as the deposition's, its bound fields)."""
+    if hasattr(engine_class.Params, "declaration"):
+        return sorted(parameters.names(engine_class))
     return sorted(name for name in dir(engine_class.Params) if not name.startswith("_"))
 
 
-def _params(engine_class, given: dict):
-    """engine_class.Params with each keyword given set on the field of that name (the C++ defaults for the
-    rest). A keyword that is no field, or a value of the wrong type, is a TypeError naming it."""
-    params = engine_class.Params()
-    fields = params_fields(engine_class)
-    for key, value in given.items():
-        if key not in fields:
-            raise TypeError(f"{engine_class.__name__}: unknown parameter {key!r}; "
-                            f"parameters: {', '.join(fields)}, label")
-        try:
-            setattr(params, key, value)
-        except TypeError:
-            raise TypeError(f"{engine_class.__name__}: {key} cannot be {value!r} ({type(value).__name__}); "
-                            f"the default is {getattr(params, key)!r}") from None
-    return params
+def _described(cls):
+    """cls with the declared parameters of its compiled engine appended to its docstring."""
+    cls.__doc__ = (cls.__doc__ or "").rstrip() + "\n\n" + parameters.docstring(cls.__mro__[1])
+    return cls
 
 
+@_described
 class PunchController(_compacta.PunchController):
-    """Moves the upper punch (or both) by `step` metres, or by `strain_increment` x the punch gap, per step."""
+    """Moves the upper punch (or both) by `strain_increment` x the punch gap per step, on the jamming schedule
+    through the onset (the reference path, the defaults), or by a fixed `step` in metres; until= stops it at a
+    density or pressure target."""
 
     def __init__(self, step: float | None = None, *, until: StopAt | list | None = None, label: str = "",
                  **params):
-        """params: strain_increment, double_ended, affine_predictor, adaptive, jamming_increment, jamming_span,
-        jamming_ramp, jamming_restart, jamming_from, unjammed_fraction (PunchController.Params; doc/physics.md)."""
         # Without a density target the controller stops with an InputError once the density reaches 1.
         targets = [] if until is None else (list(until) if isinstance(until, (list, tuple)) else [until])
         for t in targets:
@@ -101,23 +83,23 @@ class PunchController(_compacta.PunchController):
             params["target_density" if t.kind == "density" else "target_pressure"] = t.value
         if step is not None:
             params["step"] = step
-        for key in ("step", "strain_increment"):  # NaN would otherwise read as "not given" in the C++ check
-            value = params.get(key)
-            if isinstance(value, numbers.Real) and not math.isfinite(value):
-                raise ValueError(f"PunchController: {key} must be finite, got {value!r}")
-        super().__init__(_params(_compacta.PunchController, params), _label(label))
+        if params.get("step") and "strain_increment" in params:  # the fixed step would silently win
+            raise ValueError("PunchController: give either step (metres) or strain_increment (a fraction of the "
+                             "gap), not both: a fixed step replaces the strain increment and the jamming schedule")
+        super().__init__(parameters.build(_compacta.PunchController, params), _label(label))
 
 
+@_described
 class PunchWithdrawal(_compacta.PunchWithdrawal):
     """Raises the upper punch by `step` metres per step until it carries no force (springback after a
     compaction); `done` is True then."""
 
     def __init__(self, step: float, *, label: str = "", **params):
-        """params: affine_predictor, adaptive (PunchWithdrawal.Params)."""
         params["step"] = step
-        super().__init__(_params(_compacta.PunchWithdrawal, params), _label(label))
+        super().__init__(parameters.build(_compacta.PunchWithdrawal, params), _label(label))
 
 
+@_described
 class IsotropicCompression(_compacta.IsotropicCompression):
     """Scales a periodic cell and every centre by 1 - strain per step (strain < 0 dilates), until a target:
     compacta.packing_fraction(x) or compacta.pressure(p) (the virial pressure [Pa]), or a list of both."""
@@ -129,93 +111,51 @@ class IsotropicCompression(_compacta.IsotropicCompression):
             if not isinstance(t, StopAt) or t.kind not in ("packing_fraction", "pressure"):
                 raise TypeError("until= takes compacta.packing_fraction(x) or compacta.pressure(p) (or a list)")
             params["target_packing_fraction" if t.kind == "packing_fraction" else "target_pressure"] = t.value
-        super().__init__(_params(_compacta.IsotropicCompression, params), _label(label))
+        super().__init__(parameters.build(_compacta.IsotropicCompression, params), _label(label))
 
 
+@_described
 class NeighbourCollider(_compacta.NeighbourCollider):
     """Candidate pairs within R_i + R_j + skin, from a cell grid (search="grid", the default) or from CGAL's
     regular triangulation (search="triangulation"): the same pairs; `skin` [m] defaults to 0.3 R."""
 
     def __init__(self, skin: float | None = None, *, label: str = "", **params):
-        """params: search, check_brute_force (NeighbourCollider.Params)."""
         if skin is not None:
             params["skin"] = skin
-        super().__init__(_params(_compacta.NeighbourCollider, params), _label(label))
+        super().__init__(parameters.build(_compacta.NeighbourCollider, params), _label(label))
 
 
-class NewtonRelaxation(_compacta.NewtonRelaxation):
-    """Newton static solver: converged when `|r|_inf / f_mean <= tol`."""
-
+def _solver(compiled, summary: str):
+    """The Python class of a compiled static solver: the tolerance as its first argument, the other declared
+    fields as keywords. Every solver stops at the same criterion `|r|_inf / f_mean <= tol` and reports the same
+    stats (scene.relaxation)."""
     def __init__(self, tol: float | None = None, *, label: str = "", **params):
-        """params: max_iterations, force_threshold, max_step, linear_solver, gauss_newton, min_shift,
-        line_search, fire_after (NewtonRelaxation.Params)."""
         if tol is not None:
             params["tol"] = tol
-        if params.get("linear_solver", "cholmod") not in ("cholmod", "cg"):
-            raise ValueError(f"linear_solver must be 'cholmod' or 'cg', got {params['linear_solver']!r}")
-        _integers(max_iterations=params.get("max_iterations"), fire_after=params.get("fire_after"))
-        super().__init__(_params(_compacta.NewtonRelaxation, params), _label(label))
+        compiled.__init__(self, parameters.build(compiled, params), _label(label))
+
+    cls = type(compiled.__name__, (compiled,), {"__init__": __init__, "__doc__": summary, "__module__": __name__})
+    return _described(cls)
 
 
-class FireRelaxation(_compacta.FireRelaxation):
-    """FIRE static solver (Bitzek et al. 2006; FIRE 2.0 of Guenole et al. 2020 unless fire2=False), one of the
-    three behind the same interface (LbfgsRelaxation is the default of compacta compact): same energy, same
-    criterion `|r|_inf / f_mean <= tol`, same stats.
+NewtonRelaxation = _solver(_compacta.NewtonRelaxation, """Newton static solver with a Levenberg-Marquardt shift and
+    a line search; FIRE finishes a solve Newton crawls through (fire_after).""")
 
-    Unit masses; dt0 = dt_scale / sqrt(k_max) with k_max the largest particle stiffness (sum of F' over its
-    contacts) [s], dt_max = dt_max_factor * dt0, dt_min = dt_min_factor * dt0; at most max_step R of
-    displacement per particle per FIRE step; n_min, f_inc, f_dec, alpha_start, f_alpha as in FIRE.
-    max_iterations: FIRE steps per scene step before ConvergenceError; None: max(1 000 000, 25 N) for a bed of
-    N spheres (FireRelaxation.automatic_budget), since the jamming-onset increments lengthen with the bed.
-    stall_window: FIRE steps without progress (no new energy low, residual not halved) before
-    ConvergenceError; None: max(20 000, 2 N) (FireRelaxation.automatic_stall_window)."""
+FireRelaxation = _solver(_compacta.FireRelaxation, """FIRE static solver (Bitzek et al. 2006; FIRE 2.0 of Guenole
+    et al. 2020 unless fire2=False), unit masses, dt0 = dt_scale / sqrt(k_max) with k_max the largest particle
+    stiffness (the sum of F' over its contacts), at most max_step R of displacement per particle per step. The
+    budget and the stall window default to automatic_budget(N) = max(1 000 000, 25 N) and
+    automatic_stall_window(N) = max(20 000, 2 N), since the jamming-onset increments lengthen with the bed.""")
 
-    def __init__(self, tol: float | None = None, *, label: str = "", **params):
-        """params: the fields of FireRelaxation.Params (max_iterations, force_threshold, max_step, n_min,
-        f_inc, f_dec, alpha_start, f_alpha, dt_scale, dt_max_factor, dt_min_factor, initial_delay,
-        stiffness_every, fire2, stall_window)."""
-        if tol is not None:
-            params["tol"] = tol
-        _integers(**{k: params.get(k) for k in ("n_min", "initial_delay", "stiffness_every", "max_iterations",
-                                                  "stall_window")})
-        super().__init__(_params(_compacta.FireRelaxation, params), _label(label))
+LbfgsRelaxation = _solver(_compacta.LbfgsRelaxation, """Limited-memory BFGS static solver with a backtracking line
+    search (stats "energy_evaluations" counts the line search): the default of compacta compact. Budget and stall
+    window as FireRelaxation's.""")
 
-
-class LbfgsRelaxation(_compacta.LbfgsRelaxation):
-    """Limited-memory BFGS static solver with a backtracking line search: same energy, same criterion
-    `|r|_inf / f_mean <= tol` and same stats as the others (stats "energy_evaluations" counts the line search).
-
-    memory: curvature pairs kept; at most max_step R of displacement per particle per step; armijo: the
-    sufficient-decrease constant.
-    max_iterations: iterations per scene step before ConvergenceError; None: max(1 000 000, 25 N) as FIRE.
-    stall_window: iterations without progress before ConvergenceError; None: max(20 000, 2 N)."""
-
-    def __init__(self, tol: float | None = None, *, label: str = "", **params):
-        """params: max_iterations, force_threshold, max_step, memory, armijo, stall_window
-        (LbfgsRelaxation.Params)."""
-        if tol is not None:
-            params["tol"] = tol
-        _integers(**{k: params.get(k) for k in ("memory", "max_iterations", "stall_window")})
-        super().__init__(_params(_compacta.LbfgsRelaxation, params), _label(label))
-
-
-class GradientFlowRelaxation(_compacta.GradientFlowRelaxation):
-    """The quasi-static reference: overdamped gradient flow dx/dt = -grad(energy), explicit Euler at
-    dt = dt_scale / k_max (k_max the stiffest particle), every step scaled so no particle moves more than
-    max_step R (a uniform scaling keeps the path). Same criterion `|r|_inf / f_mean <= tol` and stats as the
-    other solvers ("energy_evaluations" counts the rejected steps too). Slow: for checking the others on small
-    beds (bench/path_study.py).
-
-    max_iterations: Euler steps per scene step before ConvergenceError; None: max(2 000 000, 250 N).
-    stall_window: steps without progress before ConvergenceError; None: max(200 000, 20 N)."""
-
-    def __init__(self, tol: float | None = None, *, label: str = "", **params):
-        """params: max_iterations, force_threshold, max_step (default 0.01), dt_scale (0.5), stiffness_every,
-        stall_window (GradientFlowRelaxation.Params)."""
-        if tol is not None:
-            params["tol"] = tol
-        _integers(**{k: params.get(k) for k in ("stiffness_every", "max_iterations", "stall_window")})
-        super().__init__(_params(_compacta.GradientFlowRelaxation, params), _label(label))
+GradientFlowRelaxation = _solver(_compacta.GradientFlowRelaxation, """The quasi-static reference: overdamped gradient
+    flow dx/dt = -grad(energy), explicit Euler at dt = dt_scale / k_max (k_max the stiffest particle), every step
+    scaled so no particle moves more than max_step R (a uniform scaling keeps the path); "energy_evaluations"
+    counts the rejected steps too. Slow: for checking the others on small beds (bench/path_study.py). Budget
+    max(2 000 000, 250 N), stall window max(200 000, 20 N).""")
 
 
 class Hdf5Recorder(_compacta.Hdf5Recorder):
@@ -249,9 +189,9 @@ class Hdf5Recorder(_compacta.Hdf5Recorder):
                 texts[name] = str(value)
         if not isinstance(every, numbers.Integral) or every < 1:
             raise ValueError("Hdf5Recorder: every must be an integer >= 1")
-        params = _params(_compacta.Hdf5Recorder,
-                         dict(path=os.fspath(path), fields=fields, numbers=numbers_, texts=texts,
-                              append=bool(append)))
+        params = _compacta.Hdf5Recorder.Params()
+        params.path, params.fields, params.numbers, params.texts = os.fspath(path), fields, numbers_, texts
+        params.append = bool(append)
         # The write lock is held from here until close() (or until this recorder is collected, or the
         # process ends): another process's recorder or `compacta resume` of the same file is refused.
         lock = writelock.acquire(path, "Hdf5Recorder: path")

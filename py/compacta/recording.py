@@ -71,8 +71,10 @@ def _marked_open_for_write(path) -> bool:
 # read back as anything else, the file was damaged or edited.
 NUMERIC_PARAMETERS = ("m", "kappa", "youngs_modulus", "poisson_ratio", "radius", "die_diameter", "die_radius",
                       "n_particles", "strain_increment", "jamming_increment", "jamming_span", "jamming_from",
-                      "jamming_ramp", "jamming_restart", "unjammed_fraction", "rho_max", "tolerance",
-                      "initial_density", "seed", "max_iterations", "double_ended")
+                      "jamming_ramp", "jamming_restart", "unjammed_fraction", "rho_max", "tol", "tolerance",
+                      "initial_density", "seed", "max_iterations", "double_ended", "die_curvature")
+# Attributes that recordings made before a setting took its one name carry under another: read as the new one.
+RENAMED_PARAMETERS = {"tolerance": "tol"}
 
 # What h5py raises on a damaged file (truncated, bit-flipped, a dataset of the wrong type or shape).
 _DAMAGE = (OSError, KeyError, ValueError, TypeError, RuntimeError, IndexError, AttributeError)
@@ -120,6 +122,9 @@ class Recording:
             raise RecordingError(f"{self.path}: /compacta@records = {records} is negative (damaged file)")
         self._records = records
         self.parameters = {k: _attribute_value(v) for k, v in self._require("parameters").attrs.items()}
+        for old, new in RENAMED_PARAMETERS.items():
+            if old in self.parameters and new not in self.parameters:
+                self.parameters[new] = self.parameters[old]
         for key, value in self.parameters.items():
             if isinstance(value, float) and not np.isfinite(value):
                 raise RecordingError(f"{self.path}: /parameters@{key} is {value} (damaged file)")

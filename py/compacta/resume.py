@@ -14,18 +14,23 @@ import os
 import h5py
 import numpy as np
 
-from . import validation, writelock
+from . import parameters, validation, writelock
 from .bed import Bed
-from .compaction import CompactionSettings, build_scene, law_from
+from .compaction import ENGINE_SETTINGS, CompactionSettings, build_scene, law_from, setting_declaration
 from .recording import Recording, RecordingError, _open_hdf5
 from .scene import Scene
 
 # What a resumable recording must hold: the last state's positions, its punch heights and density, and the
 # solver's jammed flag and retries of every step (the controller's schedule follows them).
 REQUIRED_FIELDS = ("positions", "punch", "solver")
-# Recorded by compaction.build_scene; a recording without them was not written by `compacta compact`.
-SETTING_KEYS = ("strain_increment", "jamming_increment", "jamming_span", "jamming_from", "rho_max", "tolerance",
+# Recorded by compaction.build_scene since recordings could be resumed; a recording without them was not
+# written by `compacta compact`. (Recording.parameters reads an older name, such as tolerance, as today's.)
+SETTING_KEYS = ("strain_increment", "jamming_increment", "jamming_span", "jamming_from", "rho_max", "tol",
                 "relaxation", "neighbours", "linear_solver", "double_ended", "radius", "die_diameter")
+# The settings a recording made before they existed lacks, and what its run did instead: it doubled its
+# increment after the span whatever came next, and took the solvers' own unjammed threshold. Its path is
+# replayed and continued so.
+BEFORE_THE_SETTING = {"jamming_ramp": 2.0, "jamming_restart": False, "unjammed_fraction": 0.0}
 # Per-record datasets (one row per record), trimmed to the complete records.
 PER_RECORD_GROUPS = ("particles/all/position", "particles/all/box/edges")
 CONTACT_GROUPS = ("contacts/pair", "contacts/wall")
@@ -48,18 +53,15 @@ def settings_of(rec: Recording, *, rho_max: float | None = None, max_iterations:
                              f"per-contact state is not restored")
     if p.get("die_wall") not in ("flat", "curved"):
         raise RecordingError(f"{rec.path}: /parameters@die_wall must be 'flat' or 'curved', got {p.get('die_wall')!r}")
-    budget = max_iterations if max_iterations is not None else p.get("max_iterations")
-    return CompactionSettings(
-        strain_increment=float(p["strain_increment"]), jamming_increment=float(p["jamming_increment"]),
-        jamming_span=float(p["jamming_span"]), jamming_from=float(p["jamming_from"]),
-        # A recording made before these settings existed doubled its increment after the span whatever came
-        # next, and took the solvers' own unjammed threshold: its path is replayed and continued so.
-        jamming_ramp=float(p.get("jamming_ramp", 2.0)), jamming_restart=bool(p.get("jamming_restart", 0)),
-        unjammed_fraction=float(p.get("unjammed_fraction", 0.0)),
-        rho_max=float(p["rho_max"] if rho_max is None else rho_max), tol=float(p["tolerance"]),
-        linear_solver=str(p["linear_solver"]), relaxation=str(p["relaxation"]), neighbours=str(p["neighbours"]),
-        double_ended=bool(p["double_ended"]), die_curvature=p["die_wall"] == "curved",
-        max_iterations=None if budget is None else int(budget), fields=tuple(rec.fields))
+    given = dict(BEFORE_THE_SETTING)
+    given.update({name: parameters.from_recorded(setting_declaration(name), p[name]) for name in ENGINE_SETTINGS
+                  if name in p})
+    if rho_max is not None:
+        given["rho_max"] = rho_max
+    if max_iterations is not None:
+        given["max_iterations"] = max_iterations
+    return CompactionSettings(**given, relaxation=str(p["relaxation"]), die_curvature=p["die_wall"] == "curved",
+                              fields=tuple(rec.fields))
 
 
 def law_of(rec: Recording):

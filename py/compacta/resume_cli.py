@@ -24,8 +24,9 @@ def _resume(args) -> int:
     validation.input_file(args.recording, "recording")
     if args.out is not None:
         validation.output_path(args.out, "--out", inputs=[args.recording])
-    if args.rho_max is not None and not 0 < args.rho_max < 1:
-        raise ValueError(f"--rho-max must lie in (0, 1), got {args.rho_max}")
+    if args.rho_max is not None:  # the range of compact's --rho-max: the punch's declared target_density
+        from .compaction import setting_declaration
+        validation.declared("--rho-max", args.rho_max, setting_declaration("rho_max"))
     if args.max_iterations is not None:
         validation.integer("--max-iterations", args.max_iterations, 1, validation.MAX_ITERATIONS)
     from .compaction import last_step, run_compaction

@@ -11,6 +11,8 @@ import tempfile
 
 import numpy as np
 
+from . import parameters
+
 # Stiffness times (2R)^2 [N] outside this range leaves contact forces near the limits of double precision
 # (forces at gamma/2R = 1e-9 are ~1e-14 of it), so the recorded forces and stresses would lose digits.
 FORCE_SCALE_RANGE = (1e-250, 1e250)
@@ -57,6 +59,27 @@ def integer(name: str, value, low=None, high=None) -> int:
     if high is not None and value > high:
         raise ValueError(f"{name} must be <= {high}, got {value}")
     return int(value)
+
+
+def declared(name: str, value, entry: dict):
+    """value checked against an engine parameter's C++ declaration (compacta.parameters): its type, and its range
+    or choices; ValueError naming `name` (an option, a table key) otherwise. None passes for an optional field."""
+    if value is None and entry["optional"]:
+        return None
+    kind = entry["type"]
+    if kind == "bool":
+        if not isinstance(value, (bool, np.bool_)):
+            raise ValueError(f"{name} must be true or false, got {value!r}")
+        return bool(value)
+    if kind == "str":
+        if value not in entry["choices"]:
+            raise ValueError(f"{name} must be one of {', '.join(map(repr, entry['choices']))}, got {value!r}")
+        return value
+    x = integer(name, value) if kind == "int" else finite(name, value)
+    if not parameters.contains(entry, x):
+        limits = parameters.range_text(entry)
+        raise ValueError(f"{name} must {'lie in' if limits[0] in '([' else 'be'} {limits}, got {value!r}")
+    return x
 
 
 # ---- paths -----------------------------------------------------------------------------------------
@@ -307,14 +330,13 @@ def memory(n: int, die_diameter: float, radius: float, what: str = "the scene") 
                          f"--diameter and --radius")
 
 
-def _punch_increment(name: str, value, rho0: float | None, rho_max: float, zero: str | None = None) -> None:
-    """A punch strain per step in (0, 0.5) (or exactly 0 when `zero` says what 0 means), at least MIN_INCREMENT,
-    and reaching rho_max from rho0 in at most MAX_STEPS steps."""
-    increment = finite(name, value, 0.0, 0.5, low_open=zero is None)
+def _punch_increment(name: str, increment: float, rho0: float | None, rho_max: float) -> None:
+    """A punch strain per step (0: none) at least MIN_INCREMENT, reaching rho_max from rho0 in at most MAX_STEPS
+    steps."""
     if increment == 0:
         return
     if increment < MIN_INCREMENT:
-        raise ValueError(f"{name} {increment:g} is below {MIN_INCREMENT:g}" + (f" (0: {zero})" if zero else ""))
+        raise ValueError(f"{name} {increment:g} is below {MIN_INCREMENT:g}")
     steps = steps_estimate(rho0, rho_max, increment) if rho0 is not None else 0.0
     if steps > MAX_STEPS:
         raise ValueError(f"{name} {increment:g}: reaching rho = {rho_max:g} from {rho0:.4f} would take "
@@ -327,11 +349,18 @@ def cli_name(key: str) -> str:
 
 
 def compaction(settings, rho0: float | None, name=cli_name) -> list[str]:
-    """Checks a CompactionSettings against the bed's initial density (None: not known yet, as when a campaign
-    table is read; the checks against it wait for the bed); returns the warnings to print. name(key) names
-    a setting in the messages (the CLI's options; a campaign table's keys)."""
+    """Checks a CompactionSettings against the declarations of its engine settings (settings.declaration) and
+    against the bed's initial density (None: not known yet, as when a campaign table is read; the checks
+    against it wait for the bed); returns the warnings to print. name(key) names a setting in the messages (the
+    CLI's options; a campaign table's keys)."""
     warnings = []
-    rho_max = finite(name("rho_max"), settings.rho_max, 0.0, 2.0)
+    for key in settings.ENGINE_SETTINGS:
+        declared(name(key), getattr(settings, key), settings.declaration(key))
+    if settings.max_iterations is not None:
+        integer(name("max_iterations"), settings.max_iterations, 1, MAX_ITERATIONS)
+    rho_max = settings.rho_max
+    if not rho_max > 0:
+        raise ValueError(f"{name('rho_max')} must be > 0: a compaction needs a target density, got {rho_max!r}")
     if rho0 is not None and rho_max <= rho0:
         raise ValueError(f"{name('rho_max')} {rho_max:g} is not above the bed's initial density rho0 = {rho0:.4f}: "
                          f"there is nothing to compact")
@@ -342,15 +371,7 @@ def compaction(settings, rho0: float | None, name=cli_name) -> list[str]:
                            if rho_max > 1 else ""))
     _punch_increment(name("strain_increment"), settings.strain_increment, rho0, rho_max)
     # The schedule lasts until jamming, which is not known in advance: at worst to rho_max.
-    _punch_increment(name("jamming_increment"), settings.jamming_increment, rho0, rho_max,
-                     zero="no jamming schedule")
-    finite(name("jamming_span"), settings.jamming_span, 0.0, 1.0, low_open=False)
-    finite(name("jamming_from"), settings.jamming_from, 0.0, 2.0, low_open=False)
-    finite(name("jamming_ramp"), settings.jamming_ramp, 1.0, 16.0, low_open=False, high_open=False)
-    finite(name("unjammed_fraction"), settings.unjammed_fraction, 0.0, 0.5, low_open=False, high_open=False)
-    finite(name("tol"), settings.tol, 0.0, 1.0)
-    if settings.max_iterations is not None:
-        integer(name("max_iterations"), settings.max_iterations, 1, MAX_ITERATIONS)
+    _punch_increment(name("jamming_increment"), settings.jamming_increment, rho0, rho_max)
     return warnings
 
 

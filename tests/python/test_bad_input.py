@@ -426,7 +426,7 @@ SCRIPTS = {  # scene scripts that misuse the API: one line naming the script's l
     "engines-reused": ("S.run(1); T = compacta.Scene.die(BED, LAW); T.engines = S.engines; T.run(1)",
                        ["another scene"]),
     "two-recorders": ("A = compacta.Hdf5Recorder('same.h5'); compacta.Hdf5Recorder('same.h5')", ["same.h5"]),
-    "punch-without-target": ("S2 = compacta.Scene.die(BED, LAW); S2.engines = [compacta.PunchController(strain_increment=0.3),"
+    "punch-without-target": ("S2 = compacta.Scene.die(BED, LAW); S2.engines = [compacta.PunchController(strain_increment=0.3, jamming_increment=0),"
                              " compacta.NeighbourCollider(), compacta.LbfgsRelaxation()]; S2.run(200)",
                              ["density reached 1"]),
     "bed-nan": ("compacta.Bed(np.full((2, 3), np.nan), 1e-4, 1e-3)", ["NaN"]),

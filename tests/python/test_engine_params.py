@@ -51,7 +51,7 @@ def test_positional_and_target_keywords():
     assert compacta.LbfgsRelaxation(3e-8).params.tol == 3e-8
     assert compacta.NeighbourCollider(4e-5).params.skin == 4e-5
     punch = compacta.PunchController(2e-6, until=[compacta.density(0.7), compacta.pressure(5e7)])
-    assert (punch.params.step, punch.params.strain_increment) == (2e-6, 0.0)
+    assert punch.params.step == 2e-6 and not punch.in_jamming_schedule  # a fixed step takes no schedule
     assert (punch.params.target_density, punch.params.target_pressure) == (0.7, 5e7)
     iso = compacta.IsotropicCompression(2e-3, until=[compacta.packing_fraction(0.6), compacta.pressure(1e6)])
     assert (iso.params.strain, iso.params.target_packing_fraction, iso.params.target_pressure) == (2e-3, 0.6, 1e6)

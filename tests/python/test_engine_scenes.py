@@ -204,7 +204,7 @@ LONG_STEP = textwrap.dedent("""
     bed = packing.deposit(1000, 20 * R, R, seed=3)
     scene = compacta.Scene.die(bed, law=compacta.StorakersPlastic(kappa=245e9, m=1))
     # One increment of 30 % relaxed by gradient flow: ~2e5 iterations, many seconds on any machine.
-    scene.engines = [compacta.PunchController(strain_increment=0.3, until=compacta.density(0.9)),
+    scene.engines = [compacta.PunchController(strain_increment=0.3, jamming_increment=0, until=compacta.density(0.9)),
                      compacta.NeighbourCollider(),
                      compacta.GradientFlowRelaxation(tol=1e-9, max_iterations=10**9)]
     print("start", flush=True)
@@ -472,7 +472,7 @@ def test_the_compact_defaults_converge_at_every_step_and_both_searches_agree():
     assert tri.refresh(scene)
     assert not tri.stats["last_used_grid"], tri.stats["last_fallback_reason"]
     assert set(map(tuple, scene.candidate_pairs)) == grid
-    with pytest.raises(ValueError, match="neighbours"):
+    with pytest.raises(ValueError, match="search must be 'grid' or 'triangulation'"):
         build_scene(bed, compacta.StorakersPlastic(kappa=245e9, m=5), CompactionSettings(neighbours="octree"))
 
 

@@ -99,7 +99,7 @@ def test_a_finished_run_compacts_further_with_a_new_target(reference, tmp_path):
 
 def test_replay_restores_the_retry_refinement():
     """Two retries in the last recorded step leave a quarter of the increment, which the next step doubles."""
-    punch = compacta.PunchController(strain_increment=1e-2, until=compacta.density(0.9))
+    punch = compacta.PunchController(strain_increment=1e-2, jamming_increment=0, until=compacta.density(0.9))
     punch.replay(0.55, [0.56, 0.57], [0, 0], [0, 2])
     assert punch.refinement == 0.5
     with pytest.raises(ValueError, match="already run"):
