@@ -31,7 +31,7 @@ import time
 import numpy as np
 
 import compacta as cp
-from compacta import stats
+from compacta import analysis
 from compacta.compaction import CompactionSettings, SolverWork, build_scene, punch_steps
 from compacta.stats.curves import interpolate_curve
 from machine import commit
@@ -59,7 +59,7 @@ def compact(bed, m, strain, tol, rho_max, path, max_iterations, relaxation):
 
 
 def summary(path):
-    result = stats.analyze(path).json
+    result = analysis.analyze(path).json
     steps = result["steps"]
     out = {"rho": np.array(steps["rho"], float), "sigma": np.array(steps["sigma_upper"], float),
            "Z": np.array(steps["Z"], float)}

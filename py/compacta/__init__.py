@@ -15,13 +15,11 @@ The same engine list as README.md and `compacta compact` (compaction.build_scene
 """
 from .recording import Recording, RecordingError, open  # noqa: A004 - compacta.open reads a recording
 from .bed import Bed, random_loose_bed
+from .version import __version__  # noqa: F401
 
-try:
-    import _compacta  # the compiled engine, built into build/python
-except ImportError as _err:  # statistics and the recording reader work without it
-    _compacta = None
-    _import_error = _err
-else:
+from .compiled import _compacta, require_engine  # noqa: F401 - compacta._compacta, compacta.require_engine
+
+if _compacta is not None:  # statistics and the recording reader work without the compiled engine
     from _compacta import (CompactaError, ConvergenceError, InputError, Engine, HertzElastic,
                            StorakersPlastic, ElasticUnloading, PowerLaw, UnloadingLaw, threads, set_threads)
     from .engines import (PunchController, NeighbourCollider, NewtonRelaxation,
@@ -32,11 +30,3 @@ else:
     from .scene import Scene
     from . import packing, presets, periodic  # noqa: F401
 
-__version__ = "0.1.0"
-
-
-def require_engine():
-    """Raise a clear error when the compiled module is missing."""
-    if _compacta is None:
-        raise ImportError(f"compacta's compiled module _compacta is not importable ({_import_error}); build it "
-                          "with cmake and put build/python on PYTHONPATH (build/bin/compacta does this)")

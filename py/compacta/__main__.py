@@ -1,3 +1,3 @@
-from compacta.cli import main
+from compacta.cli.dispatch import main
 
 raise SystemExit(main())

@@ -4,14 +4,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 import sys
 import time
+import inspect
 
-import _compacta
-
+from .compiled import require_engine
 from .bed import Bed
 from .engines import (FireRelaxation, GradientFlowRelaxation, Hdf5Recorder, LbfgsRelaxation, PunchController,
                       NewtonRelaxation, NeighbourCollider, density)
 from .scene import Scene
+from .steps import last_step
 from .validation import OVERLAP_MODEL_LIMIT
+
+_compacta = require_engine()  # this module needs the compiled engine
 
 CURVE_HEADER = (f"{'step':>5} {'rho':>7} {'sigma_up[Pa]':>12} {'sigma_low[Pa]':>13} {'die_p[Pa]':>10} "
                 f"{'iter':>4} {'residual':>9} {'time[s]':>8}")
@@ -58,7 +61,6 @@ def law_from(name: str, *, m: float = 5.0, kappa: float = 245e9, E: float = 10e9
 
 def law_defaults() -> dict:
     """The keyword defaults of law_from (m, kappa, E, nu), which the CLI and the campaign table take."""
-    import inspect
     return {name: p.default for name, p in inspect.signature(law_from).parameters.items()
             if p.default is not inspect.Parameter.empty}
 
@@ -127,14 +129,6 @@ def build_scene(bed: Bed, law, settings: CompactionSettings | None = None, out: 
                                     append=append, label="recorder"))
     scene.engines = engines
     return scene
-
-
-def last_step(scene: Scene) -> int:
-    """The number of the step the scene completed last, as every output numbers it: steps count from 0.
-    The recorder writes a step's record during the step, while scene.step still counts the steps before it,
-    and errors name the step they stop; so after k steps scene.step == k and the last one was step k - 1
-    (-1 before the first)."""
-    return int(scene.step) - 1
 
 
 def punch_steps(scene: Scene, *, max_steps: int = 1_000_000):

@@ -9,10 +9,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 import math
 import numbers
+import os
+import weakref
 
-import _compacta
-
+from .compiled import require_engine
 from . import writelock
+from . import validation
+
+_compacta = require_engine()  # these engines are the compiled ones
 
 FIELDS = list(_compacta.RECORDER_FIELDS)
 
@@ -225,8 +229,6 @@ class Hdf5Recorder(_compacta.Hdf5Recorder):
 
     def __init__(self, path, fields=None, *, every: int = 1, parameters: dict | None = None, append: bool = False,
                  label: str = ""):
-        import os
-        from . import validation
         fields = list(_compacta.Hdf5Recorder.Params().fields if fields is None else fields)
         unknown = [f for f in fields if f not in FIELDS]
         if unknown:
@@ -260,7 +262,6 @@ class Hdf5Recorder(_compacta.Hdf5Recorder):
         except BaseException:
             lock.release()
             raise
-        import weakref
         self._closed = False
         self._release_lock = weakref.finalize(self, lock.release)
         _RECORDING[key] = weakref.ref(self)

@@ -32,10 +32,8 @@ SUPPORT_FLOOR, SUPPORT_WALL, SUPPORT_NONE = -1, -2, -3   # codes in bed.info["su
 # Bump when the C++ deposition changes what it builds for given parameters: it keys the bed cache.
 ALGORITHM_VERSION = 1
 
-try:
-    import _compacta
-except ImportError:  # the measures work without the compiled module
-    _compacta = None
+from .compiled import _compacta, require_engine  # the measures work without the compiled module
+from . import validation
 
 _InputError = getattr(_compacta, "InputError", ValueError)
 
@@ -66,7 +64,6 @@ def _length(name, value):
 def default_seed() -> int:
     """The deposition's default seed, BallisticDeposition.Params().seed (written once, in C++)."""
     if _compacta is None:
-        from . import require_engine
         require_engine()
     return _compacta.BallisticDeposition.Params().seed
 
@@ -133,11 +130,9 @@ def deposit(n: int, die_diameter: float, radius: float, seed: int | None = None,
     a spread, radius_spread and radius_distribution."""
     n, die_diameter, radius, seed = validate(n, die_diameter, radius, seed)
     spread, distribution = validate_spread(radius_spread, radius_distribution, radius, die_diameter)
-    from . import validation
     # Before the cell grid is allocated; cells are sized by the largest radius.
     validation.memory(n, die_diameter, radius, "deposit: the bed")
     if _compacta is None:
-        from . import require_engine
         require_engine()
     params = _compacta.BallisticDeposition.Params()
     params.count, params.die_diameter, params.radius, params.seed = n, die_diameter, radius, seed
@@ -267,7 +262,7 @@ def density_profile(bed: Bed, bins: int = 20, gap: float = 4.0):
 
 def _pairs(bed: Bed, tol: float = 0.0):
     """Pairs (i, j), i < j, with `|x_i - x_j| <= (R_i + R_j)(1 + tol)`."""
-    from scipy.spatial import cKDTree
+    from scipy.spatial import cKDTree  # heavy: scipy, for this check only
     if bed.n < 2:
         return np.zeros((0, 2), dtype=int)
     if not bed.polydisperse:
@@ -326,7 +321,7 @@ def check_supports(bed: Bed, tol: float = 1e-9) -> dict:
     the normals of what it touches (pair distance <= (R_i + R_j)(1 + tol), wall gap <= tol R) among spheres
     deposited before it (lower index), the floor and the die wall (inward normal). R is the mean radius.
     Returns counts and the indices of spheres that float."""
-    from scipy.optimize import nnls
+    from scipy.optimize import nnls  # heavy: scipy, for this check only
     r = bed.radius
     p = bed.positions
     floor_gap, wall_gap = _wall_gaps(bed)

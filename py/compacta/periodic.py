@@ -13,7 +13,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from .compiled import require_engine
+from .engines import IsotropicCompression, LbfgsRelaxation, NeighbourCollider, packing_fraction
+from .scene import Scene
 from .stats.coordination import RATTLER_MIN_CONTACTS, non_rattlers
+
+_compacta = require_engine()  # this module needs the compiled engine
 
 
 def cell_length(radii, packing_fraction: float) -> float:
@@ -30,12 +35,6 @@ def random_cell(n: int, *, packing_fraction: float = 0.3, radius: float = 0.5, r
     ratio != 1, a 50:50 mixture of `radius` and ratio x `radius` (O'Hern et al., PRE 68, 011306). With relax,
     the overlaps of the random placement are relaxed by L-BFGS at tol (the scene's engines are then that
     collider and solver, and one step has run)."""
-    from . import _compacta
-    from .engines import LbfgsRelaxation, NeighbourCollider
-    from .scene import Scene
-    if _compacta is None:
-        from . import require_engine
-        require_engine()
     if not isinstance(n, (int, np.integer)) or n < 2:
         raise ValueError(f"n must be an integer >= 2, got {n!r}")
     if not (radius > 0 and ratio >= 1):
@@ -98,7 +97,6 @@ class Compressor:
     relaxation), keeping its collider and solver; remembers and restores states for a bisection."""
 
     def __init__(self, scene, relax=None, collider=None):
-        from .engines import LbfgsRelaxation, NeighbourCollider
         if scene.cell is None:
             raise ValueError("Compressor needs a periodic scene (Scene.periodic)")
         self.scene = scene
@@ -107,7 +105,6 @@ class Compressor:
 
     def to(self, phi: float) -> dict:
         """Compress (or dilate) affinely to packing fraction phi and relax; the state reached."""
-        from .engines import IsotropicCompression, packing_fraction
         now = packing_fraction_of(self.scene)
         strain = 0.4 if phi > now else -0.4   # the target caps the step: one scaling lands on phi
         self.scene.engines = [IsotropicCompression(strain, until=packing_fraction(phi)), self.collider, self.relax]
@@ -177,5 +174,4 @@ def find_jamming(compressor: Compressor, dphi: float = 1e-2, dphi_min: float = 1
 
 
 def _compacta_errors():
-    from . import _compacta
     return (_compacta.ConvergenceError,)

@@ -7,6 +7,9 @@ import os
 import h5py
 import numpy as np
 
+from . import validation
+from .validation import finite, integer
+
 FORMAT_NAME = "compacta-recording"
 FORMAT_VERSION = 1
 
@@ -189,7 +192,6 @@ class Recording:
         in a coordinate puts a sphere metres away, which nothing else would notice."""
         if "die" not in self.wall_names or "die_radius" not in self.parameters:
             return
-        from . import validation
         bounds = [self.observables[name][k] if name in self.observables else None
                   for name in ("lower_punch_z", "upper_punch_z")]
         try:
@@ -229,7 +231,7 @@ class Recording:
 
     def __repr__(self):
         """A summary: N, law, walls, the density and pressure range, the last record's contacts."""
-        from .inspection import recording_summary
+        from .inspection import recording_summary  # heavy: compacta.inspection imports scipy
         if self._file is None:
             return f"Recording({self.path!r}, closed)"
         return recording_summary(self)
@@ -237,7 +239,7 @@ class Recording:
     # -- states (compacta.inspection): rec[k], rec.at(rho=0.8), iteration
     def __getitem__(self, k):
         """Record k as a compacta.inspection.State (negative k counts from the end); a slice gives a list."""
-        from .inspection import state_of_record
+        from .inspection import state_of_record  # heavy: compacta.inspection imports scipy
         self._require_open()
         if isinstance(k, slice):
             return [state_of_record(self, i) for i in range(*k.indices(self._records))]
@@ -253,7 +255,7 @@ class Recording:
         """The State at the recorded density nearest `rho` (a ValueError outside the recorded range), or at
         recorded step `step` (steps count from 0, as everywhere in compacta). options (eps_tol, gap_in_radii)
         go to the State."""
-        from .inspection import state_of_record
+        from .inspection import state_of_record  # heavy: compacta.inspection imports scipy
         if (rho is None) == (step is None):
             raise ValueError("give exactly one of rho= or step=")
         self._require_open()
@@ -261,14 +263,12 @@ class Recording:
             raise RecordingError(f"{self.path}: the recording has no complete records")
         if rho is not None:
             density = self.observable("density")
-            from .validation import finite
             target = finite("rho", rho)
             low, high = float(density.min()), float(density.max())
             if not low - RHO_MATCH <= target <= high + RHO_MATCH:
                 raise ValueError(f"{self.path}: rho = {rho} is outside the recorded densities {low:.4f}..{high:.4f} "
                                  f"(records 0..{self._records - 1})")
             return state_of_record(self, int(np.argmin(np.abs(density - target))), **options)
-        from .validation import integer
         step = integer("step", step)
         found = np.flatnonzero(np.asarray(self.steps) == step)
         if found.size == 0:

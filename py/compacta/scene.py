@@ -5,9 +5,12 @@ from collections.abc import MutableSequence
 
 import numpy as np
 
-import _compacta
-
+from .compiled import require_engine
+from . import thermo as thermo_module
 from .bed import Bed
+from . import validation
+
+_compacta = require_engine()  # this module needs the compiled engine
 
 MAX_RUN_STEPS = 2 ** 63 - 1  # Scene::run counts in a 64-bit integer
 
@@ -27,7 +30,6 @@ class Scene(_compacta.Scene):
         the top of the bed; each sphere with its radius in bed.radii."""
         if not isinstance(bed, Bed):
             raise TypeError(f"Scene.die takes a compacta.Bed, got {type(bed).__name__}")
-        from . import validation
         if bed.n:
             validation.state(bed.positions, bed.radii, bed.die_diameter / 2, "Scene.die: the bed")
         scene = cls()
@@ -63,7 +65,6 @@ class Scene(_compacta.Scene):
         at least R from every other centre (validation.state), as Scene.die requires of a bed."""
         die = [w for w in self.walls if w["kind"] == "cylinder" and w["name"] == "die"]
         if die:
-            from . import validation
             x = np.asarray(centres, dtype=float)
             r = np.atleast_1d(np.asarray(radii, dtype=float))
             if x.ndim == 2 and x.shape[1:] == (3,) and r.size and np.all(np.isfinite(r)):
@@ -162,7 +163,6 @@ class Scene(_compacta.Scene):
         self._require_engines()
         if not thermo:
             return super().run_until(lambda _: bool(predicate(self)), max_steps)
-        from . import thermo as thermo_module
         return thermo_module.run_until(self, predicate, max_steps, int(thermo), stream)
 
     # -- inspection
@@ -182,12 +182,12 @@ class Scene(_compacta.Scene):
     def state(self, **options):
         """The current state as a compacta.inspection.State: .particles, .pairs, .walls, .bulk, .rattlers,
         .strong (options: eps_tol, gap_in_radii)."""
-        from .inspection import state_of_scene
+        from .inspection import state_of_scene  # heavy: compacta.inspection imports scipy
         return state_of_scene(self, **options)
 
     def __repr__(self):
         """A summary: N, law, walls, engines and their state, rho, sigma, contact counts."""
-        from .inspection import scene_summary
+        from .inspection import scene_summary  # heavy: compacta.inspection imports scipy
         return scene_summary(self)
 
     def wall_index(self, name: str) -> int:

@@ -5,12 +5,13 @@ from __future__ import annotations
 import sys
 import time
 
+from .steps import last_step
+
 HEADER = f"{'step':>6} {'rho':>7} {'sigma_up[Pa]':>12} {'iter':>6} {'residual':>9} {'elapsed[s]':>10}"
 
 
 def line(scene, started: float) -> str:
     """One thermo line of the scene's last completed step (steps count from 0: compaction.last_step)."""
-    from .compaction import last_step
     try:
         m = scene.measure()
         rho, sigma = f"{m['density']:7.4f}", f"{m['sigma_upper']:12.4e}"

@@ -229,7 +229,7 @@ def centres_apart(x, r: float, source: str, others=None) -> None:
     """ValueError if two centres of x (or one of x and one of `others`) are closer than r."""
     if len(x) == 0:
         return
-    from scipy.spatial import cKDTree
+    from scipy.spatial import cKDTree  # heavy: scipy, for this check only
     tree = cKDTree(x)
     if others is not None and len(others):
         near = cKDTree(others).query_ball_tree(tree, r)

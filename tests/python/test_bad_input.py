@@ -738,7 +738,7 @@ def test_solvers_are_scale_free(files, law):
 def test_soft_law_recording_analyses_like_a_stiff_one(files, tmp_path):
     """kappa = 1e-200 Pa: forces ~1e-208 N, whose squares underflow; the statistics depend on force ratios only."""
     import warnings
-    from compacta import stats
+    from compacta import analysis
     bed = presets.bed_file_load(files["bed"])
     out = {}
     for kappa in (1e-200, 245e9):
@@ -749,7 +749,7 @@ def test_soft_law_recording_analyses_like_a_stiff_one(files, tmp_path):
         scene["recorder"].close()
         with warnings.catch_warnings():
             warnings.simplefilter("error", RuntimeWarning)
-            out[kappa] = stats.analyze(str(path), states=[-1]).json["fabric"]["states"][0]
+            out[kappa] = analysis.analyze(str(path), states=[-1]).json["fabric"]["states"][0]
     # This small bed has no bulk at RHO: its contacts are the near-wall region's.
     soft, stiff = out[1e-200]["near_wall"], out[245e9]["near_wall"]
     assert soft["all"]["force"]["n"] == stiff["all"]["force"]["n"] > 0

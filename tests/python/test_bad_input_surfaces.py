@@ -328,8 +328,8 @@ API = [  # (case id, call(files), exception type, words)
     ("position-below-punch", lambda f: _open_and_read(f["rec_below_punch"], -1), ValueError,
      ["rec_below_punch", "position", "lower punch"]),
     ("parameter-text", lambda f: compacta.open(f["rec_m_text"]), ValueError, ["rec_m_text", "parameters@m"]),
-    ("analyze-eps-tol-negative", lambda f: compacta.stats.analyze(f["rec"], eps_tol=-1.0), ValueError, ["eps_tol"]),
-    ("analyze-cutoff-huge", lambda f: compacta.stats.analyze(f["rec"], cutoff=1e308), ValueError, ["cutoff"]),
+    ("analyze-eps-tol-negative", lambda f: compacta.analysis.analyze(f["rec"], eps_tol=-1.0), ValueError, ["eps_tol"]),
+    ("analyze-cutoff-huge", lambda f: compacta.analysis.analyze(f["rec"], cutoff=1e308), ValueError, ["cutoff"]),
     ("punch-nan", lambda f: compacta.PunchController(strain_increment=float("nan")), ValueError, ["strain_increment"]),
     ("punch-step-nan", lambda f: compacta.PunchController(step=float("nan")), ValueError, ["step"]),
 ]
@@ -343,6 +343,7 @@ def _closed(path):
 
 @pytest.mark.parametrize("case,call,kind,words", API, ids=[c[0] for c in API])
 def test_api_rejects(files, case, call, kind, words):
+    import compacta.analysis  # noqa: F401
     import compacta.stats  # noqa: F401
     with pytest.raises(kind) as caught:
         call(files)

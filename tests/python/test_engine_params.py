@@ -82,13 +82,14 @@ def test_old_keywords_are_gone(engine, old):
 
 
 def test_settings_and_cli_use_the_recorded_name_of_the_increment():
-    from compacta import cli
+    import argparse
+    from compacta.cli import compact
     from compacta.compaction import CompactionSettings
     assert not hasattr(CompactionSettings(), "strain")
     with pytest.raises(TypeError):
         CompactionSettings(strain=1e-2)
-    parser = cli.argparse.ArgumentParser()
-    cli.add_compact_parser(parser.add_subparsers())
+    parser = argparse.ArgumentParser()
+    compact.add_parser(parser.add_subparsers())
     args = parser.parse_args(["compact", "--strain-increment", "8e-3"])
     assert args.strain_increment == 8e-3
     with pytest.raises(SystemExit):
@@ -114,15 +115,16 @@ def test_recorder_and_deposition_params_are_set_by_name(tmp_path):
 
 
 def test_defaults_are_written_once_in_cpp():
-    from compacta import cli
+    import argparse
     import inspect
+    from compacta.cli import compact
     from compacta.compaction import CompactionSettings, law_from
     tol = compacta._compacta.DEFAULT_TOLERANCE
     for engine in (compacta.NewtonRelaxation, compacta.FireRelaxation, compacta.LbfgsRelaxation):
         assert engine.Params().tol == tol and engine().tol == tol
     assert CompactionSettings().tol == tol
-    parser = cli.argparse.ArgumentParser()
-    cli.add_compact_parser(parser.add_subparsers())
+    parser = argparse.ArgumentParser()
+    compact.add_parser(parser.add_subparsers())
     assert parser.parse_args(["compact"]).tol == tol
     # Every compact default is the CompactionSettings / law_from / deposition one, and --help shows it.
     args, settings = parser.parse_args(["compact"]), CompactionSettings()
@@ -130,7 +132,7 @@ def test_defaults_are_written_once_in_cpp():
         assert getattr(args, name) == getattr(settings, name), name
     law = inspect.signature(law_from).parameters
     assert (args.m, args.kappa, args.E, args.nu) == tuple(law[k].default for k in ("m", "kappa", "E", "nu"))
-    cli.bed_options(args)  # --seed (as --n, --diameter, --radius) gets its default once no bed is named
+    compact.bed_options(args)  # --seed (as --n, --diameter, --radius) gets its default once no bed is named
     assert args.seed == compacta._compacta.BallisticDeposition.Params().seed
     text = " ".join(parser._subparsers._group_actions[0].choices["compact"].format_help().split())
     assert f"(default {settings.strain_increment:g})" in text and f"(default {settings.relaxation})" in text

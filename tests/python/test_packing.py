@@ -185,7 +185,7 @@ def _run(command, tmp_path):
 
 def test_deposit_module_cli(tmp_path):
     out = tmp_path / "bed.h5"
-    result = _run([sys.executable, "-m", "compacta.deposit_cli", "--n", "300", "--diameter", repr(16 * R),
+    result = _run([sys.executable, "-m", "compacta.cli.deposit", "--n", "300", "--diameter", repr(16 * R),
                    "--radius", "220um", "--seed", "2", "--out", str(out)], tmp_path)
     assert result.returncode == 0, result.stderr
     assert "N = 300" in result.stdout and "bulk" in result.stdout and "coordination" in result.stdout

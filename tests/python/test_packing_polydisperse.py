@@ -198,7 +198,7 @@ def test_measures_use_each_radius(poly_bed):
 
 
 def test_deposit_command_takes_the_spread(tmp_path, capsys):
-    from compacta import deposit_cli
+    from compacta.cli import deposit as deposit_cli
     import argparse
     parser = deposit_cli.configure(argparse.ArgumentParser())
     out = tmp_path / "bed.h5"

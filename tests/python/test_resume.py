@@ -152,7 +152,7 @@ def test_recordings_that_cannot_be_resumed_are_refused(reference, tmp_path):
 
 def cli_resume(path):
     """`compacta resume` in this process, raising what the command would report in one line."""
-    from compacta.resume_cli import _resume
+    from compacta.cli.resume import _resume
     import argparse
     _resume(argparse.Namespace(recording=str(path), out=None, rho_max=None, max_iterations=None, quiet=True))
 

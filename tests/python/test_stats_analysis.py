@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 import synthetic_recording as sr
-from compacta import analyze_cli
+from compacta.cli import analyze as analyze_cli
 from compacta.recording import RecordingError
-from compacta.stats import SCHEMA_VERSION, analyze
+from compacta.analysis import analyze
+from compacta.stats import SCHEMA_VERSION
 
 
 @pytest.fixture(scope="module")

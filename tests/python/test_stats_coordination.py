@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 import synthetic_recording as sr
-from compacta.stats import analyze, coordination as co
+from compacta.analysis import analyze
+from compacta.stats import coordination as co
 
 R = 1.0
 EPS = 5e-5

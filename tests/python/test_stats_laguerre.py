@@ -168,7 +168,7 @@ def test_a_state_without_a_die_says_so():
 
 
 def test_analysis_keeps_going_when_cells_cannot_be_made():
-    from compacta.stats import analysis
+    from compacta import analysis
 
     class Outside:                       # a recording whose centre lies outside its die
         def positions(self, k):

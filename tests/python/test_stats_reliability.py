@@ -11,8 +11,9 @@ import pytest
 import synthetic_recording as sr
 
 from compacta import cli
-from compacta.analyze_cli import _fmt
-from compacta.stats import analyze, reliability
+from compacta.cli.analyze import _fmt
+from compacta.analysis import analyze
+from compacta.stats import reliability
 
 PRINTED = re.compile(r"(\w+) = (-?[\d.e+-]+) \[([^\]]*)\]( \((?:!|\?)\))?")
 

@@ -7,23 +7,23 @@ existing dask.distributed cluster (doc/campaign.md).
     campaign.report("study/")                                       # study/summary.json, study/figures/
 
 Modules: table (the TOML format), identity (run hashes), worker (one run), backends (local pool, dask),
-store (the directory), runner, cost (the estimate), overview (status), fits (across m), summary (report), figures, cli.
+store (the directory), runner, cost (the estimate), overview (status), fits (across m), summary (report), figures; the command is compacta.cli.campaign.
 """
+from .overview import collect
+from .runner import run as _run
 from .table import Campaign, CampaignError, RunSpec, load, parse
 
 __all__ = ["Campaign", "CampaignError", "RunSpec", "load", "parse", "run", "status", "report"]
 
 
 def run(table, out, **options):
-    from .runner import run as _run
     return _run(table, out, **options)
 
 
 def status(directory):
-    from .overview import collect
     return collect(directory)
 
 
 def report(directory, bed=None):
-    from .summary import write
+    from .summary import write  # heavy: its fits import scipy
     return write(directory, bed=bed)

@@ -12,6 +12,7 @@ import os
 import signal
 import time
 from pathlib import Path
+import ctypes
 
 from . import worker
 
@@ -23,7 +24,6 @@ def _die_with_parent() -> None:
     """Linux: the kernel kills this process when the client dies, so a killed campaign leaves no orphan
     computing runs that the restarted campaign computes again."""
     try:
-        import ctypes
         libc = ctypes.CDLL(None, use_errno=True)
         PR_SET_PDEATHSIG = 1
         libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from pathlib import Path
 
 from . import fits
 
@@ -215,7 +216,6 @@ def _scalars(value, prefix="", depth=0):
 
 
 def write_all(summary, folder, bed: str | None = None) -> list:
-    from pathlib import Path
     folder = Path(folder)
     paths = []
     target = folder / "vs_m.png"

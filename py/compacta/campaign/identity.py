@@ -17,15 +17,16 @@ from __future__ import annotations
 import hashlib
 import json
 
+from ..version import __version__
+from ..packing import ALGORITHM_VERSION
+from ..recording import FORMAT_VERSION
+
 HASH_LENGTH = 12
 COMPACTION_VERSIONS = ("compacta", "recording_format", "bed_algorithm")
 
 
 def versions() -> dict:
-    from .. import __version__
-    from ..packing import ALGORITHM_VERSION
-    from ..recording import FORMAT_VERSION
-    from ..stats.schema import SCHEMA_VERSION
+    from ..stats.schema import SCHEMA_VERSION  # heavy: compacta.stats imports scipy
     return {"compacta": __version__, "analysis_schema": SCHEMA_VERSION, "recording_format": FORMAT_VERSION,
             "bed_algorithm": ALGORITHM_VERSION}
 

@@ -67,7 +67,7 @@ def run(table, out, *, beds=None, scheduler: str | None = None, workers: int | N
         print(cost.describe(cost.estimate(to_compact, backend.workers)), file=echo, flush=True)
         counts = _execute(directory, backend, todo, reuse, echo)
     if report:
-        from . import summary as report_module
+        from . import summary as report_module  # heavy: its fits import scipy
         paths = report_module.write(directory)
         print(f"summary: {paths['summary']}; {len(paths['figures'])} figure(s) in {directory.figures_dir}", file=echo)
     return counts

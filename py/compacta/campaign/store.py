@@ -34,6 +34,7 @@ from pathlib import Path
 
 from ..writelock import process_alive as _alive
 from .table import CampaignError
+from ..recording import Recording, RecordingError
 
 PLAN_FORMAT = "compacta-campaign-plan"
 PLAN_VERSION = 1
@@ -278,7 +279,6 @@ def _records(path: Path) -> int:
     """The complete records of a recording; 0 if there is none, or it cannot be read."""
     if not path.exists():
         return 0
-    from ..recording import Recording, RecordingError
     try:
         with Recording(path) as rec:
             return len(rec)

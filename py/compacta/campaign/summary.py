@@ -84,7 +84,7 @@ def _laguerre_row(state: dict) -> dict:
 def _fitted(analysis: dict) -> dict:
     jam, pr = analysis.get("jamming", {}), analysis.get("pressure", {})
     out = {key: _estimate(jam.get(key)) for key in JAMMING_KEYS}
-    out["onset"] = jam.get("onset")  # the densities that bracket the jamming point (stats/analysis.py)
+    out["onset"] = jam.get("onset")  # the densities that bracket the jamming point (compacta/analysis.py)
     out.update({key: _estimate(pr.get(key)) for key in PRESSURE_KEYS})
     fit_errors = {name: part["error"] for name, part in (("jamming", jam), ("pressure", pr)) if "error" in part}
     if fit_errors:
@@ -181,7 +181,7 @@ def markdown_table(summary: dict) -> str:
 
 def write(directory, bed: str | None = None) -> dict:
     """Write DIR/summary.json, DIR/summary.md (the table) and `DIR/figures/*.png`; returns their paths."""
-    from . import figures
+    from . import figures  # heavy: matplotlib
     directory = directory if isinstance(directory, CampaignDirectory) else CampaignDirectory(directory)
     summary = summarize(directory)
     path = directory.root / "summary.json"

@@ -39,6 +39,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..presets import PRESETS
+from .. import validation
+from ..packing import default_seed
 
 CAMPAIGN_KEYS = {"beds", "m", "seeds", "kappa", "name"}
 TOP_KEYS = {"campaign", "compaction", "analysis", "bed", "override", "run"}
@@ -80,14 +82,14 @@ class Campaign:
 
 
 def compaction_defaults() -> dict:
-    from ..compaction import CompactionSettings
+    from ..compaction import CompactionSettings  # needs the compiled engine
     values = dataclasses.asdict(CompactionSettings())
     values["fields"] = list(values["fields"])
     return values
 
 
 def analysis_defaults() -> dict:
-    from ..stats.analysis import analyze
+    from ..analysis import analyze  # heavy: scipy
     return {name: p.default for name, p in inspect.signature(analyze).parameters.items()
             if p.default is not inspect.Parameter.empty}
 
@@ -122,8 +124,7 @@ def parse(text: str, name: str = "campaign") -> Campaign:
             raise CampaignError(f"[campaign] beds: unknown bed {b!r}; presets are {', '.join(PRESETS)}, "
                                 f"custom beds are defined under [bed.NAME]")
     m_values = [_exponent(m, "[campaign] m") for m in _list(head, "m", (int, float), "[campaign]")]
-    from ..compaction import law_defaults
-    from ..packing import default_seed
+    from ..compaction import law_defaults  # needs the compiled engine
     seeds = _list(head, "seeds", int, "[campaign]") if "seeds" in head else [default_seed()]
     kappa = _positive(head["kappa"] if "kappa" in head else law_defaults()["kappa"], "[campaign] kappa")
     compaction_base = compaction_defaults()
@@ -168,7 +169,7 @@ def parse(text: str, name: str = "campaign") -> Campaign:
 
 def compaction_settings(spec: RunSpec):
     """The run's CompactionSettings (its fields as the tuple the settings hold)."""
-    from ..compaction import CompactionSettings
+    from ..compaction import CompactionSettings  # needs the compiled engine
     values = dict(spec.compaction)
     values["fields"] = tuple(values["fields"])
     return CompactionSettings(**values)
@@ -178,7 +179,6 @@ def _check_ranges(spec: RunSpec) -> None:
     """The run's settings through the checks `compacta compact` and `compacta analyze` make
     (compacta.validation), so a value out of range stops the table rather than failing on the workers. The
     checks against the bed's initial density wait for the bed (the worker makes them)."""
-    from .. import validation
     where = f"run {spec.bed['name']} m={spec.law['m']:g} seed={spec.bed['seed']}"
     try:
         validation.compaction(compaction_settings(spec), None, lambda key: f"[compaction] {key}")

@@ -24,6 +24,11 @@ import tempfile
 import time
 import traceback
 
+from .. import presets, validation
+from ..recording import RecordingError
+from .identity import versions as worker_versions
+from .table import RunSpec, compaction_settings
+
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
 
 
@@ -41,8 +46,6 @@ def execute(spec_json: dict, name: str, tmp_dir: str | None = None, versions: di
     other numbers under the same name. recording: the run's existing recording (a path, or its bytes on a
     cluster without a shared filesystem), to analyse it again without compacting."""
     single_thread_environment()
-    from .identity import versions as worker_versions
-    from .table import RunSpec
     spec = RunSpec.from_json(spec_json)
     result = {"name": name, "host": socket.gethostname(), "pid": os.getpid(), "started": time.time(),
               "compaction": None}
@@ -80,7 +83,7 @@ def execute(spec_json: dict, name: str, tmp_dir: str | None = None, versions: di
                 result["recording_path"] = path
                 temporary = None                 # the client renames it
         stage = "analysis"
-        from ..stats.analysis import analyze
+        from ..analysis import analyze  # heavy: scipy
         cpu = time.process_time()
         analysis = analyze(path, **spec.analysis)
         result["analysis"] = analysis.json
@@ -100,15 +103,12 @@ def execute(spec_json: dict, name: str, tmp_dir: str | None = None, versions: di
 
 
 def _bed(spec):
-    from .. import presets
     b = spec.bed
     return presets.cached_deposit(b["n"], b["die_diameter"], b["radius"], seed=b["seed"])
 
 
 def _scene(spec, bed, name, recording):
-    from .. import validation
-    from ..compaction import build_scene, law_from
-    from .table import compaction_settings
+    from ..compaction import build_scene, law_from  # needs the compiled engine
     settings = compaction_settings(spec)
     # The table's checks (table._check_ranges) again, now with the bed's rho0: rho_max below it is refused
     # here, naming the setting, rather than recording nothing.
@@ -123,8 +123,7 @@ def _resumed(partial, recording, result):
     partial's name carries the run's compaction hash), or None when it cannot be resumed (a damaged one): the
     run then compacts from the start, and the result says why. A partial that reached rho_max (its client
     was killed during the analysis) is complete: its scene's punch is done at once, and the run analyses it."""
-    from ..recording import RecordingError
-    from ..resume import resume_scene
+    from ..resume import resume_scene  # needs the compiled engine
     try:
         return resume_scene(partial, out=recording, finished=True)
     except (RecordingError, ValueError) as err:
@@ -133,7 +132,7 @@ def _resumed(partial, recording, result):
 
 
 def _compact(scene):
-    from ..compaction import last_step, run_compaction
+    from ..compaction import last_step, run_compaction  # needs the compiled engine
     curve = io.StringIO()
     cpu = time.process_time()
     resumed_at = int(scene.step)

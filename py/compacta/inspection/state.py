@@ -26,9 +26,12 @@ from functools import cached_property
 
 import numpy as np
 
-from ..stats import coordination
+from ..stats import coordination, structure
+from ..stats.laguerre import LaguerreCells
+from .text import state_summary
+from .views import Pairs, Particles, WallContacts
 
-DEFAULT_EPS_TOL = 5e-5        # SPEC section 5's eps_tol, as compacta.stats.analysis uses it
+DEFAULT_EPS_TOL = 5e-5        # SPEC section 5's eps_tol, as compacta.analysis uses it
 DEFAULT_GAP_IN_RADII = 4.0    # bulk: centres at least 4 R from the die wall and both punches (same)
 
 
@@ -88,17 +91,14 @@ class State:
     # ---- views
     @property
     def particles(self):
-        from .views import Particles
         return Particles(self)
 
     @property
     def pairs(self):
-        from .views import Pairs
         return Pairs(self)
 
     @property
     def walls(self):
-        from .views import WallContacts
         return WallContacts(self)
 
     # ---- contact bookkeeping (computed once)
@@ -179,7 +179,6 @@ class State:
     def q6(self) -> np.ndarray:
         """Steinhardt q6 per particle over geometric neighbours (`|r_ij| < 1.2 (R_i + R_j)`), NaN for a
         particle without neighbours (compacta.stats.structure)."""
-        from ..stats import structure
         if self.n < 2:
             return np.full(self.n, np.nan)
         neighbours = structure.cutoff_neighbours(self.positions, self.radii)
@@ -191,7 +190,6 @@ class State:
     def laguerre(self):
         """The Laguerre (power) cells of the state in its die (compacta.stats.laguerre.LaguerreCells, the wall
         faceted with 1024 sides): cell volumes, local density, pores."""
-        from ..stats.laguerre import LaguerreCells
         if not self.die_radius > 0:
             raise ValueError(f"{self.label}: the Laguerre cells of a State need its die (no die radius here); for a "
                              "periodic cell use compacta.stats.LaguerreCells().compute(positions=..., radii=..., "
@@ -199,7 +197,6 @@ class State:
         return LaguerreCells().compute(self)
 
     def __repr__(self):
-        from .summary import state_summary
         return state_summary(self)
 
 

@@ -32,13 +32,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from .state import state_of_scene
+from .text import contacts_line as _contacts_line, measures_line as _measures_line, number as _g
+from .text import state_summary  # noqa: F401 - compacta.inspection.summary.state_summary
+
 ENGINE_STATE = (("strain_increment", "strain increment"), ("strain", "strain"), ("step", "step"),
                 ("search", "search"), ("target_density", "target rho"), ("target_pressure", "target sigma"),
                 ("tol", "tol"), ("path", "file"), ("records", "records"))
-
-
-def _g(x) -> str:
-    return f"{x:.6g}"
 
 
 def _engine_line(engine) -> str:
@@ -66,28 +66,7 @@ def _wall_line(wall) -> str:
     return f"{wall['name']} plane through {tuple(map(float, point))} normal {tuple(map(float, normal))}"
 
 
-def _measures_line(state) -> str:
-    if np.isnan(state.rho):
-        return "  (no die measures)"
-    return (f"  rho = {state.rho:.4f}, sigma_up = {state.sigma_upper:.4g} Pa, sigma_low = {state.sigma_lower:.4g} Pa, "
-            f"die pressure = {state.die_pressure:.4g} Pa")
-
-
-def _contacts_line(state) -> str:
-    z = state.z_bulk
-    z_text = "n/a (no bulk particles)" if np.isnan(z) else f"{z:.3f} ({int(state.bulk.sum())} bulk particles)"
-    return (f"  contacts: {len(state.pairs)} pair ({int(state.nonzero_pairs.sum())} non-zero), {len(state.walls)} wall "
-            f"({int(state.nonzero_walls.sum())} non-zero); bulk Z = {z_text}, rattlers {state.n_rattlers}")
-
-
-def state_summary(state) -> str:
-    radius = f"{_g(float(state.radii.mean()))} m" if state.n else "-"
-    return "\n".join([f"State {state.label}: N = {state.n}, R = {radius}", _measures_line(state),
-                      _contacts_line(state)])
-
-
 def scene_summary(scene) -> str:
-    from .state import state_of_scene
     state = state_of_scene(scene)
     radius = f"{_g(float(state.radii.mean()))} m" if state.n else "-"
     law = repr(scene.law) if getattr(scene, "law", None) is not None else "none set"

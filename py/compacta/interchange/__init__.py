@@ -1,6 +1,6 @@
 """Particle data for other tools: one table of per-particle fields and per-record values
 (fields.py), written as extended XYZ (ASE; OVITO, ASE), LAMMPS dump text (LAMMPS, OVITO) and GSD
-(HOOMD-blue's format; OVITO, freud). compacta.export_vtk writes the same fields for ParaView.
+(HOOMD-blue's format; OVITO, freud). vtk_file writes the same fields for ParaView (compacta.export_vtk.export).
 
     compacta export run.h5 --xyz run.xyz --lammps run.dump --gsd run.gsd --vtk vtk/
 """

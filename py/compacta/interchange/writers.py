@@ -8,14 +8,15 @@ from .extxyz import ExtxyzWriter
 from .fields import frame_values, particle_fields, punch_travel
 from .gsd_file import GsdWriter
 from .lammps_dump import LammpsDumpWriter
+from .vtk_file import VtkWriter
+from ..recording import RecordingError
 
-FORMATS = {"xyz": ExtxyzWriter, "lammps": LammpsDumpWriter, "gsd": GsdWriter, "vtk": None}  # vtk: export_vtk
+FORMATS = {"xyz": ExtxyzWriter, "lammps": LammpsDumpWriter, "gsd": GsdWriter, "vtk": None}  # vtk: VtkWriter, which takes a name
 NEEDED_FIELDS = ("positions", "contacts", "walls", "punch")
 
 
 def _open(fmt: str, path: str, vtk_name: str | None):
     if fmt == "vtk":
-        from ..export_vtk import VtkWriter        # export_vtk imports this package
         return VtkWriter(path, vtk_name or "compaction")
     return FORMATS[fmt](path)
 
@@ -25,7 +26,6 @@ def export_records(rec, records, outputs: dict, order: bool = True, progress=Non
     """Writes records (indices) of an open Recording to outputs {format: path} (FORMATS' keys; for "vtk" a
     directory, whose collections are named vtk_name); returns {format: path written} (for "vtk" the .pvd
     with time = step). progress: an optional callable(done, total) after each record."""
-    from ..recording import RecordingError
     unknown = sorted(set(outputs) - set(FORMATS))
     if unknown:
         raise ValueError(f"unknown export format {unknown[0]!r}: choose from {', '.join(FORMATS)}")

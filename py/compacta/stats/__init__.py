@@ -1,9 +1,10 @@
-"""Microstructure statistics of compaction recordings (SPEC section 5, doc/statistics.md).
+"""Microstructure statistics of compaction states (SPEC section 5, doc/statistics.md), computed from arrays or
+a compacta.inspection.State; compacta.analysis reads a recording and runs them over its states.
 
 An analysis and its figures::
 
-    from compacta import stats
-    result = stats.analyze("run.h5")            # AnalysisResult; result.json is the documented dict
+    from compacta import analysis, stats
+    result = analysis.analyze("run.h5")         # AnalysisResult; result.json is the documented dict
     stats.write_plots(result, "plots/")         # PNG figures (imports matplotlib on first use)
 
 The fitting pieces are usable on their own: fit_jamming, fit_pressure, fit_beta_of_m, fit_k_of_m
@@ -12,7 +13,6 @@ likelihood) and the fabric functions; structure.summary (bond-orientational orde
 fraction, layering, g(r) of one state); laguerre.LaguerreCells (the power cells of a state: local density,
 pores, the local law's limit), the one piece that calls the compiled module.
 """
-from .analysis import AnalysisResult, analyze, select_states
 from .coordination import bulk_mask, non_rattlers, nonzero_pairs, nonzero_walls
 from .distributions import fit_distribution, fit_forces, fit_radii, force_model, hardening_q, radius_model
 from .estimate import Estimate
@@ -33,7 +33,7 @@ def write_plots(result, directory, max_state_figures: int = 4):
     return plots.write_all(result, directory, max_state_figures)
 
 
-__all__ = ["AnalysisResult", "analyze", "select_states", "bulk_mask", "non_rattlers",
+__all__ = ["bulk_mask", "non_rattlers",
            "nonzero_pairs", "nonzero_walls", "fit_distribution", "fit_forces", "fit_radii", "force_model",
            "hardening_q", "radius_model", "Estimate", "fabric_summary", "fit_expansion", "projection",
            "fit_beta_of_m", "fit_jamming", "fit_k_of_m", "fit_pressure", "pressure_envelope", "FitError",

@@ -13,6 +13,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy import stats as sps
+
+from ..compiled import require_engine
 
 DEFAULT_FACETS = 1024
 DEFAULT_PROFILE_BINS = 12
@@ -46,7 +49,7 @@ class LaguerreCells:
                 box=None):
         """Cells of a State (compacta.inspection) or of explicit arrays, in a die (die_radius, lower_z,
         upper_z; axis x = y = 0) or in the periodic cell [0, box) (box = (Lx, Ly, Lz)); returns self."""
-        import _compacta
+        _compacta = require_engine()
         if state is not None:
             positions, radii = state.positions, state.radii
             die_radius, lower_z, upper_z = state.die_radius, state.lower_z, state.upper_z
@@ -180,7 +183,6 @@ def fit_kgamma(volumes, v_min: float | None = 0.0) -> dict:
     location v_min (scipy.stats.gamma.fit); v_min=None fits v_min too (three-parameter maximum likelihood).
     Goodness of fit: the Kolmogorov-Smirnov distance of the sample from the fitted form and its p-value
     (optimistic: the parameters were fitted on the same sample)."""
-    from scipy import stats as sps
     v = np.asarray(volumes, float)
     v = v[np.isfinite(v)]
     if v.size < 10:

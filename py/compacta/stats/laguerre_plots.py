@@ -6,11 +6,10 @@ displaced material no longer fits in their cell, against rho. Called from plots.
 """
 from __future__ import annotations
 
-import matplotlib.pyplot as plt
-import numpy as np
-from scipy import stats as sps
-
-from .plots import _save, figure_states
+from .figure_support import figure_states, save as _save  # first: it sets matplotlib's Agg backend
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from scipy import stats as sps  # noqa: E402
 
 
 def plot_laguerre(result, path, max_states: int = 4):

@@ -6,6 +6,7 @@ nearest-neighbour distance is `spacing`. Positions lie in [0, box).
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 
 def _tile(basis, cell, n):
@@ -50,7 +51,6 @@ def random_sequential_addition(n: int, diameter: float, box, rng, max_tries: int
     """Hard spheres of the given diameter placed one at a time at uniform random positions, a trial
     rejected when it overlaps a placed sphere (minimum image in the periodic box). Disordered up to
     the RSA jamming fraction 0.38; asking for more than the tries allow raises ValueError."""
-    from scipy.spatial import cKDTree
 
     box = np.asarray(box, float)
     max_tries = 200 * n if max_tries is None else max_tries

@@ -21,15 +21,13 @@ from __future__ import annotations
 
 import os
 
-import matplotlib
-
-matplotlib.use("Agg")
+from .figure_support import figure_states, save as _save  # first: it sets matplotlib's Agg backend
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from . import fabric, jamming, reliability  # noqa: E402
-
-DPI = 120
+from .laguerre_plots import plot_laguerre  # noqa: E402
+from . import structure
 
 
 def write_all(result, directory, max_state_figures: int = 4) -> list:
@@ -46,22 +44,8 @@ def write_all(result, directory, max_state_figures: int = 4) -> list:
     if any(s.structure for s in result.states):
         paths.append(plot_structure(result, os.path.join(directory, "structure.png"), max_state_figures))
         paths.append(plot_layering(result, os.path.join(directory, "layering.png"), max_state_figures))
-    from .laguerre_plots import plot_laguerre
     paths.append(plot_laguerre(result, os.path.join(directory, "laguerre.png"), max_state_figures))
     return [p for p in paths if p]
-
-
-def figure_states(states, limit):
-    if len(states) <= limit:
-        return list(states)
-    picks = np.unique(np.round(np.linspace(0, len(states) - 1, limit)).astype(int))
-    return [states[p] for p in picks]
-
-
-def _save(fig, path):
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
 
 
 def _ci_text(est, digits=3):
@@ -395,7 +379,6 @@ def plot_structure(result, path, max_states=4):
 
 
 def _lattice_references():
-    from . import structure
     return structure.lattice_references()
 
 

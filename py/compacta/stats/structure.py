@@ -59,6 +59,8 @@ from scipy.spatial import cKDTree
 from scipy.special import sph_harm
 
 from .coordination import bulk_mask
+from . import lattices
+from .coordination import nonzero_pairs
 
 DEFAULT_CUTOFF = 1.2
 SOLID_THRESHOLD = 0.7
@@ -294,7 +296,6 @@ def crystalline(q6m, neighbours, threshold: float = SOLID_THRESHOLD, min_bonds: 
 def lattice_references() -> dict:
     """(qbar4, qbar6) of perfect FCC, HCP and BCC, neighbours by the default geometric rule (cutoff 1.2:
     12 neighbours for FCC and HCP, 14 for BCC, whose second shell at 1.155 spacings is included)."""
-    from . import lattices
     out = {}
     for name, make in (("fcc", lattices.fcc_lattice), ("hcp", lattices.hcp_lattice), ("bcc", lattices.bcc_lattice)):
         positions, box = make(4, 1.0)
@@ -524,7 +525,6 @@ def summary(positions, radii, walls=None, box=None, bulk=None, contacts=None, ep
         if isinstance(contacts, dict):
             ci, cj = np.asarray(contacts["i"], np.int64), np.asarray(contacts["j"], np.int64)
             if eps_tol is not None:
-                from .coordination import nonzero_pairs
                 keep = nonzero_pairs(contacts, radii, eps_tol)
                 ci, cj = ci[keep], cj[keep]
         else:

@@ -34,6 +34,8 @@ from urllib.parse import parse_qs, urlparse
 import numpy as np
 
 from ..render import COLORINGS as RENDER_COLORINGS
+from .. import recording
+from ..render import colour_values
 
 WEB = os.path.join(os.path.dirname(__file__), "web")
 COLOURINGS = tuple(RENDER_COLORINGS)   # render's colourings, in its order
@@ -59,7 +61,6 @@ class RecordingSource:
     """What the server serves from one recording; thread-safe (h5py reads are serialised)."""
 
     def __init__(self, path):
-        from .. import recording
         self.rec = recording.open(path)
         for field in ("positions", "contacts", "walls", "punch"):
             if not self.rec.has(field):
@@ -114,7 +115,6 @@ class RecordingSource:
             if k in self._states:
                 self._states.move_to_end(k)
                 return self._states[k]
-            from ..render import colour_values
             s = self._state_of(k)
             blocks = [s.positions[:, 0], s.positions[:, 1], s.positions[:, 2], s.radii]
             blocks += [colour_values(s, name) for name in COLOURINGS]

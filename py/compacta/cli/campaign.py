@@ -1,10 +1,12 @@
-"""`compacta campaign run|status|report`: registered by compacta/cli.py through add_parser(subparsers)."""
+"""`compacta campaign run|status|report`: registered by dispatch.py through add_parser(subparsers)."""
 from __future__ import annotations
 
 import json
 import sys
 
-from .table import CampaignError
+from .. import validation
+from ..campaign import overview as status, runner
+from ..campaign.table import CampaignError
 
 
 def add_parser(subparsers):
@@ -46,8 +48,6 @@ def _guard(action):
 
 
 def _run(args) -> int:
-    from . import runner
-    from .. import validation
     if args.workers is not None:
         validation.integer("--workers", args.workers, 1)
     if not args.dry_run:
@@ -62,7 +62,6 @@ def _run(args) -> int:
 
 
 def _status(args) -> int:
-    from . import overview as status
 
     def action():
         info = status.collect(args.dir)
@@ -72,7 +71,7 @@ def _status(args) -> int:
 
 
 def _report(args) -> int:
-    from . import summary as report
+    from ..campaign import summary as report  # heavy: its fits import scipy
 
     def action():
         paths = report.write(args.dir, bed=args.bed)

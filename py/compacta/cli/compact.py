@@ -1,52 +1,18 @@
-"""The compacta command line: run a scene script, deposit a bed, compact a die, analyze a recording."""
+"""`compacta compact`: deposit (cached) or load a bed, compact it in the die and record it."""
 from __future__ import annotations
 
-import argparse
-import os
-import re
-import runpy
 import sys
+
+from .. import presets, validation
+from ..compiled import require_engine
+from ..packing import validate
+from ..steps import last_step
+from .options import compaction_defaults, engine_default, law_defaults, shown as _shown
 
 DEFAULT_N, DEFAULT_DIAMETER, DEFAULT_RADIUS = 1000, 5.4e-3, 220e-6  # the 6k die's aspect at 1000 spheres
 
 
-def _run(args) -> int:
-    from . import validation
-    validation.input_file(args.scene, "scene script")
-    validation.protect(args.scene, "the scene script being run")
-    sys.argv = [args.scene, *args.scene_args]
-    try:
-        runpy.run_path(args.scene, run_name="__main__")
-    except Exception as err:  # noqa: BLE001 - any error of the script is one line (KeyboardInterrupt passes)
-        if os.environ.get(DEBUG_VARIABLE):
-            raise
-        raise ScriptError(args.scene, err) from None
-    return 0
-
-
-DEBUG_VARIABLE = "COMPACTA_DEBUG"  # set (non-empty): a failure of any command raises with its full traceback
-
-
-class ScriptError(Exception):
-    """An error raised inside a scene script: reported as one line with the script's line number (the
-    deepest frame in the script; a SyntaxError's own line)."""
-
-    def __init__(self, script, error):
-        import traceback
-        frames = [f for f in traceback.extract_tb(error.__traceback__)
-                  if os.path.abspath(f.filename) == os.path.abspath(script)]
-        line = frames[-1].lineno if frames else None
-        if isinstance(error, SyntaxError) and error.lineno and error.filename \
-                and os.path.abspath(error.filename) == os.path.abspath(script):
-            line = error.lineno
-        where = f"{script}:{line}" if line else script
-        text = error.msg if isinstance(error, SyntaxError) and error.msg else str(error)
-        first = text.splitlines()[0] if text else ""
-        super().__init__(f"{where}: {type(error).__name__}: {first}" if first else f"{where}: {type(error).__name__}")
-        self.error = error
-
-
-def add_compact_parser(sub):
+def add_parser(sub):
     p = sub.add_parser("compact", help="compact a deposited bed in the die and record it",
                        description="A die compaction: deposit (cached) or load a bed, push the upper punch to "
                                    "the target density, print the compaction curve and write an HDF5 recording.")
@@ -120,35 +86,6 @@ def add_compact_parser(sub):
     p.set_defaults(func=_compact)
 
 
-def engine_default(read):
-    """read(_compacta): a default written in the compiled module; None without it, whose absence the
-    command reports when it runs."""
-    try:
-        import _compacta
-    except ImportError:
-        return None
-    return read(_compacta)
-
-
-def compaction_defaults() -> dict:
-    """The fields of CompactionSettings() (empty without the compiled module)."""
-    import dataclasses
-    settings = engine_default(lambda _: __import__("compacta.compaction", fromlist=["CompactionSettings"]))
-    return {} if settings is None else dataclasses.asdict(settings.CompactionSettings())
-
-
-def law_defaults() -> dict:
-    """compaction.law_defaults() (m, kappa, E, nu; empty without the compiled module)."""
-    compaction = engine_default(lambda _: __import__("compacta.compaction", fromlist=["law_defaults"]))
-    return {} if compaction is None else compaction.law_defaults()
-
-
-def _shown(default) -> str:
-    if default is None:
-        return ""
-    return f" (default {default:g})" if isinstance(default, float) else f" (default {default})"
-
-
 def bed_options(args) -> None:
     """ValueError when --n, --diameter, --radius (or --seed, with --bed) are given along with the --bed or
     --preset that names the bed; otherwise fills in their defaults."""
@@ -168,7 +105,6 @@ def bed_options(args) -> None:
 
 def bed_for(args):
     """The bed a compact-like command names: a bed file, a preset or explicit N, D, R (cached)."""
-    from . import presets
     if args.bed:
         return presets.bed_file_load(args.bed)
     if args.preset:
@@ -177,7 +113,6 @@ def bed_for(args):
 
 
 def _compact(args) -> int:
-    from . import validation
     # Everything the run needs is checked before the bed is deposited or the output touched.
     if args.bed and args.preset:
         raise ValueError("give either --bed or --preset, not both: both name the bed")
@@ -190,12 +125,11 @@ def _compact(args) -> int:
         raise ValueError(f"--linear-solver cg is Newton's linear solver, and --relaxation {args.relaxation} solves no "
                          f"linear systems: give --relaxation newton, or leave --linear-solver out")
     if not args.bed and not args.preset:
-        from .packing import validate
         validate(args.n, args.diameter, args.radius, args.seed)
         validation.memory(args.n, args.diameter, args.radius)
         validation.law(args.law, m=args.m, kappa=args.kappa, E=args.E, nu=args.nu, radius=args.radius)
-    import _compacta
-    from .compaction import CompactionSettings, build_scene, law_from, run_compaction
+    _compacta = require_engine()
+    from ..compaction import CompactionSettings, build_scene, law_from, run_compaction  # needs the engine
     bed = bed_for(args)
     validation.bed(bed, args.bed or "the deposited bed")
     validation.law(args.law, m=args.m, kappa=args.kappa, E=args.E, nu=args.nu, radius=bed.radius)
@@ -230,7 +164,6 @@ def _compact(args) -> int:
 
 def print_overlap_warning(summary) -> None:
     """After a run: a warning when its largest overlap left the range of the small-overlap contact laws."""
-    from . import validation
     warning = validation.overlap_warning(summary.get("max_overlap_ratio", 0.0), summary.get("max_overlap_density"))
     if warning:
         print(warning, file=sys.stderr)
@@ -238,94 +171,6 @@ def print_overlap_warning(summary) -> None:
 
 def _numbered(scene) -> str:
     """How the steps of a finished run are numbered: from 0, as the curve, the recording and errors do."""
-    from .compaction import last_step
     return f"steps 0..{last_step(scene)}"
 
 
-def main(argv=None) -> int:
-    stop_on_signals()
-    try:  # building the parser imports most of compacta: an interrupt can land here too
-        args = _parser().parse_args(argv)
-    except KeyboardInterrupt as stop:
-        return _interrupted("compacta", stop)
-    return _guarded(args)
-
-
-# argparse takes "-3e-3" or "-inf" for an option (its own pattern knows only -3 and -.003), and then says
-# "expected one argument": with this pattern such values reach the option, whose check names the problem.
-NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)(e[-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
-
-
-class _Parser(argparse.ArgumentParser):
-    def __init__(self, *args, **kwargs):
-        super().__init__(*args, **kwargs)
-        self._negative_number_matcher = NEGATIVE_NUMBER
-
-
-def _parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="compacta", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    run = sub.add_parser("run", help="run a Python scene script")
-    run.add_argument("scene", help="scene script, e.g. scenes/die_compaction.py")
-    run.add_argument("scene_args", nargs=argparse.REMAINDER, help="arguments passed to the script")
-    run.set_defaults(func=_run)
-    add_compact_parser(sub)
-    from . import analyze_cli, deposit_cli, resume_cli
-    from .campaign import cli as campaign_cli
-    resume_cli.add_parser(sub)
-    deposit_cli.add_parser(sub)
-    analyze_cli.add_parser(sub)
-    from . import inspect_cli
-    inspect_cli.add_parsers(sub)
-    campaign_cli.add_parser(sub)
-    return parser
-
-
-def stop_on_signals():
-    """SIGTERM and SIGHUP end a run as Ctrl-C does: KeyboardInterrupt(signal number), one line, no traceback."""
-    import signal
-
-    def stop(signum, _frame):
-        raise KeyboardInterrupt(signum)
-    for name in ("SIGTERM", "SIGHUP"):
-        if hasattr(signal, name):
-            signal.signal(getattr(signal, name), stop)
-
-
-def _guarded(args) -> int:
-    """Runs the command; every failure a user can cause ends in one line on stderr and a non-zero exit."""
-    command = f"compacta {args.command}"
-    if os.environ.get(DEBUG_VARIABLE):  # a developer's view: every failure with its traceback
-        return args.func(args) or 0
-    try:
-        return args.func(args) or 0
-    except KeyboardInterrupt as stop:
-        return _interrupted(command, stop, getattr(args, "interrupt_note", ""))
-    except ScriptError as err:
-        print(f"{command}: error: {err}", file=sys.stderr)
-        return 1
-    except MemoryError:
-        print(f"{command}: error: out of memory; use a smaller bed (--n, --diameter, --radius)", file=sys.stderr)
-        return 1
-    except (ValueError, OSError, ArithmeticError) as err:  # bad input: a clear message, not a traceback
-        print(f"{command}: error: {_one_line(err)}", file=sys.stderr)
-        return 2
-    except RuntimeError as err:  # compacta.CompactaError, ConvergenceError (step and residual in the text)
-        hint = ""
-        if type(err).__name__ == "ConvergenceError" and getattr(args, "out", None):
-            hint = f"; the recording {args.out} keeps the completed steps"
-        print(f"{command}: error: {_one_line(err)}{hint}", file=sys.stderr)
-        return 1
-
-
-def _interrupted(command: str, stop: KeyboardInterrupt, note: str = "") -> int:
-    """One line for an interrupt (KeyboardInterrupt(signal number) from stop_on_signals, or Ctrl-C)."""
-    import signal
-    signum = stop.args[0] if stop.args and isinstance(stop.args[0], int) else signal.SIGINT
-    print(f"{command}: interrupted by {signal.Signals(signum).name}{note}", file=sys.stderr)
-    return 128 + int(signum)
-
-
-def _one_line(err) -> str:
-    text = " ".join(str(err).split())
-    return text if text else type(err).__name__

@@ -3,6 +3,10 @@ from __future__ import annotations
 
 import sys
 
+from .. import validation
+from ..steps import last_step
+from .compact import print_overlap_warning
+
 
 def add_parser(sub):
     p = sub.add_parser("resume", help="continue a killed (or finished) 'compacta compact' run from its recording",
@@ -20,7 +24,6 @@ def add_parser(sub):
 
 
 def _resume(args) -> int:
-    from . import validation
     validation.input_file(args.recording, "recording")
     if args.out is not None:
         validation.output_path(args.out, "--out", inputs=[args.recording])
@@ -28,8 +31,8 @@ def _resume(args) -> int:
         raise ValueError(f"--rho-max must lie in (0, 1), got {args.rho_max}")
     if args.max_iterations is not None:
         validation.integer("--max-iterations", args.max_iterations, 1, validation.MAX_ITERATIONS)
-    from .compaction import last_step, run_compaction
-    from .resume import resume_scene
+    from ..compaction import run_compaction  # needs the compiled engine
+    from ..resume import resume_scene  # needs the compiled engine
     scene = resume_scene(args.recording, out=args.out, rho_max=args.rho_max, max_iterations=args.max_iterations)
     out = args.out or args.recording
     args.interrupt_note = (f": the recording {out} keeps every completed step; continue it with "
@@ -40,6 +43,5 @@ def _resume(args) -> int:
     final = summary["final"]
     print(f"done: {summary['steps']} more steps in {summary['seconds']:.1f} s, rho = {final['density']:.4f}, "
           f"sigma_up = {final['sigma_upper']:.4e} Pa; recording: {out}")
-    from .cli import print_overlap_warning
     print_overlap_warning(summary)
     return 0

@@ -1,6 +1,6 @@
 """`compacta analyze RUN.h5 --json OUT.json --plots DIR`: the statistics of doc/statistics.md.
 
-cli.py registers it with add_parser(subparsers); `python -m compacta.analyze_cli` runs it alone.
+dispatch.py registers it with add_parser(subparsers); `python -m compacta.cli.analyze` runs it alone.
 """
 from __future__ import annotations
 
@@ -9,7 +9,10 @@ import json
 import sys
 import time
 
-from .recording import RecordingError
+from .. import validation
+from ..progress import progress
+from ..recording import RecordingError
+from .options import add_command, run_alone
 
 
 def _states(text: str):
@@ -51,26 +54,24 @@ def configure(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 
 def add_parser(subparsers):
-    parser = subparsers.add_parser("analyze", help="microstructure statistics and fits of a recording",
-                                   description=__doc__.splitlines()[0])
-    return configure(parser)
+    return add_command(subparsers, "analyze", "microstructure statistics and fits of a recording", __doc__,
+                       configure)
 
 
 def main(args) -> int:
-    from . import stats          # scipy is imported only when the command runs
+    from .. import analysis, stats  # heavy: scipy is imported only when the command runs
     failure = _bad_arguments(args)
     if failure:
         print(f"compacta analyze: error: {failure}", file=sys.stderr)
         return 2
-    from .progress import progress
     started = time.perf_counter()
     try:
         with progress("analyze", "unit", getattr(args, "quiet", False)) as tick:
-            result = stats.analyze(args.recording, eps_tol=args.eps_tol, gap_in_radii=args.gap,
-                                   rho_c_mode=args.rho_c, states=args.states, pressure=args.pressure,
-                                   jamming_z=args.jamming_z, bins=args.bins,
-                                   structure_neighbours=args.structure_neighbours, cutoff=args.cutoff,
-                                   progress=tick)
+            result = analysis.analyze(args.recording, eps_tol=args.eps_tol, gap_in_radii=args.gap,
+                                      rho_c_mode=args.rho_c, states=args.states, pressure=args.pressure,
+                                      jamming_z=args.jamming_z, bins=args.bins,
+                                      structure_neighbours=args.structure_neighbours, cutoff=args.cutoff,
+                                      progress=tick)
     except (RecordingError, ValueError) as err:
         print(f"compacta analyze: error: {err}", file=sys.stderr)
         return 2
@@ -129,7 +130,7 @@ def _percent(value):
 
 def trust_lines(j) -> list:
     """What the run supports, in plain words: the reliability marks summed up (doc/statistics.md)."""
-    from .stats import reliability
+    from ..stats import reliability  # heavy: compacta.stats imports scipy
     steps, out = j["steps"], ["  what this run supports ((!) unreliable, (?) doubtful; doc/statistics.md):"]
     loaded = [k for k, flag in enumerate(steps["loaded"]) if flag]
     out.append("    - the compaction curve (rho, sigma) and the onset bracket are measurements, not fits: use them.")
@@ -262,7 +263,6 @@ def _laguerre_lines(j) -> list:
 def _bad_arguments(args):
     """The first problem with the options or the paths, checked before the analysis (which can take minutes),
     or None."""
-    from . import validation
     try:
         validation.analysis_options(args)
         validation.input_file(args.recording, "recording")
@@ -276,4 +276,4 @@ def _bad_arguments(args):
 
 
 if __name__ == "__main__":
-    sys.exit(main(configure(argparse.ArgumentParser(prog="compacta analyze")).parse_args()))
+    run_alone("compacta analyze", configure, main)

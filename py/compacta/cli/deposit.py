@@ -2,7 +2,7 @@
 
 `--preset` names a bed of SPEC 1; `--n/--diameter/--radius` give any other (lengths in metres, or with a
 unit: 10mm, 220um). `--radius-spread 0.03` deposits polydisperse radii (mean R, standard deviation 3 % of
-it). cli.py registers it with add_parser(subparsers); `python -m compacta.deposit_cli` runs it alone.
+it). dispatch.py registers it with add_parser(subparsers); `python -m compacta.cli.deposit` runs it alone.
 """
 from __future__ import annotations
 
@@ -10,6 +10,10 @@ import argparse
 import re
 import sys
 import time
+
+from .. import packing, presets, validation
+from ..presets import PRESETS, preset
+from .options import add_command, engine_default, run_alone
 
 _UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "µm": 1e-6, "micron": 1e-6}
 
@@ -25,12 +29,10 @@ def _length(text: str) -> float:
 
 
 def configure(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    from .presets import PRESETS
     parser.add_argument("--preset", choices=list(PRESETS), help="one of the study's beds (SPEC 1)")
     parser.add_argument("--n", type=int, help="number of spheres (instead of --preset)")
     parser.add_argument("--diameter", type=_length, help="die diameter D, e.g. 10mm (instead of --preset)")
     parser.add_argument("--radius", type=_length, help="sphere radius R, e.g. 220um (instead of --preset)")
-    from .cli import engine_default
     seed = engine_default(lambda engine: engine.BallisticDeposition.Params().seed)  # written once, in C++
     parser.add_argument("--seed", type=int, default=seed, help=f"random seed (default {seed})")
     parser.add_argument("--radius-spread", type=float, default=0.0,
@@ -46,14 +48,11 @@ def configure(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 
 def add_parser(subparsers):
-    parser = subparsers.add_parser("deposit", help="ballistic deposition of a bed in the die",
-                                   description=__doc__.splitlines()[0])
-    return configure(parser)
+    return add_command(subparsers, "deposit", "ballistic deposition of a bed in the die", __doc__, configure)
 
 
 def parameters(args) -> dict:
     """n, die_diameter, radius from --preset or from --n/--diameter/--radius (ValueError if mixed or partial)."""
-    from .presets import preset
     custom = [args.n, args.diameter, args.radius]
     if args.preset is not None:
         if any(v is not None for v in custom):
@@ -65,13 +64,10 @@ def parameters(args) -> dict:
 
 
 def main(args) -> int:
-    from . import packing, presets
-    from . import validation
     try:
         params = parameters(args)
         if args.preset is None:
-            from .packing import validate
-            validate(params["n"], params["die_diameter"], params["radius"], args.seed)
+            packing.validate(params["n"], params["die_diameter"], params["radius"], args.seed)
             validation.memory(params["n"], params["die_diameter"], params["radius"], "the bed")
         packing.validate_spread(args.radius_spread, args.radius_distribution, params["radius"],
                                 params["die_diameter"])
@@ -95,7 +91,6 @@ def main(args) -> int:
 
 
 def summary(bed, name, wall_seconds, out=None) -> str:
-    from . import packing
     r = bed.radius
     coord = packing.coordination(bed)
     label = f"{name} " if name else ""
@@ -122,7 +117,6 @@ def summary(bed, name, wall_seconds, out=None) -> str:
 
 def _bulk(bed) -> str:
     """The bulk solid fraction, or why a small bed (a few spheres, a short bed) has no bulk region."""
-    from . import packing
     try:
         return f"{packing.bulk_solid_fraction(bed):.4f}"
     except ValueError:
@@ -130,4 +124,4 @@ def _bulk(bed) -> str:
 
 
 if __name__ == "__main__":
-    sys.exit(main(configure(argparse.ArgumentParser(prog="compacta deposit")).parse_args()))
+    run_alone("compacta deposit", configure, main)

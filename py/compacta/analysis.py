@@ -1,7 +1,7 @@
 """The per-recording analysis: every statistic of SPEC section 5 for one compaction, as a JSON-ready dict.
 
     result = analyze("run.h5")               # or analyze(recording)
-    result.json                              # the dict of schema.py / doc/statistics.md
+    result.json                              # the dict of compacta.stats.schema / doc/statistics.md
     compacta.stats.plots.write_all(result, "plots/")
 """
 from __future__ import annotations
@@ -13,12 +13,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import recording as recording_module
-from ..recording import RecordingError
-from . import coordination, distributions, fabric, jamming, laguerre, radius_limit, reliability, structure
-from .estimate import Estimate, finite_or_none
-from .lsq import FitError
-from .schema import SCHEMA_NAME, SCHEMA_VERSION
+from . import recording as recording_module
+from .recording import RecordingError
+from .stats import coordination, distributions, fabric, jamming, laguerre, radius_limit, reliability, structure
+from .stats.estimate import Estimate, finite_or_none
+from .stats.lsq import FitError
+from .stats.schema import SCHEMA_NAME, SCHEMA_VERSION
+from .validation import analysis_settings
 
 DEFAULT_EPS_TOL = 5e-5
 DEFAULT_GAP_IN_RADII = 4.0
@@ -127,7 +128,6 @@ def analyze(source, eps_tol: float = DEFAULT_EPS_TOL, gap_in_radii: float = DEFA
     """
     if structure_neighbours not in ("cutoff", "contacts"):
         raise ValueError(f"structure_neighbours must be 'cutoff' or 'contacts', got {structure_neighbours!r}")
-    from ..validation import analysis_settings
     analysis_settings(eps_tol, gap_in_radii, bins, cutoff)
     if rho_c_mode not in ("jamming", "free"):
         raise ValueError(f"rho_c_mode must be 'jamming' or 'free', got {rho_c_mode!r}")
