@@ -7,7 +7,8 @@ existing dask.distributed cluster (doc/campaign.md).
     campaign.report("study/")                                       # study/summary.json, study/figures/
 
 Modules: table (the TOML format), identity (run hashes), worker (one run), backends (local pool, dask),
-store (the directory), runner, cost (the estimate), overview (status), fits (across m), summary (report), figures; the command is compacta.cli.campaign.
+store (the directory), runner, cost (the estimate), overview (status), fits (across m), summary (report), figures;
+the command line is compacta.cli.campaign.
 """
 from .overview import collect
 from .runner import run as _run

@@ -28,10 +28,10 @@ import json
 import os
 import re
 import socket
-import tempfile
 import time
 from pathlib import Path
 
+from ..atomic import write_atomic
 from ..writelock import process_alive as _alive
 from .table import CampaignError
 from ..recording import Recording, RecordingError
@@ -40,23 +40,6 @@ PLAN_FORMAT = "compacta-campaign-plan"
 PLAN_VERSION = 1
 # The recording a worker writes while it compacts (worker.execute): .tmp-NAME-PID.h5.
 WORKER_RECORDING = re.compile(r"^\.tmp-(?P<name>.+)-(?P<pid>[0-9]+)\.h5$")
-
-
-def write_atomic(path: Path, data: bytes | str) -> None:
-    """Write a file so that readers see either the old content or the whole new one."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".tmp-{path.name}.", suffix=".part")
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(data.encode() if isinstance(data, str) else data)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
 
 
 def write_json(path: Path, value) -> None:

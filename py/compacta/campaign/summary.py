@@ -22,7 +22,8 @@ summary.json (format "compacta-campaign-summary", version 1)::
 from __future__ import annotations
 
 from . import fits
-from .store import CampaignDirectory, write_atomic, write_json
+from ..atomic import write_atomic
+from .store import CampaignDirectory, write_json
 
 SUMMARY_FORMAT = "compacta-campaign-summary"
 SUMMARY_VERSION = 1

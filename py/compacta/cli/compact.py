@@ -4,10 +4,10 @@ from __future__ import annotations
 import sys
 
 from .. import presets, validation
-from ..compiled import require_engine
+from ..compiled import engine_default, require_engine
 from ..packing import validate
 from ..steps import last_step
-from .options import compaction_defaults, engine_default, law_defaults, shown as _shown
+from .options import compaction_defaults, law_defaults, shown as _shown
 
 DEFAULT_N, DEFAULT_DIAMETER, DEFAULT_RADIUS = 1000, 5.4e-3, 220e-6  # the 6k die's aspect at 1000 spheres
 

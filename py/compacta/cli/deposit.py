@@ -12,8 +12,9 @@ import sys
 import time
 
 from .. import packing, presets, validation
+from ..compiled import engine_default
 from ..presets import PRESETS, preset
-from .options import add_command, engine_default, run_alone
+from .options import add_command, run_alone
 
 _UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "µm": 1e-6, "micron": 1e-6}
 

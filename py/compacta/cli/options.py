@@ -7,7 +7,7 @@ import dataclasses
 import re
 import sys
 
-from ..compiled import _compacta, engine_default  # noqa: F401 - engine_default: the subcommands' defaults
+from ..compiled import _compacta
 
 
 # argparse takes "-3e-3" or "-inf" for an option (its own pattern knows only -3 and -.003), and then says
@@ -47,6 +47,13 @@ def add_command(subparsers, name: str, help: str, doc: str, configure):
     """Registers subcommand `name` (help line `help`, description the first line of its module's `doc`),
     its options added by configure(parser)."""
     return configure(subparsers.add_parser(name, help=help, description=doc.splitlines()[0]))
+
+
+def recording_command(subparsers, name: str, help: str, description: str, recording_help: str = "RUN.h5"):
+    """Registers subcommand `name`, whose first argument is the recording it reads; returns its parser."""
+    parser = subparsers.add_parser(name, help=help, description=description)
+    parser.add_argument("recording", help=recording_help)
+    return parser
 
 
 def run_alone(prog: str, configure, main) -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from .. import recording, validation
 from ..progress import progress
 from ..render import COLORINGS, render
+from .options import recording_command
 
 
 def add_state_choice(p):
@@ -27,11 +28,11 @@ def chosen_state(rec, args):
 
 
 def add_parser(sub):
-    p = sub.add_parser("render", help="draw a recorded state as shaded spheres into a PNG (no display needed)",
-                       description="Ray-cast shaded spheres (orthographic, depth-buffered) coloured by a "
-                                   "quantity; optionally cut open along the die axis and with the force "
-                                   "network of the slice through the axis.")
-    p.add_argument("recording", help="RUN.h5")
+    p = recording_command(sub, "render",
+                          help="draw a recorded state as shaded spheres into a PNG (no display needed)",
+                          description="Ray-cast shaded spheres (orthographic, depth-buffered) coloured by a "
+                                      "quantity; optionally cut open along the die axis and with the force "
+                                      "network of the slice through the axis.")
     add_state_choice(p)
     p.add_argument("--out", default="bed.png", help="PNG to write (default bed.png)")
     p.add_argument("--color", choices=list(COLORINGS), default="force",

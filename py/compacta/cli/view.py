@@ -3,14 +3,14 @@ from __future__ import annotations
 
 from .. import validation
 from ..viewer import ViewerServer
+from .options import recording_command
 
 
 def add_parser(sub):
-    p = sub.add_parser("view", help="serve a recording to the browser: the bed in 3D, a record slider, curves",
-                       description="Serves a page on localhost: the bed as instanced three.js spheres, a record "
-                                   "slider, a colouring choice, the compaction curve and Z(rho). States are sent "
-                                   "one at a time on request.")
-    p.add_argument("recording", help="RUN.h5")
+    p = recording_command(sub, "view", help="serve a recording to the browser: the bed in 3D, a record slider, curves",
+                          description="Serves a page on localhost: the bed as instanced three.js spheres, a record "
+                                      "slider, a colouring choice, the compaction curve and Z(rho). States are sent "
+                                      "one at a time on request.")
     p.add_argument("--port", type=int, default=8765,
                    help="port on localhost, 0 to 65535 (default 8765; 0 picks a free one)")
     p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1: this machine only)")

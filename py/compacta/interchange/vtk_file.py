@@ -1,6 +1,6 @@
-"""ParaView output of a recording (VtkWriter, fed by compacta.interchange.export_records): per record the particles, the contact network, the wall contacts and
-the walls as VTK PolyData files (written by VTK's own XML writers, python3-vtk9), and .pvd collections
-that open them all as a time series.
+"""ParaView output of a recording (VtkWriter, fed by compacta.interchange.export_records): per record the
+particles, the contact network, the wall contacts and the walls as VTK PolyData files (written by VTK's own
+XML writers, python3-vtk9), and .pvd collections that open them all as a time series.
 
     compacta export run.h5 --vtk out/      # then: paraview out/run.pvd (or out/run_rho.pvd)
 

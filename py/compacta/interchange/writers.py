@@ -11,7 +11,7 @@ from .lammps_dump import LammpsDumpWriter
 from .vtk_file import VtkWriter
 from ..recording import RecordingError
 
-FORMATS = {"xyz": ExtxyzWriter, "lammps": LammpsDumpWriter, "gsd": GsdWriter, "vtk": None}  # vtk: VtkWriter, which takes a name
+FORMATS = {"xyz": ExtxyzWriter, "lammps": LammpsDumpWriter, "gsd": GsdWriter, "vtk": None}  # vtk: VtkWriter, named
 NEEDED_FIELDS = ("positions", "contacts", "walls", "punch")
 
 
