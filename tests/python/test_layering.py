@@ -102,6 +102,31 @@ def _cycles(edges: dict) -> list:
     return found
 
 
+# The floors of doc/architecture.md, lowest first (by the first name below compacta): a module imports only
+# from its own floor or the ones below.
+FLOORS = (("compiled", "version", "atomic", "validation", "writelock", "steps", "progress", "bed", "bed_file"),
+          ("stats",), ("inspection", "recording"), ("analysis", "interchange", "export_vtk", "render", "viewer"),
+          ("engines", "scene", "thermo", "packing", "presets", "periodic", "compaction", "resume"),
+          ("campaign",), ("cli",), ("__main__",))
+
+
+def _floor(module: str) -> int:
+    parts = module.split(".")
+    if len(parts) == 1:
+        return len(FLOORS)      # the package's __init__ re-exports from every floor
+    return next(k for k, names in enumerate(FLOORS) if parts[1] in names)
+
+
+def test_every_module_has_a_floor():
+    assert [m for m in MODULES if m != "compacta" and not any(m.split(".")[1] in f for f in FLOORS)] == []
+
+
+def test_modules_import_only_from_their_floor_or_below():
+    upward = sorted(f"{module} -> {target}" for module, targets in _graph().items() for target in targets
+                    if _floor(target) > _floor(module))
+    assert upward == []
+
+
 def test_the_checks_see_the_package():
     assert {"compacta", "compacta.cli.dispatch", "compacta.compiled", "compacta.stats.laguerre"} <= set(MODULES)
     edges = _graph()

@@ -29,7 +29,7 @@ The estimate is crude, and says how:
   20k bed, and failed at the 40k bed's jamming point), so describe() calls the estimate of runs above the 6k a
   lower bound;
 - beyond the compactions of MEASURED, what a campaign also spends (`estimate`), measured on the tiny table of
-  tests/python/campaign_support.py (200 spheres to rho = 0.70, one analysed state; 315-320 steps per run)
+  tests/python/campaign/campaign_support.py (200 spheres to rho = 0.70, one analysed state; 315-320 steps per run)
   with getrusage over the client and its workers:
 
   - per step, STEP_SECONDS of fixed cost (the Python step loop, the recorder's flush, the collider's

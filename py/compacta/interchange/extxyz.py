@@ -7,7 +7,7 @@ attributes. Lattice and Origin give the die's bounding box (not periodic). SI un
 
 The rows are written here rather than by ase.io.write: ASE's writer prints every float with %16.8f, which in
 metres keeps two digits of a 1e-7 m overlap. Here floats are written with 17 significant digits (round trip
-exact); tests/python/test_export_interchange.py reads the file back with ase.io.read.
+exact); tests/python/interchange/test_export_interchange.py reads the file back with ase.io.read.
 """
 from __future__ import annotations
 

@@ -10,7 +10,7 @@ import pytest
 import compacta
 from compacta.stats import laguerre
 
-sys.path.insert(0, os.path.dirname(__file__))
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # synthetic_recording
 from synthetic_recording import make_compaction  # noqa: E402
 
 

@@ -98,7 +98,7 @@ def test_restrict_keeps_identities():
 
 def test_study_table_is_the_study():
     from pathlib import Path
-    study = table.load(Path(__file__).parents[2] / "scenes" / "study_campaign.toml")
+    study = table.load(Path(__file__).parents[3] / "scenes" / "study_campaign.toml")
     assert len(study.runs) == 45
     assert sorted({r.m for r in study.runs}) == [1, 1.5, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 13, 15, 17]
     assert {r.compaction["rho_max"] for r in study.runs} == {0.95}
