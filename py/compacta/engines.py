@@ -9,10 +9,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import numbers
+import os
+import weakref
 
-import _compacta
+from .compiled import require_engine
+from . import parameters, validation, writelock
 
-from . import parameters, writelock
+_compacta = require_engine()  # these engines are the compiled ones
 
 FIELDS = list(_compacta.RECORDER_FIELDS)
 
@@ -165,8 +168,6 @@ class Hdf5Recorder(_compacta.Hdf5Recorder):
 
     def __init__(self, path, fields=None, *, every: int = 1, parameters: dict | None = None, append: bool = False,
                  label: str = ""):
-        import os
-        from . import validation
         fields = list(_compacta.Hdf5Recorder.Params().fields if fields is None else fields)
         unknown = [f for f in fields if f not in FIELDS]
         if unknown:
@@ -200,7 +201,6 @@ class Hdf5Recorder(_compacta.Hdf5Recorder):
         except BaseException:
             lock.release()
             raise
-        import weakref
         self._closed = False
         self._release_lock = weakref.finalize(self, lock.release)
         _RECORDING[key] = weakref.ref(self)
