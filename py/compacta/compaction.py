@@ -1,17 +1,16 @@
 """A die compaction from a bed to a target density: what `compacta compact` and the scenes run."""
 from __future__ import annotations
 
-import dataclasses
 import sys
 import time
 import inspect
 
-from . import parameters
 from .compiled import require_engine
 from .bed import Bed
-from .engines import (FireRelaxation, GradientFlowRelaxation, Hdf5Recorder, LbfgsRelaxation, PunchController,
-                      NewtonRelaxation, NeighbourCollider, density)
+from .engines import Hdf5Recorder
 from .scene import Scene
+from .settings import (ENGINE_SETTINGS, SOLVERS, CompactionSettings, collider_engine,  # noqa: F401 (re-exported)
+                       punch_engine, relaxation_engine, setting_declaration)
 from .steps import last_step
 from .validation import OVERLAP_MODEL_LIMIT
 
@@ -19,65 +18,6 @@ _compacta = require_engine()  # this module needs the compiled engine
 
 CURVE_HEADER = (f"{'step':>5} {'rho':>7} {'sigma_up[Pa]':>12} {'sigma_low[Pa]':>13} {'die_p[Pa]':>10} "
                 f"{'iter':>4} {'residual':>9} {'time[s]':>8}")
-
-
-# The settings of a compaction, each named once. Most are engine parameters: their defaults, ranges and docs are
-# the C++ declaration's (compacta.parameters), so a scene script that builds the same engines with their defaults
-# takes the path `compacta compact` takes. The setting's name is the recording's /parameters attribute and,
-# with dashes, the CLI option.
-ENGINE_SETTINGS = {  # setting: (engine class, its field)
-    "strain_increment": (PunchController, "strain_increment"),
-    "jamming_increment": (PunchController, "jamming_increment"),
-    "jamming_span": (PunchController, "jamming_span"),
-    "jamming_ramp": (PunchController, "jamming_ramp"),
-    "jamming_restart": (PunchController, "jamming_restart"),
-    "jamming_from": (PunchController, "jamming_from"),
-    "unjammed_fraction": (PunchController, "unjammed_fraction"),
-    "double_ended": (PunchController, "double_ended"),
-    "rho_max": (PunchController, "target_density"),
-    "tol": (LbfgsRelaxation, "tol"),  # every solver's tol has the same declaration (SolverParameters.hpp)
-    "max_iterations": (LbfgsRelaxation, "max_iterations"),  # None: the solver's automatic budget
-    "linear_solver": (NewtonRelaxation, "linear_solver"),
-    "neighbours": (NeighbourCollider, "search"),
-}
-# The settings that are no engine parameter: which engines to build, how the die wall bends, and what to record.
-# (rho_max is the punch's target_density, but a compaction needs one: its default is the study's.)
-SOLVERS = {"lbfgs": LbfgsRelaxation, "fire": FireRelaxation, "newton": NewtonRelaxation,
-           "gradient_flow": GradientFlowRelaxation}
-COMPACTION_DEFAULTS = {
-    "rho_max": 0.85,  # stop at this relative density
-    "relaxation": "lbfgs",  # the static solver (SOLVERS): L-BFGS is the fastest on the study's beds
-                            # (studies/performance.md)
-    "die_curvature": False,  # concave die wall radius correction (Scene.die)
-    "fields": tuple(_compacta.RECORDER_FIELDS),  # every field the recorder knows
-    "record_every": 1,
-}
-
-
-def setting_declaration(name: str) -> dict:
-    """The C++ declaration of an engine setting (compacta.parameters.field)."""
-    engine, field_name = ENGINE_SETTINGS[name]
-    return parameters.field(engine, field_name)
-
-
-def _settings_fields():
-    fields = []
-    for name in ENGINE_SETTINGS:
-        default = COMPACTION_DEFAULTS.get(name, setting_declaration(name)["default"])
-        fields.append((name, object, dataclasses.field(default=default)))
-    for name, default in COMPACTION_DEFAULTS.items():
-        if name not in ENGINE_SETTINGS:
-            fields.append((name, object, dataclasses.field(default=default)))
-    return fields
-
-
-CompactionSettings = dataclasses.make_dataclass("CompactionSettings", _settings_fields())
-CompactionSettings.__module__ = __name__
-CompactionSettings.ENGINE_SETTINGS = tuple(ENGINE_SETTINGS)
-CompactionSettings.declaration = staticmethod(setting_declaration)  # what validation.compaction checks against
-CompactionSettings.__doc__ = ("The settings of a compaction (what `compacta compact` takes): "
-                              + ", ".join(f"{f.name} = {f.default!r}" for f in dataclasses.fields(CompactionSettings))
-                              + ". The engine settings' defaults are the engines' own (ENGINE_SETTINGS).")
 
 
 def law_from(name: str, *, m: float = 5.0, kappa: float = 245e9, E: float = 10e9, nu: float = 0.3):
@@ -95,41 +35,6 @@ def law_defaults() -> dict:
             if p.default is not inspect.Parameter.empty}
 
 
-def relaxation_engine(settings: CompactionSettings):
-    """The static solver a setting names; all stop at the same criterion (pkg/relax/Convergence.hpp)."""
-    if settings.relaxation not in SOLVERS:
-        raise ValueError(f"relaxation must be one of {', '.join(map(repr, SOLVERS))}, got {settings.relaxation!r}")
-    solver = SOLVERS[settings.relaxation]
-    given = {"max_iterations": settings.max_iterations} if settings.max_iterations is not None else {}
-    if "linear_solver" in parameters.names(solver):
-        given["linear_solver"] = settings.linear_solver
-    return solver(tol=settings.tol, label="relax", **given)
-
-
-def punch_engine(settings: CompactionSettings):
-    """The punch a setting names: its increment, jamming schedule, direction and density target."""
-    given = {field_name: getattr(settings, name) for name, (engine, field_name) in ENGINE_SETTINGS.items()
-             if engine is PunchController and name != "rho_max"}
-    return PunchController(until=density(settings.rho_max), label="punch", **given)
-
-
-def collider_engine(settings: CompactionSettings):
-    """The candidate-pair search a setting names; both give every pair within the skin."""
-    return NeighbourCollider(search=settings.neighbours, label="collider")
-
-
-def recorded_settings(settings: CompactionSettings) -> dict:
-    """A compaction's settings as its recording's /parameters attributes: every setting under its own name
-    (flags as 0 or 1; an automatic max_iterations left out), the recorder's fields and interval aside."""
-    attrs = {}
-    for f in dataclasses.fields(settings):
-        value = getattr(settings, f.name)
-        if f.name in ("fields", "record_every") or value is None:
-            continue
-        attrs[f.name] = int(value) if isinstance(value, bool) else value
-    return attrs
-
-
 def build_scene(bed: Bed, law, settings: CompactionSettings | None = None, out: str | None = None,
                 parameters: dict | None = None, append: bool = False) -> Scene:
     """The reference engine list: punch, collider, relaxation, recorder (if out is given; append: continue
@@ -142,17 +47,10 @@ def build_scene(bed: Bed, law, settings: CompactionSettings | None = None, out: 
         relaxation_engine(settings),
     ]
     if out is not None:
-        attrs = recorded_settings(settings)
-        attrs.update({"radius": bed.radius, "die_diameter": bed.die_diameter, "bed_method": bed.method,
-                      "initial_density": bed.relative_density()})  # compacta.resume replays the schedule from it
-        if bed.seed is not None:
-            attrs["seed"] = bed.seed
-        for key in ("radius_spread", "radius_distribution"):  # a polydisperse deposition
-            if key in bed.info:
-                attrs[key] = bed.info[key]
-        attrs.update(parameters or {})
-        engines.append(Hdf5Recorder(out, list(settings.fields), every=settings.record_every, parameters=attrs,
-                                    append=append, label="recorder"))
+        # The recorder writes the settings the engines carry and the bed (settings.scene_parameters), and
+        # `parameters` besides; relaxation is the solver's name there.
+        engines.append(Hdf5Recorder(out, list(settings.fields), every=settings.record_every,
+                                    parameters=dict(parameters or {}), append=append, label="recorder"))
     scene.engines = engines
     return scene
 

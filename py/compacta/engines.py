@@ -107,9 +107,9 @@ class IsotropicCompression(_compacta.IsotropicCompression):
     """Scales a periodic cell and every centre by 1 - strain per step (strain < 0 dilates), until a target:
     compacta.packing_fraction(x) or compacta.pressure(p) (the virial pressure [Pa]), or a list of both."""
 
-    def __init__(self, strain: float, *, until: StopAt | list | None = None, label: str = ""):
+    def __init__(self, strain: float, *, until: StopAt | list | None = None, label: str = "", **params):
         targets = [] if until is None else (list(until) if isinstance(until, (list, tuple)) else [until])
-        params = {"strain": strain}
+        params["strain"] = strain
         for t in targets:
             if not isinstance(t, StopAt) or t.kind not in ("packing_fraction", "pressure"):
                 raise TypeError("until= takes compacta.packing_fraction(x) or compacta.pressure(p) (or a list)")

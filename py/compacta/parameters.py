@@ -96,29 +96,26 @@ def cli_option(name: str) -> str:
     return "--" + name.replace("_", "-")
 
 
-def add_cli_options(parser: argparse.ArgumentParser, engine_class, fields, *, dest=None) -> None:
-    """One option per declared field named in `fields`, its default and help from the declaration. A flag whose
-    default is True gets --no-<name>, one whose default is False --<name>; a text with choices gets them.
-    dest maps a field to another attribute name of the parsed arguments (default: the field's name)."""
-    dest = dest or {}
-    for name in fields:
-        entry = field(engine_class, name)
-        key = dest.get(name, name)
-        help_text = entry["doc"].replace("%", "%%")
-        if entry["type"] == "bool":
-            if entry["default"]:
-                parser.add_argument("--no-" + name.replace("_", "-"), dest=key, action="store_false",
-                                    help=help_text + " (on unless given)")
-            else:
-                parser.add_argument(cli_option(name), dest=key, action="store_true", help=help_text)
-            continue
-        kind = {"float": float, "int": int, "str": str}[entry["type"]]
-        limits = range_text(entry)
-        shown = "automatic" if entry["default"] is None else _shown(entry["default"])
-        parser.add_argument(cli_option(name), dest=key, type=kind, default=entry["default"],
-                            choices=entry.get("choices"),
-                            help=f"{help_text} (default {shown}" + (f"; {limits}" if limits and "choices" not in entry
-                                                                    else "") + ")")
+def add_cli_option(parser: argparse.ArgumentParser, name: str, entry: dict, *, default=None, doc=None) -> None:
+    """The command-line option --<name> of a declared field (entry), its type, choices, default and help from
+    the declaration (default and doc may replace the declared ones: a command's own default, e.g. a density
+    target a compaction needs). A flag whose default is True becomes --no-<name>, one whose default is False
+    --<name>; the parsed value lands in args.<name> either way."""
+    default = entry["default"] if default is None else default
+    help_text = (entry["doc"] if doc is None else doc).replace("%", "%%")
+    option = cli_option(name)
+    if entry["type"] == "bool":
+        if default:
+            parser.add_argument("--no-" + option[2:], dest=name, action="store_false",
+                                help=f"turn off, which is on by default: {help_text}")
+        else:
+            parser.add_argument(option, dest=name, action="store_true", help=help_text)
+        return
+    kind = {"float": float, "int": int, "str": str}[entry["type"]]
+    limits = "" if "choices" in entry else range_text(entry)
+    shown = "automatic" if default is None else _shown(default)
+    parser.add_argument(option, dest=name, type=kind, default=default, choices=entry.get("choices"),
+                        help=f"{help_text} (default {shown}" + (f"; {limits}" if limits else "") + ")")
 
 
 def recorded(engine, fields=None) -> dict:

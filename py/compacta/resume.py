@@ -16,7 +16,8 @@ import numpy as np
 
 from . import parameters, validation, writelock
 from .bed import Bed
-from .compaction import ENGINE_SETTINGS, CompactionSettings, build_scene, law_from, setting_declaration
+from .compaction import build_scene, law_from
+from .settings import ENGINE_SETTINGS, CompactionSettings, setting_declaration
 from .recording import Recording, RecordingError, _open_hdf5
 from .scene import Scene
 
@@ -26,7 +27,7 @@ REQUIRED_FIELDS = ("positions", "punch", "solver")
 # Recorded by compaction.build_scene since recordings could be resumed; a recording without them was not
 # written by `compacta compact`. (Recording.parameters reads an older name, such as tolerance, as today's.)
 SETTING_KEYS = ("strain_increment", "jamming_increment", "jamming_span", "jamming_from", "rho_max", "tol",
-                "relaxation", "neighbours", "linear_solver", "double_ended", "radius", "die_diameter")
+                "relaxation", "neighbours", "double_ended", "radius", "die_diameter")
 # The settings a recording made before they existed lacks, and what its run did instead: it doubled its
 # increment after the span whatever came next, and took the solvers' own unjammed threshold. Its path is
 # replayed and continued so.

@@ -135,5 +135,5 @@ def test_defaults_are_written_once_in_cpp():
     compact.bed_options(args)  # --seed (as --n, --diameter, --radius) gets its default once no bed is named
     assert args.seed == compacta._compacta.BallisticDeposition.Params().seed
     text = " ".join(parser._subparsers._group_actions[0].choices["compact"].format_help().split())
-    assert f"(default {settings.strain_increment:g})" in text and f"(default {settings.relaxation})" in text
+    assert f"(default {settings.strain_increment:g};" in text and f"(default {settings.relaxation})" in text
     assert CompactionSettings().fields == tuple(compacta._compacta.RECORDER_FIELDS)

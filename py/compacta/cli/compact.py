@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import sys
 
-from .. import presets, validation
+from .. import parameters, presets, validation
 from ..compiled import engine_default, require_engine
 from ..packing import validate
 from ..steps import last_step
@@ -34,56 +34,46 @@ def add_parser(sub):
                    help="Storakers plastic stiffness [Pa]" + _shown(law.get("kappa")))
     p.add_argument("--E", type=float, default=law.get("E"), help="Hertz Young's modulus [Pa]" + _shown(law.get("E")))
     p.add_argument("--nu", type=float, default=law.get("nu"), help="Hertz Poisson's ratio" + _shown(law.get("nu")))
-    p.add_argument("--rho-max", type=float, default=settings.get("rho_max"),
-                   help="stop at this relative density" + _shown(settings.get("rho_max")))
-    p.add_argument("--strain-increment", type=float, default=settings.get("strain_increment"),
-                   help="punch strain per step, a fraction of the gap" + _shown(settings.get("strain_increment"))
-                        + "; studies/accuracy.md")
-    p.add_argument("--jamming-increment", type=float, default=settings.get("jamming_increment"),
-                   help="punch strain per step from the start until the bed has stayed jammed over --jamming-span"
-                        + _shown(settings.get("jamming_increment")) + "; 0: every step at --strain-increment "
-                        "(faster, jamming onset and theta less resolved; studies/physics_validation.md)")
-    p.add_argument("--jamming-span", type=float, default=settings.get("jamming_span"),
-                   help="density span past the jamming onset kept at --jamming-increment"
-                        + _shown(settings.get("jamming_span")))
-    p.add_argument("--jamming-ramp", type=float, default=settings.get("jamming_ramp"),
-                   help="past the span the increment grows by this per jammed step back to --strain-increment"
-                        + _shown(settings.get("jamming_ramp")) + " (10^0.1: ten states per decade of rho - rho_c)")
-    p.add_argument("--no-jamming-restart", dest="jamming_restart", action="store_false",
-                   help="past the span, an unjammed state does not return to the fine increment (with --jamming-span "
-                        "0.03 --jamming-ramp 2 --unjammed-fraction 0: the default path before studies/solver_onset.md)")
-    p.add_argument("--jamming-from", type=float, default=settings.get("jamming_from"),
-                   help="density at which the --jamming-increment steps start, --strain-increment below it"
-                        + _shown(settings.get("jamming_from")) + " (0: from the first step)")
-    p.add_argument("--unjammed-fraction", type=float, default=settings.get("unjammed_fraction"),
-                   help="a state is unjammed when no overlap gamma/(2R) exceeds this fraction of its step's strain"
-                        + _shown(settings.get("unjammed_fraction")) + " (0: any overlap above 1e-9 loads the bed; "
-                        "doc/physics.md)")
-    p.add_argument("--tol", type=float, default=settings.get("tol"),
-                   help="equilibrium tolerance |r|_inf / f_mean" + _shown(settings.get("tol")))
-    p.add_argument("--linear-solver", choices=["cholmod", "cg"], default=settings.get("linear_solver"),
-                   help="Newton's linear solver" + _shown(settings.get("linear_solver")) + "; cg is for experiments: "
-                        "with its incomplete-Cholesky preconditioner a punch step still takes thousands to tens of "
-                        "thousands of CG iterations, so a run takes many times longer than with cholmod")
+    # The compaction settings: one option each, its default, range and help from the engines' C++ declaration
+    # (compacta.settings.ENGINE_SETTINGS); rho_max is the punch's target_density with the study's default.
+    if engine_default(lambda _: True):
+        for name in ENGINE_SETTINGS_ORDER:
+            _add_setting_option(p, name)
     p.add_argument("--relaxation", choices=["fire", "lbfgs", "newton", "gradient_flow"],
                    default=settings.get("relaxation"),
                    help="static solver: L-BFGS, FIRE, Newton (FIRE finishes the solves it crawls through) or the "
                         "gradient-flow reference (slow); all stop at the same criterion. On the 6k bed to rho = 0.95 "
                         "FIRE takes 1.2x (m = 1) to 2.3x (m = 5) the CPU time of L-BFGS (studies/performance.md)"
                         + _shown(settings.get("relaxation")))
-    p.add_argument("--neighbours", choices=["grid", "triangulation"], default=settings.get("neighbours"),
-                   help="candidate pairs from a cell grid or CGAL's regular triangulation"
-                        + _shown(settings.get("neighbours")))
-    p.add_argument("--max-iterations", type=int, default=None,
-                   help="solver iterations per step before it fails (default: L-BFGS and FIRE max(1000000, 25 N) "
-                        "for N spheres, Newton 1000)")
     p.add_argument("--threads", type=int, default=1,
                    help="threads of the energy evaluation (default 1); the run is the same bits for any number")
-    p.add_argument("--double-ended", action="store_true", help="move both punches")
     p.add_argument("--die-curvature", action="store_true", help="concave die wall radius correction")
     p.add_argument("--out", default="compaction.h5", help="recording to write (default compaction.h5)")
     p.add_argument("--quiet", action="store_true", help="do not print the compaction curve")
     p.set_defaults(func=_compact)
+
+
+# The order of the settings' options in --help: the density target, the punch's path, the solver, the search.
+ENGINE_SETTINGS_ORDER = ("rho_max", "strain_increment", "jamming_increment", "jamming_span", "jamming_ramp",
+                         "jamming_restart", "jamming_from", "unjammed_fraction", "double_ended", "tol",
+                         "max_iterations", "linear_solver", "neighbours")
+
+
+def _add_setting_option(p, name: str) -> None:
+    from ..settings import COMPACTION_DEFAULTS, setting_declaration  # needs the compiled engine
+    entry = setting_declaration(name)
+    if name == "rho_max":
+        parameters.add_cli_option(p, name, entry, default=COMPACTION_DEFAULTS["rho_max"],
+                                  doc="stop at this relative density")
+    else:
+        parameters.add_cli_option(p, name, entry)
+
+
+def compaction_settings(args):
+    """The CompactionSettings the parsed options name: every setting from the option of its name."""
+    from ..settings import CompactionSettings  # needs the compiled engine
+    return CompactionSettings(**{f: getattr(args, f) for f in CompactionSettings.__dataclass_fields__
+                                 if hasattr(args, f)})
 
 
 def bed_options(args) -> None:
@@ -129,19 +119,12 @@ def _compact(args) -> int:
         validation.memory(args.n, args.diameter, args.radius)
         validation.law(args.law, m=args.m, kappa=args.kappa, E=args.E, nu=args.nu, radius=args.radius)
     _compacta = require_engine()
-    from ..compaction import CompactionSettings, build_scene, law_from, run_compaction  # needs the engine
+    from ..compaction import build_scene, law_from, run_compaction  # needs the engine
     bed = bed_for(args)
     validation.bed(bed, args.bed or "the deposited bed")
     validation.law(args.law, m=args.m, kappa=args.kappa, E=args.E, nu=args.nu, radius=bed.radius)
     law = law_from(args.law, m=args.m, kappa=args.kappa, E=args.E, nu=args.nu)
-    settings = CompactionSettings(strain_increment=args.strain_increment, jamming_increment=args.jamming_increment,
-                                  jamming_span=args.jamming_span, jamming_ramp=args.jamming_ramp,
-                                  jamming_restart=args.jamming_restart, jamming_from=args.jamming_from,
-                                  unjammed_fraction=args.unjammed_fraction, rho_max=args.rho_max, tol=args.tol,
-                                  linear_solver=args.linear_solver, relaxation=args.relaxation,
-                                  neighbours=args.neighbours,
-                                  double_ended=args.double_ended,
-                                  die_curvature=args.die_curvature, max_iterations=args.max_iterations)
+    settings = compaction_settings(args)
     print(f"bed: N = {bed.n}, D = {bed.die_diameter:g} m, R = {bed.radius:g} m, rho0 = {bed.relative_density():.4f}; "
           f"law {law!r}")
     for warning in validation.compaction(settings, bed.relative_density()):
