@@ -81,13 +81,18 @@ def _shown(value) -> str:
     return "None" if value is None else f"{value:g}" if isinstance(value, float) else repr(value)
 
 
+def _rst(text: str) -> str:
+    """Plain text safe in reStructuredText (the API reference renders the docstrings): |r| is no substitution."""
+    return text.replace("|", "\\|")
+
+
 def docstring(engine_class) -> str:
     """The parameter list of an engine class's docstring, one line per declared field."""
     lines = ["Parameters (keywords; the defaults and ranges are the C++ declaration's):"]
     for entry in declaration(engine_class):
         limits = range_text(entry)
         lines.append(f"    {entry['name']} ({entry['type']}{', or None' if entry['optional'] else ''}; default "
-                     f"{_shown(entry['default'])}{'; ' + limits if limits else ''}): {entry['doc']}")
+                     f"{_shown(entry['default'])}{'; ' + limits if limits else ''}): {_rst(entry['doc'])}")
     return "\n".join(lines)
 
 
