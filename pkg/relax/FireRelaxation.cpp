@@ -60,15 +60,10 @@ long FireRelaxation::automaticStallWindow(std::size_t particles) {
 
 void FireRelaxation::run(Scene& scene) {
     const std::size_t n = scene.spheres.size();
-    MatrixFreeSolve solve(scene, energy_, "FireRelaxation",
-                          params_.maxIterations ? long(*params_.maxIterations) : automaticBudget(n),
-                          params_.stallWindow ? long(*params_.stallWindow) : automaticStallWindow(n), "FIRE steps",
+    MatrixFreeSolve solve(scene, energy_, "FireRelaxation", limitOr(params_.maxIterations, automaticBudget(n)),
+                          limitOr(params_.stallWindow, automaticStallWindow(n)), "FIRE steps",
                           "raise max_iterations or use NewtonRelaxation");
     RelaxationStats& stats = solve.stats;
-    bool rebuilt = false;  // since the last time-step update
-    auto refresh = [&] {
-        if (solve.refresh()) rebuilt = true;
-    };
     const double maxStep = params_.maxStep * meanRadiusOf(scene);
 
     Eigen::VectorXd g, v = Eigen::VectorXd::Zero(3 * n), back(3 * n);
@@ -78,15 +73,11 @@ void FireRelaxation::run(Scene& scene) {
     // dt unbounded, and the displacement cap governs.
     double dt0 = 0.0, dtMax = 0.0, dtMin = 0.0;
     auto updateTimeStep = [&](double& dt) {
-        const Stopwatch t;
-        // Largest particle stiffness: sum of F' over its pair contacts, 2 F' over its wall contacts.
-        const double k = energy_.particleStiffness(scene, stiffness_);
-        stats.assemblySeconds += t.seconds();
+        const double k = solve.largestStiffness(stiffness_);
         dt0 = k > 0.0 ? params_.dtScale / std::sqrt(k) : std::numeric_limits<double>::infinity();
         dtMax = params_.dtMaxFactor * dt0;
         dtMin = params_.dtMinFactor * dt0;
         dt = std::min(dt, dtMax);
-        rebuilt = false;
     };
     double dt = std::numeric_limits<double>::infinity();
     updateTimeStep(dt);
@@ -96,7 +87,7 @@ void FireRelaxation::run(Scene& scene) {
 
     while (true) {
         if (solve.done(ev, params_.tol)) break;
-        if (rebuilt || (stats.iterations > 0 && stats.iterations % params_.stiffnessEvery == 0)) updateTimeStep(dt);
+        if (solve.stiffnessStale() || (stats.iterations > 0 && stats.iterations % params_.stiffnessEvery == 0)) updateTimeStep(dt);
         if (!std::isfinite(dt))  // nothing overlaps yet somehow not in equilibrium: cannot happen (0 <= threshold)
             throw ConvergenceError(solve.step(), relativeResidual(ev),
                                    "no contact stiffness to choose a time step (bug)");
@@ -128,7 +119,7 @@ void FireRelaxation::run(Scene& scene) {
             if (stepBack) d += back.segment<3>(3 * i);
             scene.spheres[i].position += d;
         }
-        refresh();
+        solve.refresh();
         ev = solve.evaluate(g);
         ++stats.iterations;
         if (solve.debug() && stats.iterations % 1000 == 0)

@@ -33,15 +33,10 @@ long GradientFlowRelaxation::automaticStallWindow(std::size_t particles) {
 
 void GradientFlowRelaxation::run(Scene& scene) {
     const std::size_t n = scene.spheres.size();
-    MatrixFreeSolve solve(scene, energy_, "GradientFlowRelaxation",
-                          params_.maxIterations ? *params_.maxIterations : automaticBudget(n),
-                          params_.stallWindow ? *params_.stallWindow : automaticStallWindow(n), "gradient-flow steps",
+    MatrixFreeSolve solve(scene, energy_, "GradientFlowRelaxation", limitOr(params_.maxIterations, automaticBudget(n)),
+                          limitOr(params_.stallWindow, automaticStallWindow(n)), "gradient-flow steps",
                           "raise max_iterations");
     RelaxationStats& stats = solve.stats;
-    bool rebuilt = false;  // since the last time-step update
-    auto refresh = [&] {
-        if (solve.refresh()) rebuilt = true;
-    };
     const double meanRadius = meanRadiusOf(scene);
     const double maxStep = params_.maxStep * meanRadius;
 
@@ -51,18 +46,15 @@ void GradientFlowRelaxation::run(Scene& scene) {
 
     double dt = 0.0;  // [m/N] x unit mobility: the Euler step, from the stiffest particle
     auto updateTimeStep = [&] {
-        const Stopwatch t;
-        const double k = energy_.particleStiffness(scene, stiffness_);
-        stats.assemblySeconds += t.seconds();
+        const double k = solve.largestStiffness(stiffness_);
         dt = k > 0.0 ? params_.dtScale / k : std::numeric_limits<double>::infinity();  // inf: the cap governs
-        rebuilt = false;
     };
     updateTimeStep();
     long sinceUpdate = 0;
 
     while (true) {
         if (solve.done(ev, params_.tol)) break;
-        if (rebuilt || sinceUpdate >= params_.stiffnessEvery) {
+        if (solve.stiffnessStale() || sinceUpdate >= params_.stiffnessEvery) {
             updateTimeStep();
             sinceUpdate = 0;
         }
@@ -74,12 +66,12 @@ void GradientFlowRelaxation::run(Scene& scene) {
         // Round-off of the energy, as LbfgsRelaxation estimates it (sum of terms, cancellation in each overlap).
         const double noise = 1e-13 * std::abs(e0) + 1e-14 * 2.0 * meanRadius * ev.meanForce * ev.forceContacts;
         for (std::size_t i = 0; i < n; ++i) scene.spheres[i].position = x0.segment<3>(3 * i) - h * g.segment<3>(3 * i);
-        refresh();
+        solve.refresh();
         ev = evaluate();
         if (!ev.finite || ev.energy > e0 + noise) {
             // The stiffness grew within the step (contacts closed): undo it and halve dt until the next update.
             for (std::size_t i = 0; i < n; ++i) scene.spheres[i].position = x0.segment<3>(3 * i);
-            refresh();
+            solve.refresh();
             ev = evaluate();
             dt = 0.5 * std::min(dt, h);
             if (!(dt * largestParticleStep(g) > 1e-300 * meanRadius))

@@ -102,7 +102,7 @@ void LbfgsRelaxation::run(Scene& scene) {
         if (stored_ > 0) {
             h0 = 1.0 / (rho_[newest_] * yy_[newest_]);
         } else {
-            const double k = energy_.particleStiffness(scene, stiffness_);
+            const double k = solve.largestStiffness(stiffness_);
             h0 = k > 0.0 ? 1.0 / k : 1.0;  // no stiffness: the displacement cap sets the step
         }
         direction(g, h0, d);

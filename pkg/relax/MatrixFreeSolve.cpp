@@ -20,7 +20,19 @@ MatrixFreeSolve::MatrixFreeSolve(Scene& scene, EnergyModel& energy, const char* 
     refresh();
 }
 
-bool MatrixFreeSolve::refresh() { return refreshCandidates(scene_, collider_, energy_, stats); }
+bool MatrixFreeSolve::refresh() {
+    const bool rebuilt = refreshCandidates(scene_, collider_, energy_, stats);
+    if (rebuilt) stiffnessStale_ = true;
+    return rebuilt;
+}
+
+double MatrixFreeSolve::largestStiffness(std::vector<double>& work) {
+    const Stopwatch t;
+    const double k = energy_.particleStiffness(scene_, work);
+    stats.assemblySeconds += t.seconds();
+    stiffnessStale_ = false;
+    return k;
+}
 
 EnergyModel::Evaluation MatrixFreeSolve::evaluate(Eigen::VectorXd& gradient) {
     return evaluateTimed(energy_, scene_, gradient, stats);

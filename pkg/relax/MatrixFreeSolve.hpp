@@ -5,12 +5,20 @@
 
 #include <Eigen/Core>
 
+#include <optional>
 #include <string>
+#include <vector>
 
 namespace compacta {
 
 class Collider;
 class Scene;
+
+// A solver's iteration limit: its Params' value when set, else its automatic rule for the bed.
+template <class T>
+long limitOr(const std::optional<T>& given, long automatic) {
+    return given ? static_cast<long>(*given) : automatic;
+}
 
 // The bookkeeping of one matrix-free static solve (FireRelaxation, LbfgsRelaxation, GradientFlowRelaxation)
 // around the solver's own update rule: the scene's collider refreshed after every move, energy evaluations
@@ -24,8 +32,13 @@ public:
                     std::string unit, std::string hint);
 
     // After particles moved: the collider's candidates refreshed and the energy rebound if they changed.
-    // True when the collider rebuilt its lists.
+    // True when the collider rebuilt its lists (the largest stiffness is then stale).
     bool refresh();
+    // The largest particle stiffness k_max [N/m] (the sum of F' over its pair contacts, 2 F' over its wall
+    // contacts), timed into the stats: what an explicit solver's time step follows. `work` is per-particle
+    // scratch. Stale once the collider rebuilt its lists, until asked again.
+    double largestStiffness(std::vector<double>& work);
+    bool stiffnessStale() const { return stiffnessStale_; }
     // Energy and gradient at the current positions (gradient in the energy's force unit).
     EnergyModel::Evaluation evaluate(Eigen::VectorXd& gradient);
     // True at equilibrium; a ConvergenceError when the state is not finite, the budget is spent or the solve
@@ -49,6 +62,7 @@ private:
     ProgressWatch progress_;
     std::string unit_, hint_;
     bool debug_;
+    bool stiffnessStale_ = true;
 };
 
 }  // namespace compacta
