@@ -16,16 +16,16 @@ bed = cp.presets.cached_deposit(n=300, die_diameter=3.5e-3, radius=220e-6, seed=
 scene = cp.Scene.die(bed, law=cp.StorakersPlastic(kappa=245e9, m=5))
 
 scene.engines = [
-    # Upper punch down by 0.1 % of the gap per step until the bed has carried load over 0.03 of density (the
-    # jamming transition, where the path depends on the increment), then 1.6 % per step; particles mapped
-    # affinely; stop at rho = 0.85 (studies/physics_validation.md).
-    cp.PunchController(strain_increment=1.6e-2, jamming_increment=1e-3, until=cp.density(0.85), label="punch"),
+    # The reference path, the punch's defaults (compacta compact takes the same): the upper punch goes down by
+    # 0.1 % of the gap per step while the bed is unjammed, then 10^0.1 more per jammed step back to 1.6 %;
+    # particles mapped affinely; stop at rho = 0.85 (doc/physics.md, studies/physics_validation.md).
+    cp.PunchController(until=cp.density(0.85), label="punch"),
     # Candidate pairs within a skin of 0.3 R from a cell grid, rebuilt only when something moved skin/2;
     # search="triangulation" takes them from the CGAL regular triangulation instead (same pairs, slower).
     cp.NeighbourCollider(search="grid", label="collider"),
     # Static equilibrium at every step: max net force / mean contact force <= 1e-9, by L-BFGS (the fastest
     # measured; cp.FireRelaxation is FIRE and cp.NewtonRelaxation the Newton solver, same criterion).
-    cp.LbfgsRelaxation(tol=1e-9, label="relax"),
+    cp.LbfgsRelaxation(label="relax"),
     # Everything, flushed after each step.
     cp.Hdf5Recorder(out, fields=["positions", "contacts", "walls", "punch", "solver"],
                     parameters={"scene": "die_compaction"}),
