@@ -238,6 +238,7 @@ def _summary(j, seconds, n_figures) -> str:
 
 def _laguerre_lines(j) -> list:
     """One row per analysed state: local density, cell-volume k, pore size and the local law's violators."""
+    from .stats import laguerre
     states = j.get("laguerre", {}).get("states", [])
     if not states:
         return []
@@ -245,17 +246,15 @@ def _laguerre_lines(j) -> list:
              "    record    rho   solid   local density bulk / near-wall   k bulk, v_min fitted (KS D)   "
              "pore hole r/R median   violating"]
     show = lambda v, f: "n/a" if v is None else format(v, f)  # noqa: E731
-    for s in states:
+    for s in map(laguerre.headline, states):
         if "error" in s:
             lines.append(f"    {s['record']:6d}  {s['rho']:.4f}   cells not made: {s['error']}")
             continue
-        phi = s["local_density"]
-        fit = s.get("volume_fit", {}).get("free_v_min", {})
-        k = f"{show(fit.get('k_mle'), '.3g')} ({show(fit.get('ks_statistic'), '.2g')})"
+        k = f"{show(s['k_free_v_min'], '.3g')} ({show(s['k_free_v_min_ks'], '.2g')})"
         lines.append(f"    {s['record']:6d}  {s['rho']:.4f}  {show(s['solid_fraction'], '.4f')}   "
-                     f"{show(phi['bulk']['mean'], '.4f')} / {show(phi['near_wall']['mean'], '.4f')}"
-                     f"                {k:<29} {show(s['pores']['hole_radius_over_R']['median'], '.3f'):>8}"
-                     f"              {_percent(s['local_law']['violating_fraction'])}")
+                     f"{show(s['local_density_bulk'], '.4f')} / {show(s['local_density_near_wall'], '.4f')}"
+                     f"                {k:<29} {show(s['pore_hole_median_over_R'], '.3f'):>8}"
+                     f"              {_percent(s['violating_fraction'])}")
     return lines
 
 

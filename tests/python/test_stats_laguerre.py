@@ -109,6 +109,38 @@ def test_state_cells_tile_the_die(tmp_path):
         assert sum(axial["cells"]) == s.n
 
 
+def test_wall_area_columns_are_the_punches_and_the_die_wall():
+    """wall_area's columns, by the compiled module's wall labels: the cells on each punch cover its faceted disc,
+    those on the die wall the faceted side."""
+    rng = np.random.default_rng(3)
+    facets, height = 64, 2.0
+    cells = laguerre.LaguerreCells(facets=facets).compute(positions=random_in_die(rng, 400, 0.95, height),
+                                                          radii=np.full(400, 0.05), die_radius=1.0, lower_z=0.0,
+                                                          upper_z=height)
+    disc = 0.5 * facets * math.sin(2 * math.pi / facets)
+    side = facets * 2 * math.sin(math.pi / facets) * height
+    np.testing.assert_allclose(cells.wall_area.sum(axis=0), [disc, disc, side], rtol=1e-9)
+
+
+def test_headline_takes_its_figures_from_the_block(tmp_path):
+    """The one source of the figures that compacta analyze prints and the campaign summary keeps."""
+    path = make_compaction(str(tmp_path / "run.h5"), n_records=3, height_radii=12.0)
+    with compacta.open(path) as rec:
+        s = rec[-1]
+        block = {"record": s.record, "rho": s.rho, **laguerre.summary(s.laguerre, bulk=s.bulk)}
+    row = laguerre.headline(block)
+    fit = block["volume_fit"]["free_v_min"]
+    assert row == {"record": s.record, "rho": s.rho, "solid_fraction": block["solid_fraction"],
+                   "local_density_bulk": block["local_density"]["bulk"]["mean"],
+                   "local_density_near_wall": block["local_density"]["near_wall"]["mean"],
+                   "violating_fraction": block["local_law"]["violating_fraction"],
+                   "k_free_v_min": fit.get("k_mle"), "k_free_v_min_ks": fit.get("ks_statistic"),
+                   "pore_hole_median_over_R": block["pores"]["hole_radius_over_R"]["median"]}
+    assert row["local_density_near_wall"] > 0 and row["solid_fraction"] > 0
+    assert laguerre.headline({"record": 2, "rho": 0.6, "error": "no cells"}) == {"record": 2, "rho": 0.6,
+                                                                                 "error": "no cells"}
+
+
 def test_profiles_of_a_crystal_are_flat():
     """A simple cubic crystal of touching spheres filling a square-ish region: every bulk cell is a cube."""
     a = 1.0
@@ -170,13 +202,10 @@ def test_a_state_without_a_die_says_so():
 def test_analysis_keeps_going_when_cells_cannot_be_made():
     from compacta.stats import analysis
 
-    class Outside:                       # a recording whose centre lies outside its die
-        def positions(self, k):
-            return np.array([[2.0, 0.0, 0.5]])
-
+    outside = np.array([[2.0, 0.0, 0.5]])    # a state whose centre lies outside its die
     sample = analysis.StateSamples(record=0, rho=0.5)
-    block = analysis._laguerre_state(Outside(), 0, np.array([0.1]),
-                                     {"die_radius": 1.0, "lower_z": 0.0, "upper_z": 1.0}, 0.4, sample)
+    block = analysis._laguerre_state(outside, np.array([0.1]), {"die_radius": 1.0, "lower_z": 0.0, "upper_z": 1.0},
+                                     np.zeros(1, bool), sample)
     assert "outside the die" in block["error"] and sample.laguerre is None
 
 

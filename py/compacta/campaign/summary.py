@@ -14,13 +14,15 @@ summary.json (format "compacta-campaign-summary", version 1)::
   states   per bed, per done run: the force and radius distribution parameters and the fabric coefficients
            of each analysed state (rho, pp/pw fits, all/strong a20, a40, a60)
   structure  per done run whose analysis has a "structure" entry: that entry (absent otherwise)
-  laguerre   per done run whose analysis has Laguerre cells: bed, m, seed and per analysed state rho,
-             solid_fraction, the bulk and near-wall mean local density, violating_fraction (particles whose
-             V_sphere > V_cell: the local law's displaced material no longer fits), the fitted k and the
-             median pore hole radius / R (absent otherwise)
+  laguerre   per done run whose analysis has Laguerre cells: bed, m, seed and per analysed state
+             (compacta.stats.laguerre.headline) record, rho, solid_fraction, the bulk and near-wall mean local
+             density, violating_fraction (particles whose V_sphere > V_cell: the local law's displaced material
+             no longer fits), the fitted k and its KS distance, and the median pore hole radius / R (absent
+             otherwise)
 """
 from __future__ import annotations
 
+from ..stats import laguerre
 from . import fits
 from .store import CampaignDirectory, write_atomic, write_json
 
@@ -48,7 +50,7 @@ def summarize(directory: CampaignDirectory) -> dict:
                                           "structure": analysis["structure"]}
             if analysis.get("laguerre", {}).get("states"):
                 cells[run["name"]] = {"bed": row["bed"], "m": row["m"], "seed": row["seed"],
-                                      "states": [_laguerre_row(s) for s in analysis["laguerre"]["states"]]}
+                                      "states": [laguerre.headline(s) for s in analysis["laguerre"]["states"]]}
         elif state == "failed":
             error = directory.load_error(run["name"], run["hash"]) or {}
             row["error"] = {k: error.get(k) for k in ("type", "message", "stage", "step", "density")}
@@ -66,19 +68,6 @@ def summarize(directory: CampaignDirectory) -> dict:
     if cells:
         summary["laguerre"] = cells
     return summary
-
-
-def _laguerre_row(state: dict) -> dict:
-    """The scalars of one state's Laguerre block (compacta.stats.laguerre.summary)."""
-    if "error" in state:
-        return {"record": state.get("record"), "rho": state.get("rho"), "error": state["error"]}
-    phi = state.get("local_density", {})
-    return {"record": state.get("record"), "rho": state.get("rho"), "solid_fraction": state.get("solid_fraction"),
-            "local_density_bulk": phi.get("bulk", {}).get("mean"),
-            "local_density_near_wall": phi.get("near_wall", {}).get("mean"),
-            "violating_fraction": state.get("local_law", {}).get("violating_fraction"),
-            "k_free_v_min": state.get("volume_fit", {}).get("free_v_min", {}).get("k_mle"),
-            "pore_hole_median_over_R": state.get("pores", {}).get("hole_radius_over_R", {}).get("median")}
 
 
 def _fitted(analysis: dict) -> dict:

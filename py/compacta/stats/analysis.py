@@ -258,14 +258,17 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
     for done, k in enumerate(chosen, 1):
         walls = {"die_radius": die_radius, "lower_z": float(obs["lower_punch_z"][k]),
                  "upper_z": float(obs["upper_punch_z"][k])}
-        sample = _state_statistics(rec, k, radii, eps_tol, m, bins, walls, gap)
+        # read once: the distributions, the structure and the cells all take this state's centres and contacts
+        positions, pairs = rec.positions(k), rec.pair_contacts(k)
+        bulk = coordination.bulk_mask(positions, walls["die_radius"], walls["lower_z"], walls["upper_z"], gap)
+        sample = _state_statistics(k, pairs, rec.wall_contacts(k), bulk, radii, eps_tol, m, bins)
         t0 = time.perf_counter()
-        sample.structure = structure.summary(rec.positions(k), radii, walls=walls, contacts=rec.pair_contacts(k),
+        sample.structure = structure.summary(positions, radii, walls=walls, contacts=pairs,
                                              eps_tol=eps_tol, gap_in_radii=gap_in_radii,
                                              neighbours=structure_neighbours, cutoff=cutoff)
         t_structure += time.perf_counter() - t0
         t0 = time.perf_counter()
-        laguerre_states.append(_laguerre_state(rec, k, radii, walls, gap, sample))
+        laguerre_states.append(_laguerre_state(positions, radii, walls, bulk, sample))
         t_laguerre += time.perf_counter() - t0
         sample.rho = float(curves["rho"][k])
         result.states.append(sample)
@@ -333,11 +336,9 @@ def _onset_json(rho, loaded, rho_floor) -> dict:
     return {"last_unjammed_rho": rho_floor, "first_loaded_rho": first, "width": width}
 
 
-def _state_statistics(rec, k, radii, eps_tol, m, bins, walls, gap) -> StateSamples:
-    """Distributions and fabric of one state, in the regions of the bulk split (REGION_TEXT)."""
-    pairs = rec.pair_contacts(k)
-    wall_contacts = rec.wall_contacts(k)
-    bulk = coordination.bulk_mask(rec.positions(k), walls["die_radius"], walls["lower_z"], walls["upper_z"], gap)
+def _state_statistics(k, pairs, wall_contacts, bulk, radii, eps_tol, m, bins) -> StateSamples:
+    """Distributions and fabric of record k's contacts, in the regions of the bulk split (REGION_TEXT; bulk: the
+    particles' mask, coordination.bulk_mask)."""
     pp = coordination.nonzero_pairs(pairs, radii, eps_tol)
     pp_bulk = pp & bulk[pairs["i"]] & bulk[pairs["j"]]
     pw = coordination.nonzero_walls(wall_contacts, radii, eps_tol)
@@ -364,15 +365,14 @@ def _state_statistics(rec, k, radii, eps_tol, m, bins, walls, gap) -> StateSampl
     return sample
 
 
-def _laguerre_state(rec, k, radii, walls, gap, sample) -> dict:
-    """The Laguerre-cell block of one state (laguerre.summary); an error text if the cells cannot be made."""
-    positions = rec.positions(k)
+def _laguerre_state(positions, radii, walls, bulk, sample) -> dict:
+    """The Laguerre-cell block of one state (laguerre.summary; its figures' samples go to sample.laguerre); an
+    error text if the cells cannot be made."""
     try:
         cells = laguerre.LaguerreCells().compute(positions=positions, radii=radii, die_radius=walls["die_radius"],
                                                  lower_z=walls["lower_z"], upper_z=walls["upper_z"])
     except ValueError as err:      # InputError: e.g. a centre outside the die
         return {"error": str(err)}
-    bulk = coordination.bulk_mask(positions, walls["die_radius"], walls["lower_z"], walls["upper_z"], gap)
     sample.laguerre = laguerre.plot_samples(cells, bulk)
     return _json_clean(laguerre.summary(cells, bulk=bulk))
 

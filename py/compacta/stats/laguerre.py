@@ -19,7 +19,6 @@ DEFAULT_PROFILE_BINS = 12
 # Voronoi cell volumes of a 3D Poisson point process: variance / mean^2 = 0.1790, so k = 5.586 (the
 # reference the tests check; Aste & Di Matteo, Phys. Rev. E 77, 021309 (2008) quote 5.586).
 POISSON_VORONOI_K = 5.586
-WALL_LABELS = {"lower_punch": -1, "upper_punch": -2, "die_wall": -3}
 
 
 class LaguerreCells:
@@ -86,6 +85,7 @@ class LaguerreCells:
         return self
 
     def _faces(self):
+        import _compacta
         start, label, area = self._raw["face_start"], self._raw["face_label"], self._raw["face_area"]
         owner = np.repeat(np.arange(self.radii.size), np.diff(start))
         pair = label >= 0
@@ -93,7 +93,9 @@ class LaguerreCells:
         keep = pair & (owner < label)
         self.neighbours = {"i": owner[keep], "j": label[keep], "area": area[keep]}
         self.wall_area = np.zeros((self.radii.size, 3))
-        for column, code in enumerate(WALL_LABELS.values()):
+        # the face labels of the walls are LaguerreCells.hpp's, in wall_area's column order
+        walls = (_compacta.LAGUERRE_LOWER_PUNCH, _compacta.LAGUERRE_UPPER_PUNCH, _compacta.LAGUERRE_DIE_WALL)
+        for column, code in enumerate(walls):
             on = label == code
             self.wall_area[:, column] = np.bincount(owner[on], area[on], minlength=self.radii.size)
         self.face_count = np.diff(start)
@@ -256,9 +258,28 @@ def summary(cells: LaguerreCells, bulk: np.ndarray | None = None, bins: int = DE
     return out
 
 
+def headline(block: dict) -> dict:
+    """The scalars of one state's block (summary's, with the record and rho that compacta analyze adds) that
+    the tables show: solid fraction, mean local density in the bulk and near the walls, the violating fraction,
+    k of the bulk cell volumes with v_min fitted and that fit's KS distance, the median pore hole radius / R.
+    A block whose cells could not be made gives its record, rho and error."""
+    head = {"record": block.get("record"), "rho": block.get("rho")}
+    if "error" in block:
+        return {**head, "error": block["error"]}
+    phi = block.get("local_density", {})
+    fit = block.get("volume_fit", {}).get("free_v_min", {})
+    return {**head, "solid_fraction": block.get("solid_fraction"),
+            "local_density_bulk": phi.get("bulk", {}).get("mean"),
+            "local_density_near_wall": phi.get("near_wall", {}).get("mean"),
+            "violating_fraction": block.get("local_law", {}).get("violating_fraction"),
+            "k_free_v_min": fit.get("k_mle"), "k_free_v_min_ks": fit.get("ks_statistic"),
+            "pore_hole_median_over_R": block.get("pores", {}).get("hole_radius_over_R", {}).get("median")}
+
+
 def plot_samples(cells: LaguerreCells, bulk: np.ndarray) -> dict:
-    """What the figures of laguerre_plots.py need from one state: local densities, reduced bulk volumes, pore
-    radii over the mean radius, and the displaced/free volumes per particle."""
+    """What the figures of laguerre_plots.py need from one state beyond its summary block (which holds the
+    profiles): local densities, reduced bulk volumes, pore radii over the mean radius, and the displaced/free
+    volumes per particle."""
     visible = ~cells.hidden
     bulk = np.asarray(bulk, bool)
     volumes = cells.volume[bulk & visible]
@@ -268,8 +289,7 @@ def plot_samples(cells: LaguerreCells, bulk: np.ndarray) -> dict:
             "reduced_volume": volumes / volumes.mean() if volumes.size else volumes,
             "pore_hole": cells.pore_hole / mean_radius,
             "displaced": (cells.displaced_volume / cells.sphere_volume)[visible],
-            "free": (cells.free_volume / cells.sphere_volume)[visible],
-            "profiles": density_profiles(cells) if cells.box is None else None}
+            "free": (cells.free_volume / cells.sphere_volume)[visible]}
 
 
 DEFINITIONS = {

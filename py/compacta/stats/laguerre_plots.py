@@ -65,7 +65,9 @@ def plot_laguerre(result, path, max_states: int = 4):
 
     for ax, name, label in ((axes[1, 0], "axial", "(z - z_lower) / punch gap"), (axes[1, 1], "radial", "r / R_die")):
         for c, s in enumerate(shown):
-            profile = s.laguerre["profiles"][name]
+            if not blocks.get(s.record, {}).get("profiles"):
+                continue
+            profile = blocks[s.record]["profiles"][name]
             density = np.array([np.nan if v is None else v for v in profile["density"]])
             edges = np.asarray(profile["edges"])
             where = (np.asarray(profile["centres"]) - edges[0]) / (edges[-1] - edges[0])
