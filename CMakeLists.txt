@@ -43,6 +43,7 @@ add_library(compacta_pkg STATIC
   pkg/contact/ContactEvaluation.cpp
   pkg/topology/NeighbourCollider.cpp
   pkg/topology/TriangulationNeighbours.cpp
+  pkg/topology/SameCentres.cpp
   pkg/topology/GridNeighbours.cpp
   pkg/topology/PeriodicNeighbours.cpp
   pkg/topology/ConvexCell.cpp

@@ -34,12 +34,6 @@ void ConvexCell::resetBox(const Vector3d& lo, const Vector3d& hi, const int labe
     }
 }
 
-double ConvexCell::maxSignedDistance(const Vector3d& normal, double offset) const {
-    double m = -INFINITY;
-    for (const auto& p : points_) m = std::max(m, normal.dot(p) - offset);
-    return m;
-}
-
 bool ConvexCell::cut(const Vector3d& normal, double offset, int label) {
     if (faces_.empty()) return false;
     const int np = static_cast<int>(points_.size());

@@ -31,7 +31,6 @@ public:
     bool empty() const { return faces_.empty(); }
     const std::vector<Face>& faces() const { return faces_; }
     const Eigen::Vector3d& point(int k) const { return points_[k]; }
-    double maxSignedDistance(const Eigen::Vector3d& normal, double offset) const;
 
     double volume() const;
     Eigen::Vector3d centroid() const;  // NaN-free: the origin for an empty cell

@@ -4,13 +4,12 @@
 #include "pkg/relax/Threads.hpp"
 #include "pkg/topology/ConvexCell.hpp"
 #include "pkg/topology/PowerTriangulation.hpp"
+#include "pkg/topology/SameCentres.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <map>
 #include <string>
-#include <tuple>
 #include <utility>
 
 namespace compacta {
@@ -55,14 +54,11 @@ void checkFinite(const std::vector<Sphere>& spheres) {
 }
 
 void checkDistinct(const std::vector<Sphere>& spheres) {
-    std::map<std::tuple<double, double, double>, int> seen;
-    for (std::size_t i = 0; i < spheres.size(); ++i) {
-        const auto& p = spheres[i].position;
-        const auto [it, fresh] = seen.emplace(std::make_tuple(p.x(), p.y(), p.z()), static_cast<int>(i));
-        if (!fresh)
-            throw InputError("Laguerre cells: particles " + std::to_string(it->second) + " and " + std::to_string(i) +
+    const std::vector<int> repeats = sameCentreAs(spheres);
+    for (std::size_t i = 0; i < repeats.size(); ++i)
+        if (repeats[i] >= 0)
+            throw InputError("Laguerre cells: particles " + std::to_string(repeats[i]) + " and " + std::to_string(i) +
                              " have the same centre, so their cells are not defined");
-    }
 }
 
 void checkInDie(const std::vector<Sphere>& spheres, const LaguerreCells::Die& die) {

@@ -1,9 +1,9 @@
 #include "pkg/topology/TriangulationNeighbours.hpp"
 
 #include "pkg/topology/RegularTriangulation.hpp"
+#include "pkg/topology/SameCentres.hpp"
 
 #include <algorithm>
-#include <unordered_map>
 
 namespace compacta {
 
@@ -11,17 +11,6 @@ namespace {
 using regular::BarePoint;
 using regular::Triangulation;
 using regular::WeightedPoint;
-
-struct PointKey {
-    double x, y, z;
-    bool operator==(const PointKey& o) const { return x == o.x && y == o.y && z == o.z; }
-};
-struct PointKeyHash {
-    std::size_t operator()(const PointKey& k) const {
-        const std::hash<double> h;
-        return h(k.x) ^ (h(k.y) * 31u) ^ (h(k.z) * 131u);
-    }
-};
 }  // namespace
 
 TriangulationPairs triangulationPairs(const std::vector<Sphere>& spheres, double skin) {
@@ -30,13 +19,12 @@ TriangulationPairs triangulationPairs(const std::vector<Sphere>& spheres, double
     if (n < 2) return out;
 
     // Duplicates are data, not an error here: the caller falls back to a search that handles them.
-    std::unordered_map<PointKey, int, PointKeyHash> seen;
-    seen.reserve(n);
+    const std::vector<int> repeats = sameCentreAs(spheres);
     std::vector<std::pair<WeightedPoint, int>> points;
     points.reserve(n);
     for (int i = 0; i < n; ++i) {
         const auto& p = spheres[i].position;
-        if (!seen.emplace(PointKey{p.x(), p.y(), p.z()}, i).second) {
+        if (repeats[i] >= 0) {
             ++out.duplicatePoints;
             continue;
         }

@@ -7,6 +7,7 @@
 #include "core/Scene.hpp"
 #include "pkg/topology/GridNeighbours.hpp"
 #include "pkg/topology/NeighbourCollider.hpp"
+#include "pkg/topology/SameCentres.hpp"
 
 #include <cmath>
 #include <random>
@@ -235,6 +236,20 @@ TEST(Collider, DuplicateCentresAreReportedAndStillComplete) {
     expectComplete(b, "duplicates");
     const PairSet have = toSet(b.scene.candidates);
     EXPECT_TRUE(have.count({3, 17}) && have.count({3, 250}) && have.count({17, 250}));
+}
+
+TEST(Collider, SameCentresPointToTheFirstOfTheirPoint) {
+    // The shared rule of the collider's skipped repeats and the Laguerre cells' refusal: every coordinate equal
+    // (0 and -0 alike), each repeat pointing at the first sphere of its point.
+    std::vector<Sphere> s(6);
+    s[0].position = {0.0, 1.0, 2.0};
+    s[1].position = {-0.0, 1.0, 2.0};
+    s[2].position = {0.0, 1.0, std::nextafter(2.0, 3.0)};
+    s[3].position = {5.0, 5.0, 5.0};
+    s[4].position = {0.0, 1.0, 2.0};
+    s[5].position = {5.0, 5.0, 5.0};
+    EXPECT_EQ(sameCentreAs(s), (std::vector<int>{-1, 0, -1, -1, 0, 3}));
+    EXPECT_TRUE(sameCentreAs({}).empty());
 }
 
 TEST(Collider, RebuildsOnlyAfterHalfSkinDisplacement) {
