@@ -22,8 +22,8 @@ Per record k (files named by k):
 Field data of every file: step, record, rho, punch_travel [m], sigma_upper, sigma_lower, die_pressure.
 Three collections: RUN.pvd with time = the recorded step (every record), RUN_rho.pvd with time = rho and
 RUN_travel.pvd with time = the punch travel [m] (compacta.interchange.punch_travel). A time axis must
-increase, so the last two hold the records at which that value rises above every earlier one: the loading
-branch of a run that unloads (springback) or of a punch that backs off.
+increase, so the last two hold the records at which that value rises above every earlier record's: the
+loading branch of a run that unloads (springback) or of a punch that backs off (VtkWriter: the rule).
 """
 from __future__ import annotations
 
@@ -239,41 +239,58 @@ def parse_records(text: str | None, n_records: int) -> list[int]:
 
 
 class VtkWriter:
-    """The VTK files of each record written as it comes, the .pvd collections at close()."""
+    """The VTK files of each record written as it comes, the .pvd collections at close().
+
+    What the collections name (collection_records): the records whose four files were all written, each once
+    and in record order, whatever order they came in (a record given twice is written twice to the same files;
+    a series closed early, by an error or an interrupt part-way through a record, leaves that record's files
+    unnamed). RUN.pvd names every one of them at its step; RUN_rho.pvd and RUN_travel.pvd, whose time must
+    increase, those whose value exceeds every lower record's among them: the loading branch."""
 
     def __init__(self, directory: str, name: str):
         os.makedirs(directory, exist_ok=True)
         self.directory, self.name = directory, name
-        self._entries = []     # (time values, filename, part, label) per file written
+        self._records = {}     # record -> its time values, once its four files are written
 
     def write(self, state, fields: dict, values: dict, wall_kinds):
         polys = (particles_polydata(state, values=values, fields=fields), contacts_polydata(state, values),
                  wall_contacts_polydata(state, values), walls_polydata(state, wall_kinds, values))
-        for part, (label, poly) in enumerate(zip(PARTS, polys)):
-            filename = f"{label}_{state.record:05d}.vtp"
-            _write(poly, os.path.join(self.directory, filename))
-            self._entries.append(({axis: values[axis] for axis in TIME_AXES}, filename, part, label))
+        self._records.pop(state.record, None)       # its files are being overwritten
+        for label, poly in zip(PARTS, polys):
+            _write(poly, os.path.join(self.directory, self._filename(label, state.record)))
+        self._records[state.record] = {axis: values[axis] for axis in TIME_AXES}
 
     def collection_path(self, axis: str = "step") -> str:
         suffix = {"step": "", "rho": "_rho", "punch_travel": "_travel"}[axis]
         return os.path.join(self.directory, f"{self.name}{suffix}.pvd")
 
+    def collection_records(self, axis: str = "step") -> list[int]:
+        """The records the collection of a time axis names (the class's rule)."""
+        records = sorted(self._records)
+        if axis == "step":
+            return records
+        kept, highest = [], -np.inf
+        for k in records:
+            if self._records[k][axis] > highest:      # a NaN never rises
+                kept.append(k)
+                highest = self._records[k][axis]
+        return kept
+
     def close(self):
         for axis in TIME_AXES:
             root = ElementTree.Element("VTKFile", type="Collection", version="0.1", byte_order="LittleEndian")
             collection = ElementTree.SubElement(root, "Collection")
-            highest = -np.inf
-            for times, filename, part, label in self._entries:
-                time = times[axis]
-                if axis != "step":        # a time axis must rise: keep the records that pass every earlier one
-                    if part == 0:
-                        keep = time > highest
-                        highest = max(highest, time)
-                    if not keep:
-                        continue
-                ElementTree.SubElement(collection, "DataSet", timestep=repr(float(time)) if axis != "step" else
-                                       str(int(time)), group="", part=str(part), name=label, file=filename)
+            for k in self.collection_records(axis):
+                time = self._records[k][axis]
+                for part, label in enumerate(PARTS):
+                    ElementTree.SubElement(collection, "DataSet", timestep=repr(float(time)) if axis != "step" else
+                                           str(int(time)), group="", part=str(part), name=label,
+                                           file=self._filename(label, k))
             ElementTree.ElementTree(root).write(self.collection_path(axis), xml_declaration=True, encoding="utf-8")
+
+    @staticmethod
+    def _filename(label: str, record: int) -> str:
+        return f"{label}_{record:05d}.vtp"
 
 
 def export(rec, directory, records=None, order: bool = True, name: str | None = None, progress=None,

@@ -167,3 +167,50 @@ def test_time_axes_of_a_run_that_unloads_keep_its_loading_branch(tmp_path):
     assert [f for _, f in by_rho] == [f"particles_{k:05d}.vtp" for k in range(6)]   # the loading branch
     assert [float(t) for t, _ in by_rho] == list(rho[:6])
     assert len(times("_travel")) == 6
+
+
+def _collection(directory, name):
+    """(record, part, timestep) of every DataSet of a .pvd; the record read from the file name."""
+    root = ElementTree.parse(directory / name).getroot().find("Collection")
+    return [(int(d.get("file").rsplit("_", 1)[1].split(".")[0]), int(d.get("part")), d.get("timestep"))
+            for d in root]
+
+
+def test_collections_name_each_record_once_in_record_order(tmp_path):
+    """Records given out of order and twice: each collection names them once, by record, and the rho axis
+    rises over the recording's order, not over the order they were written in."""
+    pytest.importorskip("vtkmodules.all", reason="python3-vtk9 is not installed")
+    import synthetic_recording as sr
+    from compacta import export_vtk
+    path = sr.make_compaction(tmp_path / "run.h5", n_records=6, height_radii=8.0)
+    with compacta.open(path) as rec:
+        rho = rec.observables["density"]
+        export_vtk.export(rec, tmp_path / "vtk", records=[4, 1, 3, 1], order=False, cells=False)
+    for name in ("run.pvd", "run_rho.pvd"):
+        datasets = _collection(tmp_path / "vtk", name)
+        assert [(k, part) for k, part, _ in datasets] == [(k, part) for k in (1, 3, 4) for part in range(4)], name
+    assert [float(t) for k, part, t in _collection(tmp_path / "vtk", "run_rho.pvd") if part == 0] == \
+        [rho[1], rho[3], rho[4]]
+
+
+def test_an_export_stopped_mid_record_names_only_the_records_it_completed(tmp_path, monkeypatch):
+    """Ctrl-C while record 2's wall contacts file is written: records 0 and 1 are in every collection, record 2
+    (its particles and contacts files written) in none."""
+    pytest.importorskip("vtkmodules.all", reason="python3-vtk9 is not installed")
+    import synthetic_recording as sr
+    from compacta import export_vtk
+    path = sr.make_compaction(tmp_path / "run.h5", n_records=4, height_radii=8.0)
+    write = export_vtk._write
+
+    def interrupted_at_record_2(poly, file):
+        if file.endswith("wall_contacts_00002.vtp"):
+            raise KeyboardInterrupt
+        write(poly, file)
+    monkeypatch.setattr(export_vtk, "_write", interrupted_at_record_2)
+    with compacta.open(path) as rec, pytest.raises(KeyboardInterrupt):
+        export_vtk.export(rec, tmp_path / "vtk", order=False, cells=False)
+    for name in ("run.pvd", "run_rho.pvd", "run_travel.pvd"):
+        datasets = _collection(tmp_path / "vtk", name)
+        assert [(k, part) for k, part, _ in datasets] == [(k, part) for k in (0, 1) for part in range(4)], name
+        assert all((tmp_path / "vtk" / f"{export_vtk.PARTS[part]}_{k:05d}.vtp").is_file() for k, part, _ in datasets)
+    assert (tmp_path / "vtk" / "contacts_00002.vtp").is_file()      # written, but its record is not complete
