@@ -193,17 +193,19 @@ CAMPAIGN_TABLES = [
 @pytest.mark.parametrize("case,text,expect", CAMPAIGN_TABLES, ids=[c[0] for c in CAMPAIGN_TABLES])
 def test_campaign_table_ranges(files, tmp_path, case, text, expect):
     """A campaign table goes through the checks of compact and analyze, before any run starts."""
-    path = tmp_path / "t.toml"
-    path.write_text(text)
-    code, _, err = run_cli(["campaign", "run", str(path), "--out", str(tmp_path / "d"), "--dry-run"])
-    check_failure(code, err, expect, files, {}, [])
+    _dry_run_fails(files, tmp_path, text.encode(), expect)
 
 
 def test_campaign_table_not_utf8(files, tmp_path):
-    path = tmp_path / "t.toml"
-    path.write_bytes(b'[campaign]\nbeds = ["\xff\xfe"]\nm = [2]\n')
-    code, _, err = run_cli(["campaign", "run", str(path), "--out", str(tmp_path / "d"), "--dry-run"])
-    check_failure(code, err, ["t.toml", "UTF-8"], files, {}, [])
+    _dry_run_fails(files, tmp_path, b'[campaign]\nbeds = ["\xff\xfe"]\nm = [2]\n', ["t.toml", "UTF-8"])
+
+
+def _dry_run_fails(files, folder, table_bytes, expect):
+    """`compacta campaign run t.toml --dry-run` on this table fails with one line naming expect."""
+    path = folder / "t.toml"
+    path.write_bytes(table_bytes)
+    code, _, err = run_cli(["campaign", "run", str(path), "--out", str(folder / "d"), "--dry-run"])
+    check_failure(code, err, expect, files, {}, [])
 
 
 def test_campaign_rho_max_below_rho0_names_the_setting(files, tmp_path, monkeypatch):
@@ -271,26 +273,27 @@ SCRIPTS = {  # body (one line after the head), words of the message; the message
 @pytest.mark.parametrize("case", sorted(SCRIPTS))
 def test_scene_script_errors_are_one_line(files, tmp_path, monkeypatch, case):
     body, expect = SCRIPTS[case]
-    script = tmp_path / f"{case}.py"
-    script.write_text(SCRIPT_HEAD + body + "\n")
-    before = digest(str(script))
-    monkeypatch.chdir(tmp_path)
-    monkeypatch.delenv("COMPACTA_DEBUG", raising=False)
-    code, _, err = run_cli(["run", str(script)])
     line = SCRIPT_HEAD.count("\n") + 1
-    check_failure(code, err, expect + [f"{case}.py:{line}:"], files, {}, [])
-    assert digest(str(script)) == before
+    _script_fails(files, monkeypatch, tmp_path / f"{case}.py", SCRIPT_HEAD + body + "\n",
+                  [str(tmp_path / f"{case}.py")], expect + [f"{case}.py:{line}:"])
     assert not os.path.exists(tmp_path / "norelax.h5")
 
 
 def test_script_argument_that_is_the_script(files, tmp_path, monkeypatch):
     """`compacta run die.py die.py`: a script that records into sys.argv[1] must not overwrite itself."""
-    script = tmp_path / "die.py"
-    script.write_text(SCRIPT_HEAD + "cp.Hdf5Recorder(sys.argv[1])\n")
+    _script_fails(files, monkeypatch, tmp_path / "die.py", SCRIPT_HEAD + "cp.Hdf5Recorder(sys.argv[1])\n",
+                  ["die.py", "die.py"], ["die.py:", "scene script being run"])
+
+
+def _script_fails(files, monkeypatch, script, text, argv, expect):
+    """Writes the scene script and runs `compacta run *argv` in its folder (no COMPACTA_DEBUG): one line naming
+    expect, and the script left as it was."""
+    script.write_text(text)
     before = digest(str(script))
-    monkeypatch.chdir(tmp_path)
-    code, _, err = run_cli(["run", "die.py", "die.py"])
-    check_failure(code, err, ["die.py:", "scene script being run"], files, {}, [])
+    monkeypatch.chdir(script.parent)
+    monkeypatch.delenv("COMPACTA_DEBUG", raising=False)
+    code, _, err = run_cli(["run", *argv])
+    check_failure(code, err, expect, files, {}, [])
     assert digest(str(script)) == before
 
 
@@ -396,11 +399,16 @@ def test_ordinary_run_does_not_warn(files, tmp_path):
     assert code == 0 and "warning" not in err, err
 
 
-def _viewer(path):
+def _viewer_server_module():
+    """compacta.viewer.server; skips the test when the viewer bundle is not built."""
     from compacta.viewer import server
     if server.bundle_path() is None:
         pytest.skip("the viewer bundle is not built")
-    return server.ViewerServer(path, port=0).start()
+    return server
+
+
+def _viewer(path):
+    return _viewer_server_module().ViewerServer(path, port=0).start()
 
 
 def _get(url, host=None):
@@ -443,9 +451,7 @@ def test_viewer_names_the_record_asked_for_and_survives_a_damaged_one(files):
 
 
 def test_view_host_that_cannot_be_listened_on(files):
-    from compacta.viewer import server
-    if server.bundle_path() is None:
-        pytest.skip("the viewer bundle is not built")
+    _viewer_server_module()
     code, _, err = run_cli(["view", files["rec"], "--port", "0", "--host", "256.1.1.1"])
     check_failure(code, err, ["--host 256.1.1.1", "cannot listen"], files, {}, [])
 

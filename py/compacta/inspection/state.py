@@ -32,6 +32,11 @@ DEFAULT_EPS_TOL = 5e-5        # SPEC section 5's eps_tol, as compacta.stats.anal
 DEFAULT_GAP_IN_RADII = 4.0    # bulk: centres at least 4 R from the die wall and both punches (same)
 
 
+def _observable(name: str, doc: str) -> property:
+    """One of the state's observables as a float; NaN when its observables lack it."""
+    return property(lambda self: float(self.observables.get(name, np.nan)), doc=doc + " NaN if not recorded.")
+
+
 class State:
     """A converged state: particles, pair contacts and wall contacts as numpy views, with selections.
 
@@ -69,21 +74,10 @@ class State:
     def n(self) -> int:
         return int(self.radii.size)
 
-    @property
-    def rho(self) -> float:
-        return float(self.observables.get("density", np.nan))
-
-    @property
-    def sigma_upper(self) -> float:
-        return float(self.observables.get("sigma_upper", np.nan))
-
-    @property
-    def sigma_lower(self) -> float:
-        return float(self.observables.get("sigma_lower", np.nan))
-
-    @property
-    def die_pressure(self) -> float:
-        return float(self.observables.get("die_pressure", np.nan))
+    rho = _observable("density", "Relative density of the state.")
+    sigma_upper = _observable("sigma_upper", "Axial stress on the upper punch (Pa).")
+    sigma_lower = _observable("sigma_lower", "Axial stress on the lower punch (Pa).")
+    die_pressure = _observable("die_pressure", "Mean radial pressure on the die wall (Pa).")
 
     # ---- views
     @property

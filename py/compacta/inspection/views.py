@@ -48,6 +48,11 @@ class _View:
         return f"<{type(self).__name__}: {len(self)} {self._what} of {self._state.label}>"
 
 
+def _per_particle_column(name: str, doc: str) -> property:
+    """A column of the state's per-particle contact sums (State.per_particle, computed once per state)."""
+    return property(lambda self: self._state.per_particle[name][self.index], doc=doc)
+
+
 def _laguerre_column(name: str, doc: str) -> property:
     """A per-particle column of the state's Laguerre cells (compacta.stats.laguerre.LaguerreCells)."""
     return property(lambda self: getattr(self._state.laguerre, name)[self.index], doc=doc)
@@ -91,21 +96,12 @@ class Particles(_View):
     def radius(self):
         return self._state.radii[self.index]
 
-    @property
-    def contacts(self):
-        return self._state.per_particle["contacts"][self.index]
-
-    @property
-    def overlap_sum(self):
-        return self._state.per_particle["overlap_sum"][self.index]
-
-    @property
-    def force_sum(self):
-        return self._state.per_particle["force_sum"][self.index]
-
-    @property
-    def net_force(self):
-        return self._state.per_particle["net_force"][self.index]
+    contacts = _per_particle_column("contacts", "Non-zero contacts, pairs and walls (SPEC section 5's eps_tol).")
+    overlap_sum = _per_particle_column("overlap_sum", "Sum of the contacts' overlap gamma (m).")
+    force_sum = _per_particle_column("force_sum", "Sum of the contact force magnitudes: the load a particle "
+                                                  "carries (N).")
+    net_force = _per_particle_column("net_force", "Vector sum of its contact forces, the equilibrium residual "
+                                                  "(n, 3; N).")
 
     @property
     def net_force_magnitude(self):

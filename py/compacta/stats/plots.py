@@ -329,11 +329,8 @@ def plot_structure(result, path, max_states=4):
     if iso is not None:
         ax.axhline(iso, color="grey", ls=":", label=f"isotropic fabric ({100 * iso:.1f} %)")
     ax.set_ylim(0, 1)
-    ax.set_xlabel("relative density ρ (–)")
-    ax.set_ylabel("layered-bond fraction (–)")
-    ax.set_title("Bonds within 6° of 90° or 35.3° from the die axis", fontsize=9)
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3)
+    _label_panel(ax, "relative density ρ (–)", "layered-bond fraction (–)",
+                 "Bonds within 6° of 90° or 35.3° from the die axis")
 
     ax = axes[0, 2]
     for key, label, marker in (("lower_punch", "lower punch", "o"), ("upper_punch", "upper punch", "s"),
@@ -343,11 +340,8 @@ def plot_structure(result, path, max_states=4):
             label="counting noise of a structureless bed (die wall)")
     ax.plot(rho, [x["layering"]["lower_punch"]["noise"] for x in st], "--", color="grey", lw=0.8,
             label="counting noise (punch)")
-    ax.set_xlabel("relative density ρ (–)")
-    ax.set_ylabel("RMS of n(s)/n̄ − 1 beyond the gap (–)")
-    ax.set_title("Layering contrast of the density profiles", fontsize=9)
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3)
+    _label_panel(ax, "relative density ρ (–)", "RMS of n(s)/n̄ − 1 beyond the gap (–)",
+                 "Layering contrast of the density profiles")
 
     shown = figure_states(states, max_states)
     ax = axes[1, 0]
@@ -361,11 +355,8 @@ def plot_structure(result, path, max_states=4):
     for name, (q4, q6) in refs.items():
         ax.axvline(q6, color="grey", ls=":", lw=0.8)
         ax.text(q6, ax.get_ylim()[1] * 0.95, name.upper(), fontsize=7, rotation=90, va="top", ha="right")
-    ax.set_xlabel("q̄₆ (Lechner–Dellago averaged), bulk particles (–)")
-    ax.set_ylabel("probability density (–)")
-    ax.set_title("q̄₆ distributions (perfect-lattice values dotted)", fontsize=9)
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3)
+    _label_panel(ax, "q̄₆ (Lechner–Dellago averaged), bulk particles (–)", "probability density (–)",
+                 "q̄₆ distributions (perfect-lattice values dotted)")
 
     ax = axes[1, 1]
     for k, s in enumerate(shown):
@@ -375,23 +366,26 @@ def plot_structure(result, path, max_states=4):
                     label=f"ρ = {s.rho:.3f} (+{2 * k})")
     for x in (1.0, np.sqrt(2.0), np.sqrt(3.0), 2.0):
         ax.axvline(x, color="grey", ls=":", lw=0.8)
-    ax.set_xlabel("r / mean diameter (–)  (dotted: 1, √2, √3, 2)")
-    ax.set_ylabel("g(r), bulk particles, offset by 2 per state (–)")
-    ax.set_title("Radial distribution function", fontsize=9)
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3)
+    _label_panel(ax, "r / mean diameter (–)  (dotted: 1, √2, √3, 2)",
+                 "g(r), bulk particles, offset by 2 per state (–)", "Radial distribution function")
 
     ax = axes[1, 2]
     ax.plot(rho, [x["q6_mean"] for x in st], "o-", label="⟨q₆⟩")
     ax.plot(rho, [x["q6bar_mean"] for x in st], "s-", label="⟨q̄₆⟩")
     ax.plot(rho, [x["q4bar_mean"] for x in st], "^-", label="⟨q̄₄⟩")
-    ax.set_xlabel("relative density ρ (–)")
-    ax.set_ylabel("mean over bulk particles (–)")
-    ax.set_title(f"Bond-orientational order, neighbours |r_ij| < {st[0]['cutoff']:g} (R_i + R_j)", fontsize=9)
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3)
+    _label_panel(ax, "relative density ρ (–)", "mean over bulk particles (–)",
+                 f"Bond-orientational order, neighbours |r_ij| < {st[0]['cutoff']:g} (R_i + R_j)")
     fig.suptitle("Structure: crystalline particles (ten Wolde–Frenkel solid bonds), layering and g(r)", fontsize=11)
     return _save(fig, path)
+
+
+def _label_panel(ax, xlabel, ylabel, title):
+    """A panel of the structure figure: axis labels, title, legend and grid, in the figure's sizes."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
 
 
 def _lattice_references():
