@@ -7,13 +7,10 @@
 
 namespace compacta {
 
-namespace {
-using regular::BarePoint;
-using regular::Triangulation;
-using regular::WeightedPoint;
-}  // namespace
-
 TriangulationPairs triangulationPairs(const std::vector<Sphere>& spheres, double skin) {
+    using regular::BarePoint;
+    using regular::Triangulation;
+    using regular::WeightedPoint;
     TriangulationPairs out;
     const int n = static_cast<int>(spheres.size());
     if (n < 2) return out;

@@ -122,24 +122,32 @@ class Particles(_View):
     free_volume = _laguerre_column("free_volume", "Cell volume the sphere leaves empty, m^3.")
 
 
-class Pairs(_View):
+class _ContactView(_View):
+    """A view of one of the state's contact tables (`_table`, the State attribute that holds it): its columns
+    are the table's, read as attributes."""
+
+    _table = ""
+
+    def _size(self):
+        return int(getattr(self._state, self._table)[self._columns[0]].size)
+
+    def __getattr__(self, name):
+        if name in self._columns:
+            return self._column(getattr(self._state, self._table), name)
+        raise AttributeError(name)
+
+    def __dir__(self):                      # tab completion in IPython lists the columns
+        return sorted(set(super().__dir__()) | set(self._columns))
+
+
+class Pairs(_ContactView):
     """Pair contacts of a state (positive overlap, as recorded). Columns: i, j (particle indices),
     overlap (gamma, m), force (N), contact_radius (m), normal (unit, from i to j), nonzero (gamma/(R_i+R_j)
     above eps_tol)."""
 
     _columns = ("i", "j", "overlap", "force", "contact_radius", "normal")
     _what = "pair contacts"
-
-    def _size(self):
-        return int(self._state.pair_table["i"].size)
-
-    def __getattr__(self, name):
-        if name in self._columns:
-            return self._column(self._state.pair_table, name)
-        raise AttributeError(name)
-
-    def __dir__(self):                      # tab completion in IPython lists the columns
-        return sorted(set(super().__dir__()) | set(self._columns))
+    _table = "pair_table"
 
     @property
     def nonzero(self):
@@ -152,24 +160,14 @@ class Pairs(_View):
         return p[self.j] - p[self.i]
 
 
-class WallContacts(_View):
+class WallContacts(_ContactView):
     """Wall contacts of a state. Columns: particle, wall (index into state.wall_names), wall_name,
     overlap (gamma_w = 2 delta, m), force (N), contact_radius (m), normal (from the wall into the bed),
     nonzero."""
 
     _columns = ("particle", "wall", "overlap", "force", "contact_radius", "normal")
     _what = "wall contacts"
-
-    def _size(self):
-        return int(self._state.wall_table["particle"].size)
-
-    def __getattr__(self, name):
-        if name in self._columns:
-            return self._column(self._state.wall_table, name)
-        raise AttributeError(name)
-
-    def __dir__(self):
-        return sorted(set(super().__dir__()) | set(self._columns))
+    _table = "wall_table"
 
     @property
     def wall_name(self):
