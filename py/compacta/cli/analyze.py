@@ -239,7 +239,7 @@ def _summary(j, seconds, n_figures) -> str:
 
 def _laguerre_lines(j) -> list:
     """One row per analysed state: local density, cell-volume k, pore size and the local law's violators."""
-    from .stats import laguerre
+    from ..stats import laguerre  # pulls in scipy
     states = j.get("laguerre", {}).get("states", [])
     if not states:
         return []

@@ -88,7 +88,7 @@ class LaguerreCells:
         return self
 
     def _faces(self):
-        import _compacta
+        _compacta = require_engine()
         start, label, area = self._raw["face_start"], self._raw["face_label"], self._raw["face_area"]
         owner = np.repeat(np.arange(self.radii.size), np.diff(start))
         pair = label >= 0

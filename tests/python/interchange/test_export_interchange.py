@@ -199,14 +199,15 @@ def test_an_export_stopped_mid_record_names_only_the_records_it_completed(tmp_pa
     pytest.importorskip("vtkmodules.all", reason="python3-vtk9 is not installed")
     import synthetic_recording as sr
     from compacta import export_vtk
+    from compacta.interchange import vtk_file
     path = sr.make_compaction(tmp_path / "run.h5", n_records=4, height_radii=8.0)
-    write = export_vtk._write
+    write = vtk_file._write
 
     def interrupted_at_record_2(poly, file):
         if file.endswith("wall_contacts_00002.vtp"):
             raise KeyboardInterrupt
         write(poly, file)
-    monkeypatch.setattr(export_vtk, "_write", interrupted_at_record_2)
+    monkeypatch.setattr(vtk_file, "_write", interrupted_at_record_2)
     with compacta.open(path) as rec, pytest.raises(KeyboardInterrupt):
         export_vtk.export(rec, tmp_path / "vtk", order=False, cells=False)
     for name in ("run.pvd", "run_rho.pvd", "run_travel.pvd"):
