@@ -56,7 +56,7 @@ from functools import lru_cache
 
 import numpy as np
 from scipy.spatial import cKDTree
-from scipy.special import sph_harm
+from scipy.special import lpmv
 
 from .coordination import bulk_mask
 from . import lattices
@@ -206,15 +206,32 @@ def contact_neighbours(positions, i, j, box=None) -> Neighbours:
 # ---------------------------------------------------------------- bond order
 
 def _harmonics(vectors, l):
-    """Y_lm of the bond directions, shape (n_bonds, 2l+1), m = -l..l."""
-    r = np.linalg.norm(vectors, axis=1)
+    """Y_lm of the bond directions, shape (n_bonds, 2l+1), m = -l..l (scipy's convention, with the
+    Condon-Shortley phase: Y_lm = N_lm P_l^m(cos theta) e^{i m phi}).
+
+    Built from the components with elementwise arithmetic and scipy's associated Legendre functions only, so
+    the same bonds give the same bits on every call: numpy's arctan2 (what the azimuth would need) takes SIMD or
+    scalar paths depending on how its inputs lie in memory, and its results differ in the last bit between
+    them."""
+    x, y, z = (np.ascontiguousarray(vectors[:, k]) for k in range(3))
+    rho2 = x * x + y * y
+    r = np.sqrt(rho2 + z * z)
     if np.any(r == 0):
         raise ValueError("two particles at the same position (a zero bond vector)")
-    polar = np.arccos(np.clip(vectors[:, 2] / r, -1.0, 1.0))
-    azimuth = np.arctan2(vectors[:, 1], vectors[:, 0])
+    cos_polar = np.clip(z / r, -1.0, 1.0)
+    rho = np.sqrt(rho2)
+    on_axis = rho == 0  # the azimuth of a bond along z is arbitrary: phi = 0
+    c = np.where(on_axis, 1.0, x / np.where(on_axis, 1.0, rho))
+    s = np.where(on_axis, 0.0, y / np.where(on_axis, 1.0, rho))
+    positive = np.empty((x.size, l + 1), complex)
+    cos_m, sin_m = np.ones_like(c), np.zeros_like(s)  # cos(m phi), sin(m phi) by the angle-addition recurrence
+    for m in range(l + 1):
+        norm = math.sqrt((2 * l + 1) / (4.0 * math.pi) * math.factorial(l - m) / math.factorial(l + m))
+        legendre = norm * lpmv(m, l, cos_polar)
+        positive[:, m] = legendre * cos_m + 1j * (legendre * sin_m)
+        cos_m, sin_m = cos_m * c - sin_m * s, sin_m * c + cos_m * s
+    # Y_l,-m = (-1)^m conj(Y_lm) halves the work
     m = np.arange(0, l + 1)
-    # scipy's convention: sph_harm(m, l, azimuthal angle, polar angle); Y_l,-m = (-1)^m conj(Y_lm) halves the work
-    positive = sph_harm(m[None, :], l, azimuth[:, None], polar[:, None])
     negative = ((-1.0) ** m[:0:-1])[None, :] * np.conj(positive[:, :0:-1])
     return np.concatenate([negative, positive], axis=1)
 
