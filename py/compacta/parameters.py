@@ -3,8 +3,8 @@
 Every engine's Params struct declares each field once in C++: its name, type, default (the member initializer),
 range or choices, and a one-line doc (core/Parameters.hpp). The bindings publish that declaration as
 <Engine>.Params.declaration(). From it this module derives the engine classes' keywords and docstrings, the
-command-line options and their help, the attributes a recording stores under /parameters, and what
-`compacta resume` reads back, so that none of them repeats a default or a range."""
+command-line options and their help, and the reading back of a recording's /parameters (compacta.settings
+writes them), so that none of them repeats a default or a range."""
 from __future__ import annotations
 
 import argparse
@@ -29,11 +29,6 @@ def field(engine_class, name: str) -> dict:
 def names(engine_class) -> list[str]:
     """The keyword parameters of an engine class: its declared fields, in declaration order."""
     return [entry["name"] for entry in declaration(engine_class)]
-
-
-def defaults(engine_class) -> dict:
-    """Each declared field's default, the C++ member initializer."""
-    return {entry["name"]: entry["default"] for entry in declaration(engine_class)}
 
 
 def build(engine_class, given: dict):
@@ -121,21 +116,6 @@ def add_cli_option(parser: argparse.ArgumentParser, name: str, entry: dict, *, d
     shown = "automatic" if default is None else _shown(default)
     parser.add_argument(option, dest=name, type=kind, default=default, choices=entry.get("choices"),
                         help=f"{help_text} (default {shown}" + (f"; {limits}" if limits else "") + ")")
-
-
-def recorded(engine, fields=None) -> dict:
-    """The declared fields of an engine's Params (all, or those named in `fields`) as a recording's /parameters
-    attributes: numbers and flags as numbers, texts as texts; an unset optional is left out."""
-    out = {}
-    for entry in declaration(type(engine)):
-        name = entry["name"]
-        if fields is not None and name not in fields:
-            continue
-        value = getattr(engine.params, name)
-        if value is None:
-            continue
-        out[name] = int(value) if isinstance(value, bool) else value
-    return out
 
 
 def from_recorded(entry: dict, value):
