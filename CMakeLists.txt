@@ -35,12 +35,11 @@ target_include_directories(compacta_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(compacta_core PUBLIC Eigen3::Eigen)
 
 # ---- pkg: physics, topology, solvers, loading, packing, recording ----
+# Every source of pkg/contact, so that a new contact law (its .hpp/.cpp and one line of ContactLaws.hpp) needs
+# no line here; CONFIGURE_DEPENDS makes the build notice a new file.
+file(GLOB COMPACTA_CONTACT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/pkg/contact/*.cpp)
 add_library(compacta_pkg STATIC
-  pkg/contact/HertzElastic.cpp
-  pkg/contact/StorakersPlastic.cpp
-  pkg/contact/ElasticUnloading.cpp
-  pkg/contact/ContactModel.cpp
-  pkg/contact/ContactEvaluation.cpp
+  ${COMPACTA_CONTACT_SOURCES}
   pkg/topology/NeighbourCollider.cpp
   pkg/topology/TriangulationNeighbours.cpp
   pkg/topology/GridNeighbours.cpp
@@ -108,19 +107,9 @@ configure_file(py/compacta-launcher.in ${CMAKE_BINARY_DIR}/bin/compacta
 
 # ---- tests ----
 enable_testing()
-add_executable(compacta_tests
-  tests/cpp/test_contact_laws.cpp
-  tests/cpp/test_unloading.cpp
-  tests/cpp/test_scene.cpp
-  tests/cpp/test_collider.cpp
-  tests/cpp/test_relaxation.cpp
-  tests/cpp/test_fire.cpp
-  tests/cpp/test_punch.cpp
-  tests/cpp/test_packing.cpp
-  tests/cpp/test_recorder.cpp
-  tests/cpp/test_periodic.cpp
-  tests/cpp/test_laguerre.cpp
-)
+# Every tests/cpp/test_*.cpp: a new reference test file (a contact law's) needs no line here.
+file(GLOB COMPACTA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/cpp/test_*.cpp)
+add_executable(compacta_tests ${COMPACTA_TEST_SOURCES})
 target_link_libraries(compacta_tests PRIVATE compacta_pkg GTest::gtest_main ${HDF5_C_LIBRARIES})
 # test_recorder reopens recordings with the HDF5 C API.
 target_include_directories(compacta_tests SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS})

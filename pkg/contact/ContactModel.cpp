@@ -6,18 +6,9 @@
 #include "pkg/contact/ContactEvaluation.hpp"
 
 #include <cmath>
-#include <type_traits>
 #include <utility>
 
 namespace compacta {
-
-namespace {
-// A law keeps history when its class has unloading() (StorakersPlastic's optional ElasticUnloading).
-template <class Law, class = void>
-struct HasUnloading : std::false_type {};
-template <class Law>
-struct HasUnloading<Law, std::void_t<decltype(std::declval<const Law&>().unloading())>> : std::true_type {};
-}  // namespace
 
 PowerLaw ContactModel::pair(double ri, double rj) const {
     return std::visit([&](const auto& l) { return l.pair(ri, rj); }, law);
@@ -34,20 +25,11 @@ PowerLaw ContactModel::wall(double radius, const Wall& w) const {
     return pair(r, r);
 }
 
-std::string ContactModel::lawName() const {
-    return std::visit([](const auto& l) { return std::string(l.name); }, law);
-}
+std::string ContactModel::lawName() const { return compacta::lawName(law); }
 
 double ContactModel::contactModulus() const {
-    return std::visit(
-        [](const auto& l) -> double {
-            if constexpr (HasUnloading<std::decay_t<decltype(l)>>::value) {
-                return l.unloading() ? l.unloading()->pairModulus() : 0.0;
-            } else {
-                return 0.0;
-            }
-        },
-        law);
+    const auto unloading = unloadingOf(law);
+    return unloading ? unloading->pairModulus() : 0.0;
 }
 
 UnloadingLaw ContactModel::pairWithHistory(double ri, double rj, double gammaMax) const {

@@ -1,21 +1,16 @@
 #pragma once
 #include "core/Wall.hpp"
-#include "pkg/contact/HertzElastic.hpp"
-#include "pkg/contact/StorakersPlastic.hpp"
+#include "pkg/contact/ContactLaws.hpp"
 #include "pkg/contact/UnloadingLaw.hpp"
 
 #include <string>
-#include <variant>
 
 namespace compacta {
 
 class Scene;
 
-// The laws a scene can use: a new law is one more alternative here (doc/architecture.md, "A new contact law").
-using ContactLaw = std::variant<HertzElastic, StorakersPlastic>;
-
 // The scene's contact law plus the wall conventions of SPEC 2. Stored in Scene::contactModel.
-// A law whose class has unloading() (an optional ElasticUnloading) keeps per-contact history when it is set:
+// The laws it can hold are ContactLaws.hpp's. A law with an elastic unloading keeps per-contact history when set:
 // the largest overlap each contact reached, in Scene::contactHistory.
 struct ContactModel {
     ContactLaw law;

@@ -6,9 +6,12 @@
 
 namespace compacta {
 
-HertzElastic::HertzElastic(Params p) : params_(p) {
-    checkElasticConstants("HertzElastic", p.youngModulus, p.poissonRatio);
+const std::vector<LawField<HertzElastic::Params>>& HertzElastic::fields() {
+    static const std::vector<LawField<Params>> f = elasticFields<Params>("");
+    return f;
 }
+
+HertzElastic::HertzElastic(Params p) : params_(p) { checkFields(typeName, fields(), p); }
 
 PowerLaw HertzElastic::pair(double ri, double rj) const {
     const double rbar = ri * rj / (ri + rj);

@@ -1,17 +1,20 @@
 #include "pkg/contact/StorakersPlastic.hpp"
 
-#include "core/Errors.hpp"
-
 #include <cmath>
 
 namespace compacta {
 
+const std::vector<LawField<StorakersPlastic::Params>>& StorakersPlastic::fields() {
+    static const std::vector<LawField<Params>> f{
+        {&Params::kappa, {"kappa", "kappa", "plastic stiffness", "Pa", Range::above(0.0), true}},
+        {&Params::m, {"m", "m", "hardening exponent", "", Range::atLeast(1.0)}},
+    };
+    return f;
+}
+
 StorakersPlastic::StorakersPlastic(Params p, std::optional<ElasticUnloading> unloading)
     : params_(p), unloading_(unloading) {
-    if (!(p.kappa > 0.0) || !std::isfinite(p.kappa))
-        throw InputError("StorakersPlastic: kappa must be a positive finite number [Pa]");
-    if (!(p.m >= 1.0) || !std::isfinite(p.m))
-        throw InputError("StorakersPlastic: hardening exponent m must be a finite number >= 1");
+    checkFields(typeName, fields(), p);
 }
 
 double StorakersPlastic::k() const { return 3.0 * std::pow(6.0, -1.0 / params_.m); }

@@ -117,18 +117,9 @@ void writeLawAttributes(Hdf5File& f, const Scene& scene) {
         return;
     }
     f.setAttribute("/parameters", "law", model->lawName());
-    if (const auto* h = std::get_if<HertzElastic>(&model->law)) {
-        f.setAttribute("/parameters", "youngs_modulus", h->params().youngModulus);
-        f.setAttribute("/parameters", "poisson_ratio", h->params().poissonRatio);
-    } else if (const auto* s = std::get_if<StorakersPlastic>(&model->law)) {
-        f.setAttribute("/parameters", "kappa", s->params().kappa);
-        f.setAttribute("/parameters", "m", s->params().m);
-        if (const auto& u = s->unloading()) {
-            f.setAttribute("/parameters", "unloading", std::string("elastic"));
-            f.setAttribute("/parameters", "unloading_youngs_modulus", u->params().youngModulus);
-            f.setAttribute("/parameters", "unloading_poisson_ratio", u->params().poissonRatio);
-        }
-    }
+    // Every declared parameter (the unloading's too), under the attribute names compacta.laws reads back.
+    for (const auto& [attribute, value] : lawAttributes(model->law)) f.setAttribute("/parameters", attribute, value);
+    if (unloadingOf(model->law)) f.setAttribute("/parameters", "unloading", std::string("elastic"));
     f.setAttribute("/parameters", "die_wall", std::string(model->dieCurvature ? "curved" : "flat"));
 }
 

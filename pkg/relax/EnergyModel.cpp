@@ -139,20 +139,13 @@ bool EnergyModel::isBoundTo(const Scene& scene) const {
 }
 
 namespace {
-// The model with unit stiffness (kappa = 1 Pa or E = 1 Pa), and the stiffness it took out: forces are linear
-// in the stiffness (SPEC 1), so the laws of the copy are the user's divided by it, computed without it.
+// The model with unit stiffness (kappa = 1 Pa or E = 1 Pa: the law's stiffness scale, ContactLaws.hpp), and the
+// stiffness it took out: forces are linear in the stiffness (SPEC 1), so the laws of the copy are the user's
+// divided by it, computed without it.
 ContactModel unitStiffness(const ContactModel& model, double& stiffness) {
     ContactModel unit = model;
-    if (const auto* h = std::get_if<HertzElastic>(&model.law)) {
-        stiffness = h->params().youngModulus;
-        unit.law = HertzElastic({1.0, h->params().poissonRatio});
-    } else if (const auto* p = std::get_if<StorakersPlastic>(&model.law)) {
-        stiffness = p->params().kappa;
-        std::optional<ElasticUnloading> unloading;  // E in units of kappa: kappa and E scaled together cancel
-        if (const auto& u = p->unloading())
-            unloading = ElasticUnloading({u->params().youngModulus / stiffness, u->params().poissonRatio});
-        unit.law = StorakersPlastic({1.0, p->params().m}, unloading);
-    }
+    stiffness = stiffnessOf(model.law);
+    unit.law = scaledLaw(model.law, stiffness);
     return unit;
 }
 }  // namespace

@@ -5,12 +5,20 @@
 #include "pkg/contact/ContactEvaluation.hpp"
 #include "pkg/contact/ContactModel.hpp"
 #include "pkg/record/Hdf5Recorder.hpp"
+#include "law_classes.hpp"
 
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
 namespace py = pybind11;
 using namespace compacta;
+
+// Storakers' k and c2 (SPEC 2's constants), beyond what every law's class has.
+template <>
+void law_classes::bindExtras<StorakersPlastic>(py::class_<StorakersPlastic>& c) {
+    c.def_property_readonly("k", &StorakersPlastic::k, "3 6^(-1/m)")
+        .def_property_readonly("c2", &StorakersPlastic::c2, "1.43 exp(-0.97/m)");
+}
 
 namespace {
 template <class Contact, class Fill>
@@ -87,27 +95,8 @@ void bind_contact(py::module_& m) {
         .def("energy", py::vectorize(&PowerLaw::energy), py::arg("gamma"))
         .def("contact_radius", py::vectorize(&PowerLaw::contactRadius), py::arg("gamma"));
 
-    py::class_<HertzElastic>(m, "HertzElastic")
-        .def(py::init([](double E, double nu) { return HertzElastic({E, nu}); }), py::arg("E"), py::arg("nu"))
-        .def_property_readonly("E", [](const HertzElastic& h) { return h.params().youngModulus; })
-        .def_property_readonly("nu", [](const HertzElastic& h) { return h.params().poissonRatio; })
-        .def("pair", &HertzElastic::pair, py::arg("r_i"), py::arg("r_j"))
-        .def("__repr__", [](const HertzElastic& h) {
-            return "HertzElastic(E=" + std::to_string(h.params().youngModulus) +
-                   ", nu=" + std::to_string(h.params().poissonRatio) + ")";
-        });
-
-    py::class_<ElasticUnloading>(m, "ElasticUnloading",
-                                 "elastic unloading of a plastic law: the particles' Young's modulus E [Pa] and "
-                                 "Poisson's ratio nu")
-        .def(py::init([](double E, double nu) { return ElasticUnloading({E, nu}); }), py::arg("E"), py::arg("nu"))
-        .def_property_readonly("E", [](const ElasticUnloading& u) { return u.params().youngModulus; })
-        .def_property_readonly("nu", [](const ElasticUnloading& u) { return u.params().poissonRatio; })
-        .def_property_readonly("pair_modulus", &ElasticUnloading::pairModulus, "E* of a sphere pair [Pa]")
-        .def("__repr__", [](const ElasticUnloading& u) {
-            return "ElasticUnloading(E=" + std::to_string(u.params().youngModulus) +
-                   ", nu=" + std::to_string(u.params().poissonRatio) + ")";
-        });
+    law_classes::bindParameters<ElasticUnloading>(m).def_property_readonly(
+        "pair_modulus", &ElasticUnloading::pairModulus, "E* of a sphere pair [Pa]");
 
     py::class_<UnloadingLaw>(m, "UnloadingLaw",
                              "one contact of a plastic law with elastic unloading, for its largest overlap gamma_max")
@@ -119,41 +108,14 @@ void bind_contact(py::module_& m) {
         .def("energy", py::vectorize(&UnloadingLaw::energy), py::arg("gamma"))
         .def("contact_radius", py::vectorize(&UnloadingLaw::contactRadius), py::arg("gamma"));
 
-    py::class_<StorakersPlastic>(m, "StorakersPlastic")
-        .def(py::init([](double kappa, double mExp, std::optional<ElasticUnloading> unloading) {
-                 return StorakersPlastic({kappa, mExp}, unloading);
-             }),
-             py::arg("kappa"), py::arg("m"), py::kw_only(), py::arg("unloading") = py::none())
-        .def_property_readonly("kappa", [](const StorakersPlastic& s) { return s.params().kappa; })
-        .def_property_readonly("m", [](const StorakersPlastic& s) { return s.params().m; })
-        .def_property_readonly("unloading", &StorakersPlastic::unloading)
-        .def_property_readonly("k", &StorakersPlastic::k)
-        .def_property_readonly("c2", &StorakersPlastic::c2)
-        .def("pair", &StorakersPlastic::pair, py::arg("r_i"), py::arg("r_j"))
-        .def(
-            "pair_with_history",
-            [](const StorakersPlastic& s, double ri, double rj, double gammaMax) {
-                return ContactModel{s, false}.pairWithHistory(ri, rj, gammaMax);
-            },
-            py::arg("r_i"), py::arg("r_j"), py::arg("max_overlap"))
-        .def("__repr__", [](const StorakersPlastic& s) {
-            std::string unloading;
-            if (const auto& u = s.unloading())
-                unloading = ", unloading=ElasticUnloading(E=" + std::to_string(u->params().youngModulus) +
-                            ", nu=" + std::to_string(u->params().poissonRatio) + ")";
-            return "StorakersPlastic(kappa=" + std::to_string(s.params().kappa) +
-                   ", m=" + std::to_string(s.params().m) + unloading + ")";
-        });
-
-    // One overload per law: pybind11's variant caster needs default-constructible alternatives.
+    law_classes::bindLaws(m);
+    m.def("contact_laws", &law_classes::describeLaws,
+          "every registered contact law: name, class, summary, parameters (keyword, attribute, doc, unit, default, "
+          "range, stiffness) and the parameters of its elastic unloading (None for a law without one)");
     m.def(
         "set_contact_law",
-        [](Scene& s, const HertzElastic& law, bool dieCurvature) { setContactModel(s, ContactModel{law, dieCurvature}); },
-        py::arg("scene"), py::arg("law"), py::arg("die_curvature") = false);
-    m.def(
-        "set_contact_law",
-        [](Scene& s, const StorakersPlastic& law, bool dieCurvature) {
-            setContactModel(s, ContactModel{law, dieCurvature});
+        [](Scene& s, const py::object& law, bool dieCurvature) {
+            setContactModel(s, ContactModel{law_classes::lawOf(law), dieCurvature});
         },
         py::arg("scene"), py::arg("law"), py::arg("die_curvature") = false);
     m.def(

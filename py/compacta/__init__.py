@@ -19,9 +19,12 @@ from .version import __version__  # noqa: F401
 
 from .compiled import _compacta, require_engine  # noqa: F401 - compacta._compacta, compacta.require_engine
 
-if _compacta is not None:  # statistics and the recording reader work without the compiled engine
-    from _compacta import (CompactaError, ConvergenceError, InputError, Engine, HertzElastic,
-                           StorakersPlastic, ElasticUnloading, PowerLaw, UnloadingLaw, threads, set_threads)
+if _compacta is not None:  # statistics and the recording reader work without the compiled engine (but for a
+    # recording's contact law, compacta.laws)
+    from _compacta import (CompactaError, ConvergenceError, InputError, Engine, ElasticUnloading, PowerLaw,
+                           UnloadingLaw, threads, set_threads)
+    from . import laws
+    globals().update({law.__name__: law for law in laws.classes()})  # every registered law: HertzElastic, ...
     from .engines import (PunchController, NeighbourCollider, NewtonRelaxation,
                           FireRelaxation, LbfgsRelaxation, GradientFlowRelaxation,
                           Hdf5Recorder, density, pressure)

@@ -68,16 +68,10 @@ class AnalysisResult:
 
 
 def hardening_exponent(parameters: dict) -> float:
-    law = parameters.get("law")
-    if law is None:
-        raise RecordingError("recording parameters lack 'law' (needed for the force-distribution exponent)")
-    if law == "hertz":
-        return 1.0
-    if law == "storakers":
-        if "m" not in parameters:
-            raise RecordingError("recording parameters lack 'm' (the Storakers hardening exponent)")
-        return float(parameters["m"])
-    raise RecordingError(f"unknown contact law '{law}' in the recording parameters")
+    """m of F ~ a^(2 + 1/m) of the recorded law (the force-distribution exponent; inf for F ~ a^2), from the law
+    rebuilt from the recording's parameters (compacta.laws)."""
+    from .laws import from_parameters  # needs the compiled engine, which the statistics do not
+    return from_parameters(parameters, "recording parameters", RecordingError).hardening_exponent
 
 
 def _check_recording(rec) -> None:
@@ -289,7 +283,7 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
         "parameters": _json_clean(rec.parameters),
         "settings": {"eps_tol": eps_tol, "gap_in_radii": gap_in_radii, "gap": gap, "radius": radius,
                      "rho_c_mode": rho_c_mode, "pressure": pressure, "jamming_z": jamming_z,
-                     "states": chosen, "bins": bins, "m": m, "q": distributions.hardening_q(m)},
+                     "states": chosen, "bins": bins, "m": finite_or_none(m), "q": distributions.hardening_q(m)},
         "steps": {name: _json_clean(values.tolist()) for name, values in curves.items()},
         "branch": branch,
         "jamming": jamming_json,

@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import sys
 import time
-import inspect
 
 from .compiled import require_engine
+from . import laws
 from .bed import Bed
 from .engines import Hdf5Recorder
 from .scene import Scene
@@ -20,19 +20,10 @@ CURVE_HEADER = (f"{'step':>5} {'rho':>7} {'sigma_up[Pa]':>12} {'sigma_low[Pa]':>
                 f"{'iter':>4} {'residual':>9} {'time[s]':>8}")
 
 
-def law_from(name: str, *, m: float = 5.0, kappa: float = 245e9, E: float = 10e9, nu: float = 0.3):
-    """The contact law a CLI or campaign names: 'hertz' (E, nu) or 'storakers' (kappa, m)."""
-    if name == "hertz":
-        return _compacta.HertzElastic(E=E, nu=nu)
-    if name == "storakers":
-        return _compacta.StorakersPlastic(kappa=kappa, m=m)
-    raise ValueError(f"unknown law {name!r}: choose 'hertz' or 'storakers'")
-
-
-def law_defaults() -> dict:
-    """The keyword defaults of law_from (m, kappa, E, nu), which the CLI and the campaign table take."""
-    return {name: p.default for name, p in inspect.signature(law_from).parameters.items()
-            if p.default is not inspect.Parameter.empty}
+def law_from(name: str, **values):
+    """The contact law a CLI or campaign names, e.g. law_from('hertz', E=, nu=) or law_from('storakers', kappa=,
+    m=), the declared defaults for parameters left out (compacta.laws, the registry of laws)."""
+    return laws.make(name, **values)
 
 
 def build_scene(bed: Bed, law, settings: CompactionSettings | None = None, out: str | None = None,

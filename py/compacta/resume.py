@@ -14,9 +14,9 @@ import os
 import h5py
 import numpy as np
 
-from . import parameters, validation, writelock
+from . import laws, parameters, validation, writelock
 from .bed import Bed
-from .compaction import build_scene, law_from
+from .compaction import build_scene
 from .settings import ENGINE_SETTINGS, CompactionSettings, setting_declaration
 from .recording import Recording, RecordingError, _open_hdf5
 from .scene import Scene
@@ -66,12 +66,8 @@ def settings_of(rec: Recording, *, rho_max: float | None = None, max_iterations:
 
 
 def law_of(rec: Recording):
-    p = rec.parameters
-    if p.get("law") == "storakers":
-        return law_from("storakers", kappa=float(p["kappa"]), m=float(p["m"]))
-    if p.get("law") == "hertz":
-        return law_from("hertz", E=float(p["youngs_modulus"]), nu=float(p["poisson_ratio"]))
-    raise RecordingError(f"{rec.path}: /parameters@law must be 'storakers' or 'hertz', got {p.get('law')!r}")
+    """The law the recording was made with, rebuilt from its /parameters attributes (compacta.laws)."""
+    return laws.from_parameters(rec.parameters, rec.path, RecordingError)
 
 
 def check_steps(rec: Recording) -> int:

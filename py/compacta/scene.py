@@ -8,7 +8,7 @@ import numpy as np
 from .compiled import require_engine
 from . import thermo as thermo_module
 from .bed import Bed
-from . import settings, validation
+from . import laws, settings, validation
 
 _compacta = require_engine()  # this module needs the compiled engine
 
@@ -75,9 +75,7 @@ class Scene(_compacta.Scene):
         super().add_spheres(centres, radii)
 
     def set_law(self, law, die_curvature: bool = False):
-        if not isinstance(law, (_compacta.HertzElastic, _compacta.StorakersPlastic)):
-            raise TypeError("law must be compacta.HertzElastic(E=, nu=) or compacta.StorakersPlastic(kappa=, m=) "
-                            "(optionally with unloading=compacta.ElasticUnloading(E=, nu=))")
+        laws.name_of(law)  # a TypeError names the registered laws unless it is one
         _compacta.set_contact_law(self, law, bool(die_curvature))
         self.law = law
         self.die_curvature = bool(die_curvature)

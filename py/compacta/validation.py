@@ -272,13 +272,14 @@ def centres_apart(x, r: float, source: str, others=None) -> None:
 
 # ---- laws, options, memory -------------------------------------------------------------------------
 
-def stiffness(name: str, value, radius: float) -> float:
-    """kappa or E: positive, finite, and with forces kappa (2R)^2 inside double precision's comfortable range."""
+def stiffness(name: str, value, radius: float, length_power: int = 2) -> float:
+    """A law's stiffness (kappa or E [Pa]: length_power 2; a spring constant [N/m]: 1): positive, finite, and with
+    forces stiffness (2R)^length_power inside double precision's comfortable range."""
     v = finite(name, value, 0.0)
-    scale = v * (2 * radius) ** 2
+    scale = v * (2 * radius) ** length_power
     low, high = FORCE_SCALE_RANGE
     if not low <= scale <= high:
-        raise ValueError(f"{name} {value!r}: the force scale {name} (2R)^2 = {scale:.3g} N lies outside "
+        raise ValueError(f"{name} {value!r}: the force scale {name} (2R)^{length_power} = {scale:.3g} N lies outside "
                          f"[{low:g}, {high:g}] N, where double precision no longer resolves the contact forces")
     return v
 
@@ -385,13 +386,18 @@ def overlap_warning(max_overlap_ratio: float, density=None) -> str | None:
             f"point are outside the model")
 
 
-def law(name: str, *, m, kappa, E, nu, radius: float) -> None:
-    if name == "storakers":
-        finite("--m", m, 1.0, 1e6, low_open=False)
-        stiffness("--kappa", kappa, radius)
-    elif name == "hertz":
-        stiffness("--E", E, radius)
-        finite("--nu", nu, -1.0, 0.5)
+def law(name: str, options, radius: float) -> None:
+    """The parameters of the law `name` (compacta.laws), read from the parsed options (options.KEYWORD), each
+    in its declared range and a stiffness also against double precision's force range; ValueError names the
+    option (--KEYWORD), or the law when the registry does not know it."""
+    from . import laws  # needs the compiled engine, which the other checks do not
+    for p in laws.parameters(name):
+        option, value = f"--{p['keyword']}", getattr(options, p["keyword"])
+        if p["stiffness"]:
+            stiffness(option, value, radius, laws.STIFFNESS_LENGTH_POWER[p["unit"]])
+        else:
+            finite(option, value, p["low"], p["high"], low_open=not p["low_included"],
+                   high_open=not p["high_included"])
 
 
 # ---- analysis --------------------------------------------------------------------------------------

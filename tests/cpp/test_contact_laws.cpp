@@ -10,6 +10,7 @@
 #include "pkg/contact/ContactModel.hpp"
 
 #include <cmath>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -308,4 +309,57 @@ TEST(ContactLaws, SceneWithoutLawRaisesInputError) {
     EXPECT_THROW(contactModelOf(scene), InputError);
     scene.spheres.push_back({Eigen::Vector3d::Zero(), 1.0});
     EXPECT_THROW(evaluateContacts(scene), InputError);
+}
+
+// ---- the registry (pkg/contact/ContactLaws.hpp) ----------------------------------------------------
+
+TEST_P(ContactLawTable, RegistryRebuildsTheLawFromItsValuesAndScalesItToUnitStiffness) {
+    const ContactLaw& law = GetParam().law;
+    const double R = GetParam().radius;
+    std::map<std::string, double> values;
+    for (const auto& [keyword, value] : lawValues(law)) values[keyword] = value;
+    const ContactLaw rebuilt = makeLaw(lawName(law), values);
+    EXPECT_EQ(pairOf(rebuilt, R, 0.7 * R).coefficient, pairOf(law, R, 0.7 * R).coefficient);
+    EXPECT_EQ(lawValues(rebuilt), lawValues(law));
+    // One attribute per declared parameter, under the registry's names.
+    const auto attributes = lawAttributes(law);
+    const LawDescription* description = nullptr;
+    for (const auto& d : contactLaws())
+        if (d.name == lawName(law)) description = &d;
+    ASSERT_NE(description, nullptr);
+    ASSERT_EQ(attributes.size(), description->parameters.size());
+    for (std::size_t k = 0; k < attributes.size(); ++k)
+        EXPECT_EQ(attributes[k].first, description->parameters[k].attribute);
+    // The unit-stiffness copy: stiffness exactly 1, forces divided by the stiffness.
+    const double stiffness = stiffnessOf(law);
+    const ContactLaw unit = scaledLaw(law, stiffness);
+    EXPECT_EQ(stiffnessOf(unit), 1.0);
+    EXPECT_LT(relErr(pairOf(unit, R, R).force(1e-3 * R) * stiffness, pairOf(law, R, R).force(1e-3 * R)), 1e-14);
+    EXPECT_EQ(hardeningExponentOf(law), std::holds_alternative<HertzElastic>(law) ? 1.0 : GetParam().p2);
+}
+
+TEST(ContactLaws, RegistryNamesUnknownLawsKeywordsAndUnloading) {
+    auto message = [](auto&& call) {
+        try {
+            call();
+        } catch (const InputError& e) {
+            return std::string(e.what());
+        }
+        return std::string("no error");
+    };
+    const std::string unknown = message([] { makeLaw("rubber", {}); });
+    EXPECT_NE(unknown.find("'rubber'"), std::string::npos) << unknown;
+    EXPECT_NE(unknown.find("'hertz'"), std::string::npos) << unknown;
+    const std::string keyword = message([] { makeLaw("hertz", {{"kappa", 1.0}}); });
+    EXPECT_NE(keyword.find("'kappa'"), std::string::npos) << keyword;
+    const std::string unloading = message([] { makeLaw("hertz", {}, ElasticUnloading({200e9, 0.3})); });
+    EXPECT_NE(unloading.find("unloading"), std::string::npos) << unloading;
+    // Defaults fill what is left out; an unloading law keeps its branch through the scaled copy, in units of kappa.
+    const auto storakers = std::get<StorakersPlastic>(makeLaw("storakers", {{"m", 2.0}}, ElasticUnloading({2e11, 0.3})));
+    EXPECT_EQ(storakers.params().kappa, StorakersPlastic::Params{}.kappa);
+    const auto unit = std::get<StorakersPlastic>(scaledLaw(storakers, storakers.params().kappa));
+    EXPECT_EQ(unit.params().kappa, 1.0);
+    ASSERT_TRUE(unit.unloading());
+    EXPECT_EQ(unit.unloading()->params().youngModulus, 2e11 / storakers.params().kappa);
+    EXPECT_EQ(lawAttributes(storakers).size(), 4u);
 }

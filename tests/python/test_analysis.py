@@ -217,7 +217,7 @@ def test_missing_parameters_are_named(tmp_path):
 def test_unloaded_recording_reports_fit_errors_not_crashes(tmp_path):
     radii, records = small_record()
     path = tmp_path / "loose.h5"
-    sr.write_recording(path, radii, records, {"law": "hertz", "die_radius": 10.0})
+    sr.write_recording(path, radii, records, {"law": "hertz", "youngs_modulus": 210e9, "poisson_ratio": 0.3, "die_radius": 10.0})
     j = analyze(path).json
     assert "error" in j["jamming"] and "error" in j["pressure"]
     assert j["jamming"]["onset"]["first_loaded_rho"] is None and j["jamming"]["onset"]["width"] is None

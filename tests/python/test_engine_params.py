@@ -116,7 +116,7 @@ def test_recorder_and_deposition_params_are_set_by_name(tmp_path):
 
 def test_defaults_are_written_once_in_cpp():
     import argparse
-    import inspect
+    from compacta import laws
     from compacta.cli import compact
     from compacta.compaction import CompactionSettings, law_from
     tol = compacta._compacta.DEFAULT_TOLERANCE
@@ -130,8 +130,10 @@ def test_defaults_are_written_once_in_cpp():
     args, settings = parser.parse_args(["compact"]), CompactionSettings()
     for name in ("strain_increment", "rho_max", "tol", "linear_solver", "relaxation", "neighbours"):
         assert getattr(args, name) == getattr(settings, name), name
-    law = inspect.signature(law_from).parameters
-    assert (args.m, args.kappa, args.E, args.nu) == tuple(law[k].default for k in ("m", "kappa", "E", "nu"))
+    for name in laws.names():  # every law's parameters are options, with the law's defaults
+        for keyword, default in laws.defaults(name).items():
+            assert getattr(args, keyword) == default, keyword
+    assert law_from(args.law, **laws.values_from(args.law, args)).__class__ is laws.law_class(laws.DEFAULT_LAW)
     compact.bed_options(args)  # --seed (as --n, --diameter, --radius) gets its default once no bed is named
     assert args.seed == compacta._compacta.BallisticDeposition.Params().seed
     text = " ".join(parser._subparsers._group_actions[0].choices["compact"].format_help().split())

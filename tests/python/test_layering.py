@@ -104,8 +104,8 @@ def _cycles(edges: dict) -> list:
 
 # The floors of doc/architecture.md, lowest first (by the first name below compacta): a module imports only
 # from its own floor or the ones below.
-FLOORS = (("compiled", "version", "atomic", "parameters", "validation", "writelock", "steps", "progress", "bed",
-           "bed_file"),
+FLOORS = (("compiled", "version", "atomic", "parameters", "laws", "validation", "writelock", "steps", "progress",
+           "bed", "bed_file"),
           ("stats",), ("inspection", "recording"), ("analysis", "interchange", "export_vtk", "render", "viewer"),
           ("engines", "settings", "scene", "thermo", "packing", "presets", "periodic", "compaction", "resume"),
           ("campaign",), ("cli",), ("__main__",))

@@ -42,6 +42,7 @@ from ..presets import PRESETS
 from .. import validation
 from ..packing import default_seed
 
+CAMPAIGN_LAW = "storakers"  # the grid runs over its hardening exponent m (compacta.laws has its parameters)
 CAMPAIGN_KEYS = {"beds", "m", "seeds", "kappa", "name"}
 TOP_KEYS = {"campaign", "compaction", "analysis", "bed", "override", "run"}
 BED_KEYS = {"n", "die_diameter", "radius"}
@@ -58,7 +59,7 @@ class RunSpec:
     """One compaction and its analysis: everything that decides its result."""
 
     bed: dict                 # name, n, die_diameter, radius, seed
-    law: dict                 # name = "storakers", m, kappa
+    law: dict                 # name = CAMPAIGN_LAW, m, kappa (compaction.law_from(**law) builds it)
     compaction: dict          # every CompactionSettings field
     analysis: dict            # every keyword of stats.analyze that the table may set
 
@@ -124,9 +125,9 @@ def parse(text: str, name: str = "campaign") -> Campaign:
             raise CampaignError(f"[campaign] beds: unknown bed {b!r}; presets are {', '.join(PRESETS)}, "
                                 f"custom beds are defined under [bed.NAME]")
     m_values = [_exponent(m, "[campaign] m") for m in _list(head, "m", (int, float), "[campaign]")]
-    from ..compaction import law_defaults  # needs the compiled engine
+    from ..laws import defaults  # needs the compiled engine
     seeds = _list(head, "seeds", int, "[campaign]") if "seeds" in head else [default_seed()]
-    kappa = _positive(head["kappa"] if "kappa" in head else law_defaults()["kappa"], "[campaign] kappa")
+    kappa = _positive(head["kappa"] if "kappa" in head else defaults(CAMPAIGN_LAW)["kappa"], "[campaign] kappa")
     compaction_base = compaction_defaults()
     analysis_base = analysis_defaults()
     compaction = _settings(table.get("compaction", {}), compaction_base, "[compaction]")
@@ -147,7 +148,7 @@ def parse(text: str, name: str = "campaign") -> Campaign:
             ana.update(extra_analysis or {})
         comp["fields"] = list(comp["fields"])
         return RunSpec(bed={"name": bed_name, **beds[bed_name], "seed": seed},
-                       law={"name": "storakers", "m": float(m), "kappa": kappa},
+                       law={"name": CAMPAIGN_LAW, "m": float(m), "kappa": kappa},
                        compaction=comp, analysis=ana)
 
     runs = [make(b, m, s) for b in bed_names for m in m_values for s in seeds]

@@ -113,7 +113,7 @@ def _scene(spec, bed, name, recording):
     # The table's checks (table._check_ranges) again, now with the bed's rho0: rho_max below it is refused
     # here, naming the setting, rather than recording nothing.
     validation.compaction(settings, bed.relative_density(), lambda key: f"[compaction] {key}")
-    law = law_from(spec.law["name"], m=spec.law["m"], kappa=spec.law["kappa"])
+    law = law_from(**spec.law)  # the law's name and its parameters (compacta.laws)
     return build_scene(bed, law, settings, out=recording,
                        parameters={"preset": spec.bed["name"], "campaign_run": name})
 

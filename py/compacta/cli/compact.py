@@ -7,7 +7,7 @@ from .. import parameters, presets, validation
 from ..compiled import engine_default, require_engine
 from ..packing import validate
 from ..steps import last_step
-from .options import compaction_defaults, law_defaults, shown as _shown
+from .options import compaction_defaults, law_registry, shown as _shown
 
 DEFAULT_N, DEFAULT_DIAMETER, DEFAULT_RADIUS = 1000, 5.4e-3, 220e-6  # the 6k die's aspect at 1000 spheres
 
@@ -24,16 +24,14 @@ def add_parser(sub):
     p.add_argument("--diameter", type=float, help=f"die diameter D [m] (default {DEFAULT_DIAMETER:g})")
     p.add_argument("--radius", type=float, help=f"sphere radius R [m] (default {DEFAULT_RADIUS:g})")
     # Defaults are read from where they are written: the deposition's Params, law_from, CompactionSettings.
-    settings, law = compaction_defaults(), law_defaults()
+    settings, laws = compaction_defaults(), law_registry()
     seed = engine_default(lambda engine: engine.BallisticDeposition.Params().seed)
     p.add_argument("--seed", type=int, help="deposition seed" + _shown(seed) + " (with --preset: its seed)")
-    p.add_argument("--law", choices=["hertz", "storakers"], default="storakers")
-    p.add_argument("--m", type=float, default=law.get("m"),
-                   help="Storakers hardening exponent m >= 1" + _shown(law.get("m")))
-    p.add_argument("--kappa", type=float, default=law.get("kappa"),
-                   help="Storakers plastic stiffness [Pa]" + _shown(law.get("kappa")))
-    p.add_argument("--E", type=float, default=law.get("E"), help="Hertz Young's modulus [Pa]" + _shown(law.get("E")))
-    p.add_argument("--nu", type=float, default=law.get("nu"), help="Hertz Poisson's ratio" + _shown(law.get("nu")))
+    # The laws and their parameters (one option per keyword) are the registry's, compacta.laws.
+    p.add_argument("--law", choices=laws.names() if laws else None, default=laws.DEFAULT_LAW if laws else None,
+                   help="contact law" + _shown(laws.DEFAULT_LAW if laws else None))
+    for keyword, (default, text) in (laws.cli_options() if laws else {}).items():
+        p.add_argument(f"--{keyword}", type=float, default=default, help=text + _shown(default))
     # The compaction settings: one option each, its default, range and help from the engines' C++ declaration
     # (compacta.settings.ENGINE_SETTINGS); rho_max is the punch's target_density with the study's default.
     if engine_default(lambda _: True):
@@ -117,13 +115,14 @@ def _compact(args) -> int:
     if not args.bed and not args.preset:
         validate(args.n, args.diameter, args.radius, args.seed)
         validation.memory(args.n, args.diameter, args.radius)
-        validation.law(args.law, m=args.m, kappa=args.kappa, E=args.E, nu=args.nu, radius=args.radius)
+        validation.law(args.law, args, radius=args.radius)
     _compacta = require_engine()
     from ..compaction import build_scene, law_from, run_compaction  # needs the engine
+    from ..laws import values_from  # needs the engine
     bed = bed_for(args)
     validation.bed(bed, args.bed or "the deposited bed")
-    validation.law(args.law, m=args.m, kappa=args.kappa, E=args.E, nu=args.nu, radius=bed.radius)
-    law = law_from(args.law, m=args.m, kappa=args.kappa, E=args.E, nu=args.nu)
+    validation.law(args.law, args, radius=bed.radius)
+    law = law_from(args.law, **values_from(args.law, args))
     settings = compaction_settings(args)
     print(f"bed: N = {bed.n}, D = {bed.die_diameter:g} m, R = {bed.radius:g} m, rho0 = {bed.relative_density():.4f}; "
           f"law {law!r}")

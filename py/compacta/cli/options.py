@@ -29,12 +29,12 @@ def compaction_defaults() -> dict:
     return dataclasses.asdict(CompactionSettings())
 
 
-def law_defaults() -> dict:
-    """compaction.law_defaults() (m, kappa, E, nu; empty without the compiled module)."""
+def law_registry():
+    """compacta.laws, the registry of contact laws (None without the compiled module)."""
     if _compacta is None:
-        return {}
-    from ..compaction import law_defaults as defaults  # optional: needs the compiled engine
-    return defaults()
+        return None
+    from .. import laws  # optional: needs the compiled engine
+    return laws
 
 
 def shown(default) -> str:

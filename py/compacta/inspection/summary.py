@@ -88,12 +88,12 @@ def _range(values, fmt) -> str:
 def recording_summary(rec) -> str:
     n = len(rec)
     p = rec.parameters
+    from ..laws import recorded_values  # needs the compiled engine, which the rest of the summary does not
     law = p.get("law", "?")
-    if law == "storakers":
-        law += f" (kappa = {_g(float(p.get('kappa', np.nan)))} Pa, m = {_g(float(p.get('m', np.nan)))})"
-    elif law == "hertz":
-        law += (f" (E = {_g(float(p.get('youngs_modulus', np.nan)))} Pa, "
-                f"nu = {_g(float(p.get('poisson_ratio', np.nan)))})")
+    values = recorded_values(p)
+    if values:
+        law += " (" + ", ".join(f"{k} = {_g(np.nan if v is None else v)}{' ' + u if u else ''}"
+                                for k, v, u in values) + ")"
     radius = f"{_g(float(rec.radii.mean()))} m" if rec.n_particles else "-"
     steps = f"steps {int(rec.steps[0])}..{int(rec.steps[-1])}" if len(rec.steps) else "no steps"
     walls = ", ".join(f"{name} ({kind})" for name, kind in zip(rec.wall_names, rec.wall_kinds)) or "none"

@@ -35,10 +35,11 @@ analysis = { auto_states = 3 }
 
 
 def test_table_defaults_are_the_codes():
-    from compacta.compaction import CompactionSettings, law_defaults
+    from compacta.compaction import CompactionSettings
+    from compacta.laws import defaults
     from compacta.packing import default_seed
     run = parse(BASE).runs[0]
-    assert run.law["kappa"] == law_defaults()["kappa"] and run.bed["seed"] == default_seed()
+    assert run.law["kappa"] == defaults("storakers")["kappa"] and run.bed["seed"] == default_seed()
     assert run.compaction["strain_increment"] == CompactionSettings().strain_increment
     with pytest.raises(CampaignError, match="strain"):
         parse(BASE + "[compaction]\nstrain = 8e-3\n")

@@ -102,7 +102,7 @@ def test_coordination_through_a_recording(tmp_path):
               "observables": {"density": 0.6, "sigma_upper": 1.0, "sigma_lower": 1.0, "die_pressure": 0.5,
                               "upper_punch_z": 40.0, "lower_punch_z": 0.0, "jammed": 1.0}}
     path = tmp_path / "hand.h5"
-    sr.write_recording(path, radii, [record], {"law": "hertz", "die_radius": 20.0, "die_wall": "flat"})
+    sr.write_recording(path, radii, [record], {"law": "hertz", "youngs_modulus": 210e9, "poisson_ratio": 0.3, "die_radius": 20.0, "die_wall": "flat"})
     steps = analyze(path, states=[]).json["steps"]
     assert steps["Z"] == [pytest.approx(4.0)]
     assert steps["Z_non_rattlers"] == [pytest.approx(4.0)]
