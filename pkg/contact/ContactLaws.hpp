@@ -4,6 +4,7 @@
 #include "pkg/contact/PowerLaw.hpp"
 
 #include "pkg/contact/HertzElastic.hpp"
+#include "pkg/contact/HookeElastic.hpp"
 #include "pkg/contact/StorakersPlastic.hpp"
 
 #include <map>
@@ -29,7 +30,7 @@ namespace compacta {
 //   PowerLaw pair(double ri, double rj) const   its law for a pair of radii (walls: ContactModel::wall);
 //   double hardeningExponent() const    m of F ~ a^(2 + 1/m), for SPEC 5's force distributions (+inf for F ~ a^2).
 // Registering it is one more alternative here (doc/architecture.md, "A new contact law").
-using ContactLaw = std::variant<HertzElastic, StorakersPlastic>;
+using ContactLaw = std::variant<HertzElastic, StorakersPlastic, HookeElastic>;
 
 // A law keeps history when its class has unloading() (StorakersPlastic's optional ElasticUnloading).
 template <class Law, class = void>
