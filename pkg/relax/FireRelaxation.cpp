@@ -50,18 +50,9 @@ FireRelaxation::FireRelaxation(Params p, std::string label)
     checkParams(p);
 }
 
-long FireRelaxation::automaticBudget(std::size_t particles) {
-    return std::max(1000000L, 25L * static_cast<long>(particles));
-}
-
-long FireRelaxation::automaticStallWindow(std::size_t particles) {
-    return std::max(20000L, 2L * static_cast<long>(particles));
-}
-
 void FireRelaxation::run(Scene& scene) {
     const std::size_t n = scene.spheres.size();
-    MatrixFreeSolve solve(scene, energy_, "FireRelaxation", limitOr(params_.maxIterations, automaticBudget(n)),
-                          limitOr(params_.stallWindow, automaticStallWindow(n)), "FIRE steps",
+    MatrixFreeSolve solve(scene, energy_, "FireRelaxation", params_, kLimits, "FIRE steps",
                           "raise max_iterations or use NewtonRelaxation");
     RelaxationStats& stats = solve.stats;
     const double maxStep = params_.maxStep * meanRadiusOf(scene);

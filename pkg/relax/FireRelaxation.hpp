@@ -40,7 +40,7 @@ class FireRelaxation final : public Engine {
 public:
     struct Params {
         double tol = kDefaultTolerance;  // |r|_inf / f_mean at convergence (as NewtonRelaxation)
-        std::optional<int> maxIterations;  // FIRE steps per scene step before ConvergenceError; none: automaticBudget
+        std::optional<int> maxIterations;  // FIRE steps per scene step before ConvergenceError; none: kLimits.budget(N)
         double forceThreshold = 1e-9;   // gamma/(2R) above which a contact counts in f_mean; none: unjammed
         double maxStep = 0.05;          // [R] largest displacement of any particle in one FIRE step (see below)
         int nMin = 5;                   // steps with F.v > 0 before dt may grow and alpha shrink
@@ -77,18 +77,17 @@ public:
         }
     };
     explicit FireRelaxation(Params p, std::string label = "");
-    // The budget when Params::maxIterations is not set: max(1 000 000, 25 N) FIRE steps per scene step. The
+    // kLimits.budget(N), the budget when Params::maxIterations is not set: max(1 000 000, 25 N) FIRE steps per scene step. The
     // worst increment of a compaction is a jamming-onset one: with 1.6e-2 per step the 6k bed needed up to
     // 159 609 FIRE steps, the 20k bed 218 089, the 40k bed 448 088; the default jamming schedule's unjammed
     // steps just below the onset take up to 191 076 L-BFGS iterations on the 6k bed, and at 5e-4 per step one
     // ran out of a 200 000 budget three times and others took up to 711 560 (studies/performance.md). A solve that makes no progress ends at the
     // stall window long before the budget. LbfgsRelaxation uses the same.
-    static long automaticBudget(std::size_t particles);
-    // The stall window when Params::stallWindow is not set: max(20 000, 2 N) FIRE steps without a new
+    // kLimits.stallWindow(N), when Params::stallWindow is not set: max(20 000, 2 N) FIRE steps without a new
     // energy low or a halved residual (ProgressWatch, pkg/relax/SolverSupport.hpp). A solve at its
     // round-off floor ends there instead of at the budget; a false alarm only costs a retry at half the
     // increment. No increment of the 6k bed to rho = 0.95 (m = 1, 10) triggers it (studies/performance.md).
-    static long automaticStallWindow(std::size_t particles);
+    static constexpr AutomaticLimits kLimits{1000000, 25, 20000, 2};
     void run(Scene& scene) override;
     const char* typeName() const override { return "FireRelaxation"; }
     const Params& params() const { return params_; }

@@ -23,18 +23,9 @@ GradientFlowRelaxation::GradientFlowRelaxation(Params p, std::string label)
     checkParameters(p, "GradientFlowRelaxation");
 }
 
-long GradientFlowRelaxation::automaticBudget(std::size_t particles) {
-    return std::max(2000000L, 250L * static_cast<long>(particles));
-}
-
-long GradientFlowRelaxation::automaticStallWindow(std::size_t particles) {
-    return std::max(200000L, 20L * static_cast<long>(particles));
-}
-
 void GradientFlowRelaxation::run(Scene& scene) {
     const std::size_t n = scene.spheres.size();
-    MatrixFreeSolve solve(scene, energy_, "GradientFlowRelaxation", limitOr(params_.maxIterations, automaticBudget(n)),
-                          limitOr(params_.stallWindow, automaticStallWindow(n)), "gradient-flow steps",
+    MatrixFreeSolve solve(scene, energy_, "GradientFlowRelaxation", params_, kLimits, "gradient-flow steps",
                           "raise max_iterations");
     RelaxationStats& stats = solve.stats;
     const double meanRadius = meanRadiusOf(scene);

@@ -47,11 +47,10 @@ public:
         }
     };
     explicit GradientFlowRelaxation(Params p, std::string label = "");
-    // Budget when Params::maxIterations is unset: max(2 000 000, 250 N) Euler steps per scene step, ten times
+    // kLimits.budget(N), the budget when Params::maxIterations is unset: max(2 000 000, 250 N) Euler steps per scene step, ten times
     // FIRE's (gradient descent near jamming needs ~1/(dt lambda_min) steps).
-    static long automaticBudget(std::size_t particles);
-    // Stall window when Params::stallWindow is unset: max(200 000, 20 N).
-    static long automaticStallWindow(std::size_t particles);
+    // kLimits.stallWindow(N), when Params::stallWindow is unset: max(200 000, 20 N).
+    static constexpr AutomaticLimits kLimits{2000000, 250, 200000, 20};
     void run(Scene& scene) override;
     const char* typeName() const override { return "GradientFlowRelaxation"; }
     const Params& params() const { return params_; }

@@ -33,14 +33,6 @@ LbfgsRelaxation::LbfgsRelaxation(Params p, std::string label)
     checkParameters(p, "LbfgsRelaxation");
 }
 
-long LbfgsRelaxation::automaticBudget(std::size_t particles) {
-    return FireRelaxation::automaticBudget(particles);
-}
-
-long LbfgsRelaxation::automaticStallWindow(std::size_t particles) {
-    return FireRelaxation::automaticStallWindow(particles);
-}
-
 void LbfgsRelaxation::direction(const Eigen::VectorXd& g, double h0, Eigen::VectorXd& d) {
     // Each update is fused with the next pair's dot product, so d is swept once a pair.
     const int m = params_.memory;
@@ -70,10 +62,8 @@ void LbfgsRelaxation::direction(const Eigen::VectorXd& g, double h0, Eigen::Vect
 
 void LbfgsRelaxation::run(Scene& scene) {
     const std::size_t n = scene.spheres.size();
-    MatrixFreeSolve solve(scene, energy_, "LbfgsRelaxation",
-                          params_.maxIterations ? long(*params_.maxIterations) : automaticBudget(n),
-                          params_.stallWindow ? long(*params_.stallWindow) : automaticStallWindow(n),
-                          "L-BFGS iterations", "raise max_iterations or use FireRelaxation");
+    MatrixFreeSolve solve(scene, energy_, "LbfgsRelaxation", params_, kLimits, "L-BFGS iterations",
+                          "raise max_iterations or use FireRelaxation");
     RelaxationStats& stats = solve.stats;
     auto refresh = [&] { solve.refresh(); };
     const Eigen::Index dofs = 3 * static_cast<Eigen::Index>(n);

@@ -34,7 +34,7 @@ class LbfgsRelaxation final : public Engine {
 public:
     struct Params {
         double tol = kDefaultTolerance;    // |r|_inf / f_mean at convergence (as the other solvers)
-        std::optional<int> maxIterations;  // iterations per scene step before ConvergenceError; none: automaticBudget
+        std::optional<int> maxIterations;  // iterations per scene step before ConvergenceError; none: kLimits.budget(N)
         double forceThreshold = 1e-9;      // gamma/(2R) above which a contact counts in f_mean; none: unjammed
         double maxStep = 0.05;             // [R] largest displacement of any particle in one step
         int memory = 8;                    // curvature pairs kept
@@ -51,12 +51,11 @@ public:
         }
     };
     explicit LbfgsRelaxation(Params p, std::string label = "");
-    // The budget when Params::maxIterations is not set: FireRelaxation's, max(200 000, 25 N) iterations per
+    // kLimits.budget(N), the budget when Params::maxIterations is not set: FireRelaxation's, max(1 000 000, 25 N) iterations per
     // scene step (the worst L-BFGS increments measured are shorter than FIRE's: on the 6k bed 20 627 against
     // 51 528 at m = 1, 17 702 against 94 245 at m = 10; a solve that gets nowhere ends at the stall window).
-    static long automaticBudget(std::size_t particles);
-    // The stall window when Params::stallWindow is not set: FireRelaxation's rule, max(20 000, 2 N).
-    static long automaticStallWindow(std::size_t particles);
+    // kLimits.stallWindow(N), when Params::stallWindow is not set: FireRelaxation's rule, max(20 000, 2 N).
+    static constexpr AutomaticLimits kLimits{1000000, 25, 20000, 2};  // FireRelaxation's
     void run(Scene& scene) override;
     const char* typeName() const override { return "LbfgsRelaxation"; }
     const Params& params() const { return params_; }

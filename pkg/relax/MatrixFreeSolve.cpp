@@ -20,6 +20,8 @@ MatrixFreeSolve::MatrixFreeSolve(Scene& scene, EnergyModel& energy, const char* 
     refresh();
 }
 
+std::size_t MatrixFreeSolve::particles(const Scene& scene) { return scene.spheres.size(); }
+
 bool MatrixFreeSolve::refresh() {
     const bool rebuilt = refreshCandidates(scene_, collider_, energy_, stats);
     if (rebuilt) stiffnessStale_ = true;

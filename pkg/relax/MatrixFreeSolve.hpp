@@ -1,24 +1,21 @@
 #pragma once
 #include "core/RelaxationStats.hpp"
 #include "pkg/relax/EnergyModel.hpp"
+#include "pkg/relax/SolverParameters.hpp"
 #include "pkg/relax/SolverSupport.hpp"
 
 #include <Eigen/Core>
 
+#include <cstddef>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace compacta {
 
 class Collider;
 class Scene;
-
-// A solver's iteration limit: its Params' value when set, else its automatic rule for the bed.
-template <class T>
-long limitOr(const std::optional<T>& given, long automatic) {
-    return given ? static_cast<long>(*given) : automatic;
-}
 
 // The bookkeeping of one matrix-free static solve (FireRelaxation, LbfgsRelaxation, GradientFlowRelaxation)
 // around the solver's own update rule: the scene's collider refreshed after every move, energy evaluations
@@ -30,6 +27,13 @@ public:
     // instead in a ConvergenceError; `budget` and `stallWindow` are the solver's resolved iteration limits.
     MatrixFreeSolve(Scene& scene, EnergyModel& energy, const char* solver, long budget, long stallWindow,
                     std::string unit, std::string hint);
+    // The same with the limits a solver's Params set (maxIterations, stallWindow), or its automatic ones.
+    template <class Params>
+    MatrixFreeSolve(Scene& scene, EnergyModel& energy, const char* solver, const Params& params,
+                    const AutomaticLimits& automatic, std::string unit, std::string hint)
+        : MatrixFreeSolve(scene, energy, solver, limit(params.maxIterations, automatic.budget(particles(scene))),
+                          limit(params.stallWindow, automatic.stallWindow(particles(scene))), std::move(unit),
+                          std::move(hint)) {}
 
     // After particles moved: the collider's candidates refreshed and the energy rebound if they changed.
     // True when the collider rebuilt its lists (the largest stiffness is then stale).
@@ -53,6 +57,11 @@ public:
     RelaxationStats stats;  // the solver counts its iterations here
 
 private:
+    static std::size_t particles(const Scene& scene);
+    template <class T>
+    static long limit(const std::optional<T>& given, long automatic) {
+        return given ? static_cast<long>(*given) : automatic;
+    }
     Stopwatch total_;
     Scene& scene_;
     EnergyModel& energy_;

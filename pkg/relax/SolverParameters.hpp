@@ -1,6 +1,9 @@
 #pragma once
 #include "core/Parameters.hpp"
 
+#include <algorithm>
+#include <cstddef>
+
 namespace compacta {
 
 // The fields every static solver carries under the same names (NewtonRelaxation, FireRelaxation,
@@ -17,6 +20,18 @@ void declareSolverFields(Visitor& v) {
     v(&P::maxStep, "max_step", Range::openClosed(0.0, 1.0),
       "largest displacement of any particle in one iteration, a fraction of the mean radius");
 }
+
+// A matrix-free solver's automatic iteration limits for a bed of N particles, taken when its Params leave
+// maxIterations or stallWindow unset: max(floor, per particle x N) for the budget and for the stall window.
+struct AutomaticLimits {
+    long budgetFloor, budgetPerParticle, stallFloor, stallPerParticle;
+    constexpr long budget(std::size_t n) const {
+        return std::max(budgetFloor, budgetPerParticle * static_cast<long>(n));
+    }
+    constexpr long stallWindow(std::size_t n) const {
+        return std::max(stallFloor, stallPerParticle * static_cast<long>(n));
+    }
+};
 
 // The stall window of the matrix-free solvers (FIRE, L-BFGS, gradient flow), after declareSolverFields.
 template <class P, class Visitor>

@@ -16,6 +16,17 @@ using namespace compacta;
 // Each solver is bound with its Params from the Params' one declaration (ParameterBinding.hpp): a field is a
 // property of <Solver>.Params and a read-only property of the solver, and <Solver>.Params.declaration()
 // describes them all for py/compacta/parameters.py.
+namespace {
+// <Solver>.automatic_budget(n) and automatic_stall_window(n): the limits a solver takes when its Params leave
+// max_iterations or stall_window unset (None).
+template <class Solver, class PyClass>
+void defAutomaticLimits(PyClass& cls) {
+    cls.def_static("automatic_budget", [](std::size_t n) { return Solver::kLimits.budget(n); }, py::arg("particles"))
+        .def_static("automatic_stall_window", [](std::size_t n) { return Solver::kLimits.stallWindow(n); },
+                    py::arg("particles"));
+}
+}  // namespace
+
 void bind_relax(py::module_& m) {
     m.attr("DEFAULT_TOLERANCE") = kDefaultTolerance;
     m.def("threads", &threads, "threads of the energy evaluation (1 unless set_threads changed it)");
@@ -26,17 +37,14 @@ void bind_relax(py::module_& m) {
 
     py::class_<FireRelaxation, Engine, std::shared_ptr<FireRelaxation>> fire(m, "FireRelaxation");
     defDeclaredParams<FireRelaxation>(fire, "FireRelaxation's parameters");
-    fire.def_static("automatic_budget", &FireRelaxation::automaticBudget, py::arg("particles"))
-        .def_static("automatic_stall_window", &FireRelaxation::automaticStallWindow, py::arg("particles"));
+    defAutomaticLimits<FireRelaxation>(fire);
 
     py::class_<LbfgsRelaxation, Engine, std::shared_ptr<LbfgsRelaxation>> lbfgs(m, "LbfgsRelaxation");
     defDeclaredParams<LbfgsRelaxation>(lbfgs, "LbfgsRelaxation's parameters");
-    lbfgs.def_static("automatic_budget", &LbfgsRelaxation::automaticBudget, py::arg("particles"))
-        .def_static("automatic_stall_window", &LbfgsRelaxation::automaticStallWindow, py::arg("particles"));
+    defAutomaticLimits<LbfgsRelaxation>(lbfgs);
 
     using G = GradientFlowRelaxation;
     py::class_<G, Engine, std::shared_ptr<G>> flow(m, "GradientFlowRelaxation");
     defDeclaredParams<G>(flow, "GradientFlowRelaxation's parameters");
-    flow.def_static("automatic_budget", &G::automaticBudget, py::arg("particles"))
-        .def_static("automatic_stall_window", &G::automaticStallWindow, py::arg("particles"));
+    defAutomaticLimits<G>(flow);
 }

@@ -243,10 +243,10 @@ TEST(Fire, RejectsBadParameters) {
 // An unset budget is max(1 000 000, 25 N) FIRE steps, and a run uses it: at a tolerance no arithmetic reaches
 // (the residual of a squeezed column freezes at round-off), the error names the automatic budget.
 TEST(Fire, AnUnsetBudgetIsTheAutomaticOne) {
-    EXPECT_EQ(FireRelaxation::automaticBudget(0), 1000000);
-    EXPECT_EQ(FireRelaxation::automaticBudget(22180), 1000000);
-    EXPECT_EQ(FireRelaxation::automaticBudget(40000), 1000000);
-    EXPECT_EQ(FireRelaxation::automaticBudget(50000), 1250000);
+    EXPECT_EQ(FireRelaxation::kLimits.budget(0), 1000000);
+    EXPECT_EQ(FireRelaxation::kLimits.budget(22180), 1000000);
+    EXPECT_EQ(FireRelaxation::kLimits.budget(40000), 1000000);
+    EXPECT_EQ(FireRelaxation::kLimits.budget(50000), 1250000);
 
     FireRelaxation::Params p;
     p.tol = 1e-300;
@@ -259,8 +259,8 @@ TEST(Fire, AnUnsetBudgetIsTheAutomaticOne) {
 // A solve stuck at its round-off floor ends after the stall window, long before the budget, with an error
 // that says so (and how far it got).
 TEST(Fire, AStalledSolveEndsAfterTheStallWindow) {
-    EXPECT_EQ(FireRelaxation::automaticStallWindow(6512), 20000);
-    EXPECT_EQ(FireRelaxation::automaticStallWindow(39914), 79828);
+    EXPECT_EQ(FireRelaxation::kLimits.stallWindow(6512), 20000);
+    EXPECT_EQ(FireRelaxation::kLimits.stallWindow(39914), 79828);
     FireRelaxation::Params p;
     p.tol = 1e-300;
     ASSERT_FALSE(p.stallWindow.has_value());
@@ -312,8 +312,8 @@ TEST(Lbfgs, ConvergenceErrorOnATinyBudget) { expectBudgetError(lbfgs(1e-9, 2), "
 // At a tolerance no arithmetic reaches, L-BFGS ends with a clear error, by its stall window or by its
 // line search finding nothing downhill at the round-off floor, never by running out the budget.
 TEST(Lbfgs, AHopelessToleranceEndsEarlyWithAClearError) {
-    EXPECT_EQ(LbfgsRelaxation::automaticBudget(50000), 1250000);
-    EXPECT_EQ(LbfgsRelaxation::automaticStallWindow(6512), 20000);
+    EXPECT_EQ(LbfgsRelaxation::kLimits.budget(50000), 1250000);
+    EXPECT_EQ(LbfgsRelaxation::kLimits.stallWindow(6512), 20000);
     const std::string why = whyAHopelessSolveFails(lbfgs(1e-300, 200000));
     EXPECT_TRUE(why.find("no progress in the last 20000 L-BFGS iterations") != std::string::npos ||
                 why.find("found no downhill step") != std::string::npos)
@@ -343,8 +343,8 @@ TEST(GradientFlow, ConvergenceErrorOnATinyBudget) {
 
 TEST(GradientFlow, InputErrorWithoutColliderOrWithBadParameters) {
     expectInputErrorWithoutCollider(flow());
-    EXPECT_EQ(GradientFlowRelaxation::automaticBudget(6512), 2000000);
-    EXPECT_EQ(GradientFlowRelaxation::automaticBudget(40000), 10000000);
+    EXPECT_EQ(GradientFlowRelaxation::kLimits.budget(6512), 2000000);
+    EXPECT_EQ(GradientFlowRelaxation::kLimits.budget(40000), 10000000);
     GradientFlowRelaxation::Params p;
     p.dtScale = 1.5;  // past explicit Euler's stability edge
     EXPECT_THROW(GradientFlowRelaxation(p, ""), InputError);
