@@ -13,6 +13,7 @@ likelihood) and the fabric functions; structure.summary (bond-orientational orde
 fraction, layering, g(r) of one state); laguerre.LaguerreCells (the power cells of a state: local density,
 pores, the local law's limit), the one piece that calls the compiled module.
 """
+from .compute import ContactRadiusDistribution, Coordination, Fabric, ForceDistribution, StateCompute, Structure
 from .coordination import bulk_mask, non_rattlers, nonzero_pairs, nonzero_walls
 from .distributions import fit_distribution, fit_forces, fit_radii, force_model, hardening_q, radius_model
 from .estimate import Estimate
@@ -33,7 +34,8 @@ def write_plots(result, directory, max_state_figures: int = 4):
     return plots.write_all(result, directory, max_state_figures)
 
 
-__all__ = ["bulk_mask", "non_rattlers",
+__all__ = ["Coordination", "Fabric", "Structure", "ForceDistribution", "ContactRadiusDistribution", "StateCompute",
+           "bulk_mask", "non_rattlers",
            "nonzero_pairs", "nonzero_walls", "fit_distribution", "fit_forces", "fit_radii", "force_model",
            "hardening_q", "radius_model", "Estimate", "fabric_summary", "fit_expansion", "projection",
            "fit_beta_of_m", "fit_jamming", "fit_k_of_m", "fit_pressure", "pressure_envelope", "FitError",
