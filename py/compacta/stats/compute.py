@@ -12,11 +12,11 @@ Each object takes its settings when it is made; `compute` takes a State (a recor
 `compacta.inspection.state_of_scene`) or the same arrays by keyword (StateCompute.compute), returns the object,
 and its results are read-only attributes afterwards (reading one before compute raises RuntimeError).
 
-They call the functions of coordination.py, fabric.py, structure.py, distributions.py and radius_limit.py
-with the selections `compacta analyze` makes (compacta.analysis): non-zero contacts by eps_tol, bulk particles
-at least gap from every wall, the contact sets pp (bulk pairs), pp_near_wall and pw. So on a recorded state
-they give what the analysis reports for it, bit for bit. eps_tol and gap_in_radii left at None take a
-State's own (its `eps_tol`, `gap`), or the defaults of `compacta analyze` for arrays.
+They call the functions of coordination.py, fabric.py, structure.py, distributions.py and radius_limit.py with the
+selections `compacta analyze` makes (compacta.analysis): non-zero contacts by eps_tol, bulk particles at least gap
+from every wall, the contact sets pp (bulk pairs), pp_near_wall and pw. So on a recorded state they give what the
+analysis reports for it, bit for bit. eps_tol and gap_in_radii left at None take a State's own (its `eps_tol`,
+`gap`), or the defaults of `compacta analyze` for arrays.
 
 stats sits below inspection in the package's floors (doc/architecture.md): a State is read by its
 attributes (positions, radii, pair_table, wall_table, die_radius, lower_z, upper_z, eps_tol, gap), never
@@ -175,9 +175,19 @@ def _read_only(value):
     return value
 
 
-def _result(name: str, doc: str) -> property:
-    """A read-only result attribute: its value after compute, RuntimeError before."""
-    return property(lambda self: self._value(name), doc=doc)
+class _Result(property):
+    """A read-only result attribute, named by the class attribute it is assigned to: its value after compute,
+    RuntimeError before. A property, so help() and the API reference show it with its doc."""
+
+    def __init__(self, doc: str):
+        super().__init__(self._read, doc=doc)
+        self.name = ""
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    def _read(self, instance):
+        return instance._value(self.name)
 
 
 class StateCompute:
@@ -226,8 +236,8 @@ class StateCompute:
             raise RuntimeError(f"{type(self).__name__}: call compute(...) first ({name} is one of its results)")
         return results[name]
 
-    criteria = _result("criteria", "The criteria the last compute used: eps_tol, gap [m] and gap_in_radii (the "
-                                   "settings, or the State's where they were None).")
+    criteria = _Result("The criteria the last compute used: eps_tol, gap [m] and gap_in_radii (the "
+                       "settings, or the State's where they were None).")
 
     @property
     def computed(self) -> bool:
@@ -271,22 +281,22 @@ class Coordination(StateCompute):
                 "contacts_non_rattlers": active_counts, "bulk": bed.bulk(), "rattlers": ~active,
                 "nonzero_pairs": pp, "nonzero_walls": pw}
 
-    z = _result("z", "Mean number of non-zero contacts (pairs and walls) of a bulk particle; NaN without bulk.")
-    z_non_rattlers = _result("z_non_rattlers", "Mean over bulk non-rattlers of their non-zero contacts with "
-                                               "non-rattlers and walls; NaN without any.")
-    n_bulk = _result("n_bulk", "Number of bulk particles.")
-    n_bulk_non_rattlers = _result("n_bulk_non_rattlers", "Number of bulk particles that are not rattlers.")
-    n_rattlers = _result("n_rattlers", "Rattlers over the whole bed (fewer than 4 non-zero contacts, removed "
-                                       "iteratively).")
-    n_pp_nonzero = _result("n_pp_nonzero", "Non-zero pair contacts in the whole bed.")
-    n_pw_nonzero = _result("n_pw_nonzero", "Non-zero wall contacts in the whole bed.")
-    contacts = _result("contacts", "Non-zero contacts of each particle, pairs and walls (N,).")
-    contacts_non_rattlers = _result("contacts_non_rattlers", "Each particle's non-zero contacts with non-rattlers "
-                                                             "and walls once the rattlers are removed (N,).")
-    bulk = _result("bulk", "Mask of the bulk particles (N,).")
-    rattlers = _result("rattlers", "Mask of the rattlers (N,).")
-    nonzero_pairs = _result("nonzero_pairs", "Mask of the non-zero pair contacts.")
-    nonzero_walls = _result("nonzero_walls", "Mask of the non-zero wall contacts.")
+    z = _Result("Mean number of non-zero contacts (pairs and walls) of a bulk particle; NaN without bulk.")
+    z_non_rattlers = _Result("Mean over bulk non-rattlers of their non-zero contacts with "
+                             "non-rattlers and walls; NaN without any.")
+    n_bulk = _Result("Number of bulk particles.")
+    n_bulk_non_rattlers = _Result("Number of bulk particles that are not rattlers.")
+    n_rattlers = _Result("Rattlers over the whole bed (fewer than 4 non-zero contacts, removed "
+                         "iteratively).")
+    n_pp_nonzero = _Result("Non-zero pair contacts in the whole bed.")
+    n_pw_nonzero = _Result("Non-zero wall contacts in the whole bed.")
+    contacts = _Result("Non-zero contacts of each particle, pairs and walls (N,).")
+    contacts_non_rattlers = _Result("Each particle's non-zero contacts with non-rattlers "
+                                    "and walls once the rattlers are removed (N,).")
+    bulk = _Result("Mask of the bulk particles (N,).")
+    rattlers = _Result("Mask of the rattlers (N,).")
+    nonzero_pairs = _Result("Mask of the non-zero pair contacts.")
+    nonzero_walls = _Result("Mask of the non-zero wall contacts.")
 
 
 class Fabric(StateCompute):
@@ -334,14 +344,14 @@ class Fabric(StateCompute):
                 "projection": {w: entry["projection"] for w, entry in weighted.items()},
                 "fit": {w: entry["fit"] for w, entry in weighted.items()}}
 
-    summary = _result("summary", "fabric.fabric_summary of the region's non-zero pair contacts (all and strong).")
-    n = _result("n", "Number of contacts in the chosen subset.")
-    normals = _result("normals", "Unit normals of the chosen contacts (n, 3).")
-    forces = _result("forces", "Forces of the chosen contacts [N].")
-    axial_cosine = _result("axial_cosine", "`x = |n_z|` of the chosen contacts.")
-    projection = _result("projection", "`{'count'|'force': {'a20', 'a40', 'a60': Estimate}}` by projection.")
-    fit = _result("fit", "`{'count'|'force': {'order1', 'order2', 'order3': fit}}` by least squares "
-                         "(fabric.fit_expansion).")
+    summary = _Result("fabric.fabric_summary of the region's non-zero pair contacts (all and strong).")
+    n = _Result("Number of contacts in the chosen subset.")
+    normals = _Result("Unit normals of the chosen contacts (n, 3).")
+    forces = _Result("Forces of the chosen contacts [N].")
+    axial_cosine = _Result("`x = |n_z|` of the chosen contacts.")
+    projection = _Result("`{'count'|'force': {'a20', 'a40', 'a60': Estimate}}` by projection.")
+    fit = _Result("`{'count'|'force': {'order1', 'order2', 'order3': fit}}` by least squares "
+                  "(fabric.fit_expansion).")
 
 
 class Structure(StateCompute):
@@ -384,21 +394,21 @@ class Structure(StateCompute):
                                                       "crystalline_fraction_wall")}
         return {**per_particle, **fractions, "summary": summary}
 
-    q4 = _result("q4", "Steinhardt q4 of each particle (N,).")
-    q6 = _result("q6", "Steinhardt q6 of each particle (N,).")
-    w6 = _result("w6", "Normalised third-order invariant w6 of each particle (N,).")
-    q4bar = _result("q4bar", "Lechner-Dellago averaged q4 (N,).")
-    q6bar = _result("q6bar", "Lechner-Dellago averaged q6 (N,).")
-    w6bar = _result("w6bar", "Lechner-Dellago averaged w6 (N,).")
-    solid_bonds = _result("solid_bonds", "Number of solid bonds (d6 > solid_threshold) of each particle (N,).")
-    crystalline = _result("crystalline", "Mask of the crystalline particles (at least min_solid_bonds solid bonds).")
-    lattice = _result("lattice", "'fcc', 'hcp' or 'bcc' for a crystalline particle (nearest in the qbar4-qbar6 "
-                                 "plane), '' else.")
-    bulk = _result("bulk", "Mask of the bulk particles (N,).")
-    crystalline_fraction = _result("crystalline_fraction", "Crystalline share of all particles.")
-    crystalline_fraction_bulk = _result("crystalline_fraction_bulk", "Crystalline share of the bulk particles.")
-    crystalline_fraction_wall = _result("crystalline_fraction_wall", "Crystalline share of the near-wall particles.")
-    summary = _result("summary", "structure.summary of the state, as `compacta analyze` reports it.")
+    q4 = _Result("Steinhardt q4 of each particle (N,).")
+    q6 = _Result("Steinhardt q6 of each particle (N,).")
+    w6 = _Result("Normalised third-order invariant w6 of each particle (N,).")
+    q4bar = _Result("Lechner-Dellago averaged q4 (N,).")
+    q6bar = _Result("Lechner-Dellago averaged q6 (N,).")
+    w6bar = _Result("Lechner-Dellago averaged w6 (N,).")
+    solid_bonds = _Result("Number of solid bonds (d6 > solid_threshold) of each particle (N,).")
+    crystalline = _Result("Mask of the crystalline particles (at least min_solid_bonds solid bonds).")
+    lattice = _Result("'fcc', 'hcp' or 'bcc' for a crystalline particle (nearest in the qbar4-qbar6 "
+                      "plane), '' else.")
+    bulk = _Result("Mask of the bulk particles (N,).")
+    crystalline_fraction = _Result("Crystalline share of all particles.")
+    crystalline_fraction_bulk = _Result("Crystalline share of the bulk particles.")
+    crystalline_fraction_wall = _Result("Crystalline share of the near-wall particles.")
+    summary = _Result("structure.summary of the state, as `compacta analyze` reports it.")
 
 
 class _ContactDistribution(StateCompute):
@@ -452,9 +462,9 @@ class ForceDistribution(_ContactDistribution):
         fit = distributions.fit_forces(forces, self.m, "pw" if self.contact == "pw" else "pp")
         return {"fit": fit, "forces": forces, "samples": _normalised(forces)}
 
-    fit = _result("fit", "The maximum-likelihood fit (distributions.DistributionFit).")
-    forces = _result("forces", "The forces of the contact set [N].")
-    samples = _result("samples", "The forces over their mean, f / f_av.")
+    fit = _Result("The maximum-likelihood fit (distributions.DistributionFit).")
+    forces = _Result("The forces of the contact set [N].")
+    samples = _Result("The forces over their mean, f / f_av.")
 
 
 class ContactRadiusDistribution(_ContactDistribution):
@@ -485,7 +495,7 @@ class ContactRadiusDistribution(_ContactDistribution):
                 limit = None
         return {"fit": fit, "contact_radii": radii, "samples": _normalised(radii), "limit": limit}
 
-    fit = _result("fit", "The maximum-likelihood fit (distributions.DistributionFit).")
-    contact_radii = _result("contact_radii", "The contact radii of the contact set [m].")
-    samples = _result("samples", "The contact radii over their mean, a / a_av.")
-    limit = _result("limit", "The two-parameter limit's fit where the form is not identifiable, else None.")
+    fit = _Result("The maximum-likelihood fit (distributions.DistributionFit).")
+    contact_radii = _Result("The contact radii of the contact set [m].")
+    samples = _Result("The contact radii over their mean, a / a_av.")
+    limit = _Result("The two-parameter limit's fit where the form is not identifiable, else None.")

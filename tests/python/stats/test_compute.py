@@ -115,7 +115,7 @@ def test_fabric_equals_the_analysis(run):
     strong = stats.Fabric(region="near_wall", strong=True).compute(state)
     _same(strong.projection, {w: sample.fabric_near_wall["strong"][w]["projection"] for w in ("count", "force")})
     assert strong.n == sample.fabric_near_wall["strong"]["count"]["n"] < near.n
-    assert strong.forces.min() > near.forces.mean()
+    assert strong.forces.min() > near.forces.mean() and strong.forces.size == strong.normals.shape[0] == strong.n
     # the region of every non-zero pair: the function on those contacts
     every = stats.Fabric(region="all").compute(state)
     nz = state.nonzero_pairs
@@ -208,6 +208,19 @@ def test_the_array_form_equals_the_state_form(run):
           stats.ForceDistribution(m, "pw").compute(state).fit.to_json())
     pairs_only = {k: v for k, v in arrays.items() if k != "walls"}
     _same(stats.Structure().compute(**pairs_only).summary, stats.Structure().compute(state).summary)
+
+
+def test_every_declared_result_is_there_after_compute(run):
+    state, m = run["state"], run["m"]
+    for obj in (stats.Coordination(), stats.Fabric(region="all"), stats.Structure(), stats.ForceDistribution(m, "pw"),
+                stats.ContactRadiusDistribution("pw")):
+        obj.compute(state)
+        names = [name for klass in type(obj).__mro__ for name, value in vars(klass).items()
+                 if isinstance(value, compute._Result)]
+        assert "criteria" in names and len(names) > 3
+        for name in names:
+            getattr(obj, name)
+        assert set(obj._results) == set(names), type(obj).__name__      # nothing computed that is not declared
 
 
 def test_compute_returns_self_and_results_are_read_only(run):
