@@ -443,7 +443,8 @@ class ForceDistribution(_ContactDistribution):
     """The contact-force distribution of one contact set, fitted by maximum likelihood (distributions.py,
     SPEC section 5): `P(f/f_av) ~ x^(q(gamma-1)) exp[-(lambda |x^q - f_0|)^alpha]`, q = 3/(2 + 1/m).
 
-    Settings: m (the hardening exponent of the law: Storakers' m, 1 for Hertz), contact ("pp": non-zero pair
+    Settings: m (the hardening exponent of the law, F ~ a^(2 + 1/m): Storakers' m, 1 for Hertz, inf for Hooke;
+    compacta.analysis.hardening_exponent reads it from a recording's parameters), contact ("pp": non-zero pair
     contacts with both particles in the bulk; "pp_near_wall": the other non-zero pair contacts; "pw": the
     non-zero wall contacts, with the wall form), eps_tol and gap_in_radii as in Coordination.
 
@@ -454,7 +455,12 @@ class ForceDistribution(_ContactDistribution):
 
     def __init__(self, m: float, contact: str = "pp", eps_tol: float | None = None,
                  gap_in_radii: float | None = None):
-        self.m = validation.finite("m", m, 0.0, None)
+        try:
+            self.m = float(m)
+        except (TypeError, ValueError):
+            raise ValueError(f"m must be a number, got {m!r}") from None
+        if not self.m > 0:          # inf is a law with F ~ a^2 (Hooke): q = 3/2
+            raise ValueError(f"m must be > 0 (inf for F ~ a^2), got {m!r}")
         super().__init__(contact, eps_tol, gap_in_radii)
 
     def _compute(self, bed):

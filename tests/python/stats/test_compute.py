@@ -191,6 +191,14 @@ def test_the_bulk_pairs_fit_with_a_thinner_wall_layer(run):
     np.testing.assert_array_equal(f.forces, pairs["force"][inside])
 
 
+def test_a_law_with_force_as_contact_area_fits_with_q_three_halves(run):
+    """m = inf (Hooke's F ~ a^2, as compacta.analysis.hardening_exponent gives it): q = 3/(2 + 0) = 3/2."""
+    fit = stats.ForceDistribution(float("inf"), "pw").compute(run["state"]).fit
+    assert fit.model.q == 1.5
+    _same(fit.to_json(), stats.fit_forces(stats.ForceDistribution(5.0, "pw").compute(run["state"]).forces,
+                                          float("inf"), "pw").to_json())
+
+
 def test_the_array_form_equals_the_state_form(run):
     state, m = run["state"], run["m"]
     arrays = _arrays(state)
@@ -293,6 +301,8 @@ def test_bad_input(run):
                           (lambda: stats.Structure(neighbours="voronoi"), "neighbours"),
                           (lambda: stats.Structure(cutoff=0.0), "cutoff"),
                           (lambda: stats.ForceDistribution(0.0), "m"),
+                          (lambda: stats.ForceDistribution(float("nan")), "m"),
+                          (lambda: stats.ForceDistribution("five"), "m"),
                           (lambda: stats.ForceDistribution(5.0, contact="wall"), "contact"),
                           (lambda: stats.ContactRadiusDistribution("walls"), "contact")):
         with pytest.raises(ValueError, match=message):
