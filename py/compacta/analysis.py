@@ -21,8 +21,7 @@ from .stats.lsq import FitError
 from .stats.schema import SCHEMA_NAME, SCHEMA_VERSION
 from .validation import analysis_settings
 
-DEFAULT_EPS_TOL = 5e-5
-DEFAULT_GAP_IN_RADII = 4.0
+from .stats.coordination import DEFAULT_EPS_TOL, DEFAULT_GAP_IN_RADII  # noqa: F401 (re-exported)
 DEFAULT_AUTO_STATES = 8
 DEFAULT_BINS = 18
 STATE_COST = 160

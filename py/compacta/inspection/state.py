@@ -31,8 +31,7 @@ from ..stats.laguerre import LaguerreCells
 from .text import state_summary
 from .views import Pairs, Particles, WallContacts
 
-DEFAULT_EPS_TOL = 5e-5        # SPEC section 5's eps_tol, as compacta.analysis uses it
-DEFAULT_GAP_IN_RADII = 4.0    # bulk: centres at least 4 R from the die wall and both punches (same)
+from ..stats.coordination import DEFAULT_EPS_TOL, DEFAULT_GAP_IN_RADII  # noqa: F401 (re-exported)
 
 
 def _observable(name: str, doc: str) -> property:

@@ -32,8 +32,7 @@ from .. import validation
 from . import coordination, distributions, fabric, radius_limit, structure
 from .lsq import FitError
 
-DEFAULT_EPS_TOL = 5e-5        # SPEC section 5's eps_tol, the default of compacta analyze and of a State
-DEFAULT_GAP_IN_RADII = 4.0    # bulk: centre at least 4 mean radii from the die wall and both punches (same)
+from .coordination import DEFAULT_EPS_TOL, DEFAULT_GAP_IN_RADII  # noqa: F401 (re-exported: the criteria's defaults)
 CONTACT_SETS = ("pp", "pp_near_wall", "pw")          # the regions of compacta analyze's distributions
 FABRIC_REGIONS = ("bulk", "near_wall", "all")
 STATE_ATTRIBUTES = ("positions", "radii", "pair_table", "wall_table", "die_radius", "lower_z", "upper_z",

@@ -14,6 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 
 RATTLER_MIN_CONTACTS = 4
+# The criteria's defaults, for compacta analyze, a State and the compute objects alike: SPEC section 5's eps_tol,
+# and the bulk's gap, at least 4 mean radii from the die wall and both punches.
+DEFAULT_EPS_TOL = 5e-5
+DEFAULT_GAP_IN_RADII = 4.0
 
 
 def nonzero_pairs(pairs: dict, radii, eps_tol: float) -> np.ndarray:
