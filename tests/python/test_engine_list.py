@@ -52,7 +52,7 @@ def test_append_insert_replace_and_delete_reach_the_scene():
 def test_a_recorder_appended_in_place_records(tmp_path):
     bed = compacta.random_loose_bed(60, D, R, seed=4, density=0.15)
     scene = compacta.Scene.die(bed, law=compacta.StorakersPlastic(kappa=245e9, m=5))
-    scene.engines = [compacta.PunchController(strain_increment=2e-2, label="punch"),
+    scene.engines = [compacta.PunchController(strain_increment=2e-2, jamming_increment=0, label="punch"),
                      compacta.NeighbourCollider(label="collider"),
                      compacta.LbfgsRelaxation(tol=1e-9, label="relax")]
     scene.run(1)

@@ -42,7 +42,9 @@ class Probe(compacta.Engine):
 
 def die_scene(bed, m=5.0, strain=1e-2, rho=0.72, max_iterations=200, recorder=None, probe=True, fire_after=20):
     scene = compacta.Scene.die(bed, law=compacta.StorakersPlastic(kappa=245e9, m=m))
-    engines = [compacta.PunchController(strain_increment=strain, until=compacta.density(rho), label="punch"),
+    # Uniform steps of `strain` (no jamming schedule): the path these tests describe.
+    engines = [compacta.PunchController(strain_increment=strain, jamming_increment=0, until=compacta.density(rho),
+                                        label="punch"),
                compacta.NeighbourCollider(label="collider"),
                compacta.NewtonRelaxation(tol=TOL, max_iterations=max_iterations, fire_after=fire_after,
                                               label="relax")]
@@ -146,7 +148,8 @@ KILLED_RUN = textwrap.dedent("""
     R = 220e-6
     bed = packing.deposit(150, 12 * R, R, seed=3)
     scene = compacta.Scene.die(bed, law=compacta.StorakersPlastic(kappa=245e9, m=5))
-    scene.engines = [compacta.PunchController(strain_increment=2e-3, until=compacta.density(0.72), label="punch"),
+    scene.engines = [compacta.PunchController(strain_increment=2e-3, jamming_increment=0, until=compacta.density(0.72),
+                                              label="punch"),
                      compacta.NeighbourCollider(),
                      compacta.NewtonRelaxation(tol=1e-9, max_iterations=1000),
                      compacta.Hdf5Recorder(sys.argv[1], label="recorder"),
@@ -436,8 +439,8 @@ def test_a_failed_step_is_retried_with_half_the_increment():
 def test_without_adaptive_increments_the_first_failure_stops_the_run():
     bed = packing.deposit(150, D, R, seed=3)
     scene = compacta.Scene.die(bed, law=compacta.StorakersPlastic(kappa=245e9, m=5.0))
-    scene.engines = [compacta.PunchController(strain_increment=5e-2, until=compacta.density(0.72), adaptive=False,
-                                              label="punch"),
+    scene.engines = [compacta.PunchController(strain_increment=5e-2, jamming_increment=0, until=compacta.density(0.72),
+                                              adaptive=False, label="punch"),
                      compacta.NeighbourCollider(),
                      compacta.NewtonRelaxation(tol=TOL, max_iterations=30, fire_after=0)]
     retries, err = _run_recording_retries(scene)

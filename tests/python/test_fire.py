@@ -36,7 +36,8 @@ def start():
     """The bed compacted by 1 % strain steps to rho = 0.72 with Newton at tol 1e-6 (about 3 s)."""
     bed = packing.deposit(150, D, R, seed=3)
     scene = compacta.Scene.die(bed, law=_law())
-    scene.engines = [compacta.PunchController(strain_increment=STRAIN, until=compacta.density(RHO), label="punch"),
+    scene.engines = [compacta.PunchController(strain_increment=STRAIN, jamming_increment=0, until=compacta.density(RHO),
+                                              label="punch"),
                      compacta.NeighbourCollider(),
                      compacta.NewtonRelaxation(tol=TOL, max_iterations=1000)]
     scene.run_until(lambda s: s["punch"].done, max_steps=500)
@@ -48,7 +49,7 @@ def _one_increment(start, relax):
     bed, positions, top = start
     scene = compacta.Scene.die(bed, law=_law(), upper_punch_z=top)
     scene.positions = positions
-    scene.engines = [compacta.PunchController(strain_increment=INCREMENT, label="punch"),
+    scene.engines = [compacta.PunchController(strain_increment=INCREMENT, jamming_increment=0, label="punch"),
                      compacta.NeighbourCollider(), relax]
     scene.run(1)
     return scene
