@@ -127,7 +127,7 @@ add_test(NAME pytest_slow
           ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/python)
 set_tests_properties(pytest pytest_slow PROPERTIES
   ENVIRONMENT "PYTHONPATH=${COMPACTA_PYTHONPATH};COMPACTA_BUILD=${CMAKE_BINARY_DIR}" TIMEOUT 1200)
-# Alone on the cores: the campaign tests start worker pools, and one of them measures CPU time.
+# Alone on the cores: the campaign tests start worker pools, and the kill tests time their kills by the run.
 set_tests_properties(pytest_slow PROPERTIES LABELS slow SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 # The Python API reference (doc/api) builds with Sphinx; any warning fails the test.
 add_test(NAME api_docs COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scripts/build_api_docs.sh)
