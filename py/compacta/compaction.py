@@ -9,8 +9,7 @@ from . import laws
 from .bed import Bed
 from .engines import Hdf5Recorder
 from .scene import Scene
-from .settings import (ENGINE_SETTINGS, SOLVERS, CompactionSettings, collider_engine,  # noqa: F401 (re-exported)
-                       punch_engine, relaxation_engine, setting_declaration)
+from .settings import CompactionSettings, collider_engine, punch_engine, relaxation_engine  # noqa: F401 (re-exported)
 from .steps import last_step
 from .validation import OVERLAP_MODEL_LIMIT
 

@@ -182,12 +182,7 @@ class Hdf5Recorder(_compacta.Hdf5Recorder):
         if other is not None and other() is not None and not other()._closed:
             raise ValueError(f"Hdf5Recorder: another recorder of this process already writes {path}; give "
                              f"each recorder its own file")
-        numbers_, texts = {}, {}
-        for name, value in (parameters or {}).items():
-            if isinstance(value, numbers.Real):  # bool included: written as 1.0 or 0.0
-                numbers_[name] = float(value)
-            else:
-                texts[name] = str(value)
+        numbers_, texts = _attribute_maps(parameters or {})
         if not isinstance(every, numbers.Integral) or every < 1:
             raise ValueError("Hdf5Recorder: every must be an integer >= 1")
         params = _compacta.Hdf5Recorder.Params()
@@ -205,11 +200,27 @@ class Hdf5Recorder(_compacta.Hdf5Recorder):
         self._release_lock = weakref.finalize(self, lock.release)
         _RECORDING[key] = weakref.ref(self)
 
+    def set_scene_parameters(self, attributes: dict):
+        """The /parameters attributes the scene's engines and bed describe (compacta.settings.scene_parameters),
+        written before the recorder's own `parameters`; without effect once the file is open."""
+        super().set_scene_parameters(*_attribute_maps(attributes))
+
     def close(self):
         """Closes the file (a later run would start it anew); another recorder may then write the path."""
         self._closed = True
         super().close()
         self._release_lock()
+
+
+def _attribute_maps(attributes: dict):
+    """/parameters attributes as the recorder takes them: numbers (bool included, as 1.0 or 0.0) and texts."""
+    numbers_, texts = {}, {}
+    for name, value in attributes.items():
+        if isinstance(value, numbers.Real):
+            numbers_[name] = float(value)
+        else:
+            texts[name] = str(value)
+    return numbers_, texts
 
 
 _RECORDING = {}  # realpath -> weakref of the recorder writing it, so that two recorders never share a file

@@ -8,6 +8,7 @@ import numpy as np
 from .compiled import require_engine
 from . import thermo as thermo_module
 from .bed import Bed
+from .engines import Hdf5Recorder
 from . import laws, settings, validation
 
 _compacta = require_engine()  # this module needs the compiled engine
@@ -224,13 +225,11 @@ class EngineList(MutableSequence):
         self._scene._engines = engines
         # A recorder writes the settings its engine list carries (and the scene's bed) under /parameters, as
         # `compacta compact`'s does: the same settings, the same attributes (settings.scene_parameters).
-        recorders = [e for e in engines if isinstance(e, _compacta.Hdf5Recorder)]
+        recorders = [e for e in engines if isinstance(e, Hdf5Recorder)]
         if recorders:
             attrs = settings.scene_parameters(self._scene, engines)
-            numbers = {k: float(v) for k, v in attrs.items() if not isinstance(v, str)}
-            texts = {k: v for k, v in attrs.items() if isinstance(v, str)}
             for recorder in recorders:
-                recorder.set_scene_parameters(numbers, texts)
+                recorder.set_scene_parameters(attrs)
 
     def __getitem__(self, index):
         return self._items[index]

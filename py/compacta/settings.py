@@ -24,7 +24,8 @@ _compacta = require_engine()  # the settings' defaults are the compiled engines'
 # solver's fields of that name, declared once for all of them (pkg/relax/SolverParameters.hpp); a solver without
 # one (linear_solver is Newton's) leaves it at its default.
 PUNCH, SOLVER, COLLIDER = "punch", "solver", "collider"
-ENGINE_SETTINGS = {
+ENGINE_SETTINGS = {  # in the order of compacta compact --help: the target, the punch's path, the solver, the search
+    "rho_max": (PunchController, "target_density"),
     "strain_increment": (PunchController, "strain_increment"),
     "jamming_increment": (PunchController, "jamming_increment"),
     "jamming_span": (PunchController, "jamming_span"),
@@ -33,7 +34,6 @@ ENGINE_SETTINGS = {
     "jamming_from": (PunchController, "jamming_from"),
     "unjammed_fraction": (PunchController, "unjammed_fraction"),
     "double_ended": (PunchController, "double_ended"),
-    "rho_max": (PunchController, "target_density"),
     "tol": (LbfgsRelaxation, "tol"),
     "max_iterations": (LbfgsRelaxation, "max_iterations"),  # None: the solver's automatic budget
     "linear_solver": (NewtonRelaxation, "linear_solver"),
@@ -105,25 +105,30 @@ def collider_engine(settings):
                                                   for name, field in _role_settings(COLLIDER).items()})
 
 
+def _role_of(engine):
+    """(PUNCH, COLLIDER or SOLVER, and a solver's SOLVERS name) for an engine of the reference list, built from
+    the compiled class or its Python one; (None, None) for any other engine."""
+    if isinstance(engine, _compacta.PunchController):
+        return PUNCH, None
+    if isinstance(engine, _compacta.NeighbourCollider):
+        return COLLIDER, None
+    for name, solver in SOLVERS.items():
+        if isinstance(engine, solver.__mro__[1]):  # the compiled solver the Python class wraps
+            return SOLVER, name
+    return None, None
+
+
 def engine_settings(engines) -> dict:
     """The settings an engine list carries, by their names: those of its PunchController, of its static solver
     (and `relaxation`, the solver's name) and of its NeighbourCollider. A solver without a setting's field, and
     an unset optional, leave it out."""
     found = {}
-    compiled = {role: [cls.__mro__[1] for cls, r in _ROLE.items() if r == role] for role in (PUNCH, COLLIDER)}
     for engine in engines:
-        role = None
-        if isinstance(engine, tuple(compiled[PUNCH])):
-            role = PUNCH
-        elif isinstance(engine, tuple(compiled[COLLIDER])):
-            role = COLLIDER
-        else:
-            for name, solver in SOLVERS.items():
-                if isinstance(engine, solver.__mro__[1]):
-                    role = SOLVER
-                    found.setdefault("relaxation", name)
+        role, solver_name = _role_of(engine)
         if role is None:
             continue
+        if solver_name is not None:
+            found.setdefault("relaxation", solver_name)
         known = parameters.names(type(engine))
         for name, field in _role_settings(role).items():
             value = getattr(engine.params, field) if field in known else None
@@ -134,12 +139,11 @@ def engine_settings(engines) -> dict:
 
 def scene_parameters(scene, engines) -> dict:
     """What a recording of `scene` run by `engines` holds under /parameters besides the recorder's own header:
-    the engine settings (engine_settings; flags as 0 or 1), the die wall's curvature, and the bed the scene
+    the engine settings (engine_settings), the die wall's curvature, and the bed the scene
     was built from (Scene.die): radius, die_diameter, bed_method, initial_density (compacta.resume replays the
     jamming schedule from it), its seed and polydispersity."""
-    attrs = {name: int(value) if isinstance(value, bool) else value
-             for name, value in engine_settings(engines).items()}
-    attrs["die_curvature"] = int(bool(getattr(scene, "die_curvature", False)))
+    attrs = dict(engine_settings(engines))
+    attrs["die_curvature"] = bool(getattr(scene, "die_curvature", False))
     bed = getattr(scene, "bed", None)
     if bed is not None:
         attrs.update({"radius": bed.radius, "die_diameter": bed.die_diameter, "bed_method": bed.method,

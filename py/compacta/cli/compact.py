@@ -35,7 +35,8 @@ def add_parser(sub):
     # The compaction settings: one option each, its default, range and help from the engines' C++ declaration
     # (compacta.settings.ENGINE_SETTINGS); rho_max is the punch's target_density with the study's default.
     if engine_default(lambda _: True):
-        for name in ENGINE_SETTINGS_ORDER:
+        from ..settings import ENGINE_SETTINGS  # needs the compiled engine
+        for name in ENGINE_SETTINGS:
             _add_setting_option(p, name)
     p.add_argument("--relaxation", choices=["fire", "lbfgs", "newton", "gradient_flow"],
                    default=settings.get("relaxation"),
@@ -51,20 +52,12 @@ def add_parser(sub):
     p.set_defaults(func=_compact)
 
 
-# The order of the settings' options in --help: the density target, the punch's path, the solver, the search.
-ENGINE_SETTINGS_ORDER = ("rho_max", "strain_increment", "jamming_increment", "jamming_span", "jamming_ramp",
-                         "jamming_restart", "jamming_from", "unjammed_fraction", "double_ended", "tol",
-                         "max_iterations", "linear_solver", "neighbours")
-
-
 def _add_setting_option(p, name: str) -> None:
-    from ..settings import COMPACTION_DEFAULTS, setting_declaration  # needs the compiled engine
-    entry = setting_declaration(name)
-    if name == "rho_max":
-        parameters.add_cli_option(p, name, entry, default=COMPACTION_DEFAULTS["rho_max"],
-                                  doc="stop at this relative density")
-    else:
-        parameters.add_cli_option(p, name, entry)
+    """The option of one engine setting: the declaration's type, range and help, CompactionSettings' default (the
+    engine's own, but for rho_max, whose declared 0 means no target: a compaction takes the study's 0.85)."""
+    from ..settings import CompactionSettings, setting_declaration  # needs the compiled engine
+    parameters.add_cli_option(p, name, setting_declaration(name), default=getattr(CompactionSettings(), name),
+                              doc="stop at this relative density" if name == "rho_max" else None)
 
 
 def compaction_settings(args):

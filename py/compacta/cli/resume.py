@@ -28,7 +28,7 @@ def _resume(args) -> int:
     if args.out is not None:
         validation.output_path(args.out, "--out", inputs=[args.recording])
     if args.rho_max is not None:  # the range of compact's --rho-max: the punch's declared target_density
-        from ..compaction import setting_declaration  # needs the compiled engine
+        from ..settings import setting_declaration  # needs the compiled engine
         validation.declared("--rho-max", args.rho_max, setting_declaration("rho_max"))
     if args.max_iterations is not None:
         validation.integer("--max-iterations", args.max_iterations, 1, validation.MAX_ITERATIONS)

@@ -267,27 +267,17 @@ def averaged_qlm(q: np.ndarray, neighbours: Neighbours) -> np.ndarray:
         return np.where(counts[:, None] > 0, total / (counts + 1)[:, None], np.nan)
 
 
-def _row_sums(values: np.ndarray) -> np.ndarray:
-    """The sum of each row, column by column: the same bits on every call. (numpy's reduction along a row takes
-    SIMD paths that depend on the row's alignment in memory, so two calls on equal arrays could differ in the
-    last bit, and so would an export's q6 and the State's.)"""
-    total = np.zeros(values.shape[0], values.dtype)
-    for k in range(values.shape[1]):
-        total += values[:, k]
-    return total
-
-
 def ql(q: np.ndarray) -> np.ndarray:
     l = (q.shape[1] - 1) // 2
-    return np.sqrt(4.0 * np.pi / (2 * l + 1) * _row_sums(np.abs(q) ** 2))
+    return np.sqrt(4.0 * np.pi / (2 * l + 1) * np.sum(np.abs(q) ** 2, axis=1))
 
 
 def wl(q: np.ndarray) -> np.ndarray:
     """Normalised third-order invariant w_l (rotation invariant, independent of the 1/N_b scale)."""
     l = (q.shape[1] - 1) // 2
     a, b, c, coef = _w_table(l)
-    cubic = _row_sums(coef[None, :] * q[:, a] * q[:, b] * q[:, c]).real
-    norm = _row_sums(np.abs(q) ** 2) ** 1.5
+    cubic = np.sum(coef[None, :] * q[:, a] * q[:, b] * q[:, c], axis=1).real
+    norm = np.sum(np.abs(q) ** 2, axis=1) ** 1.5
     with np.errstate(invalid="ignore", divide="ignore"):
         return cubic / norm
 
