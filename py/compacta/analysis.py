@@ -15,7 +15,8 @@ import numpy as np
 
 from . import recording as recording_module
 from .recording import RecordingError
-from .stats import coordination, distributions, fabric, jamming, laguerre, radius_limit, reliability, structure
+from .stats import (compaction_equations, coordination, distributions, fabric, jamming, laguerre, radius_limit,
+                    reliability, structure)
 from .stats.estimate import Estimate, finite_or_none
 from .stats.lsq import FitError
 from .stats.schema import SCHEMA_NAME, SCHEMA_VERSION
@@ -110,13 +111,14 @@ def analyze(source, eps_tol: float = DEFAULT_EPS_TOL, gap_in_radii: float = DEFA
             rho_c_mode: str = "jamming", states="auto", pressure: str = "upper", jamming_z: str = "all",
             bins: int = DEFAULT_BINS, auto_states: int = DEFAULT_AUTO_STATES,
             structure_neighbours: str = "cutoff", cutoff: float = structure.DEFAULT_CUTOFF,
-            progress=None) -> AnalysisResult:
+            equation_range=None, progress=None) -> AnalysisResult:
     """Analyse a recording (path or open Recording).
 
     rho_c_mode: "jamming" (pressure fit at the jamming fit's rho_c) or "free"; pressure: which stress is
     fitted ("upper", "lower" or "die"); jamming_z: the coordination fitted ("all" bulk particles or
     "non_rattlers"); structure_neighbours: the bonds of the bond-order statistics, "cutoff" (pairs
-    closer than cutoff (R_i + R_j)) or "contacts" (the non-zero contacts). progress: an optional
+    closer than cutoff (R_i + R_j)) or "contacts" (the non-zero contacts); equation_range: the pressure window
+    (low, high) in Pa, either end None, of the Heckel and Kawakita fits (None: every loaded state). progress: an optional
     callable(done, total) over the work units (each record's coordination, then each state's statistics).
     """
     if structure_neighbours not in ("cutoff", "contacts"):
@@ -133,14 +135,15 @@ def analyze(source, eps_tol: float = DEFAULT_EPS_TOL, gap_in_radii: float = DEFA
     rec = recording_module.open(source) if owned else source
     try:
         return _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z, bins,
-                        auto_states, started, structure_neighbours, cutoff, progress or (lambda done, total: None))
+                        auto_states, started, structure_neighbours, cutoff, equation_range,
+                        progress or (lambda done, total: None))
     finally:
         if owned:
             rec.close()
 
 
 def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z, bins, auto_states, started,
-             structure_neighbours, cutoff, progress):
+             structure_neighbours, cutoff, equation_range, progress):
     _check_recording(rec)
     m = hardening_exponent(rec.parameters)
     n_records = len(rec)
@@ -241,6 +244,12 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
         pressure_json["fit"]["space"] = "log sigma"
     except FitError as err:
         pressure_json["error"] = str(err)
+
+    # ---- compaction equations, over the same loaded states of the loading branch
+    initial = float(rec.parameters.get("initial_density", curves["rho"][0]))
+    equations_json = {"sigma": PRESSURES[pressure], "initial_density": initial,
+                      **compaction_equations.fit_equations(curves["rho"][loaded], sigma[loaded], initial,
+                                                           equation_range)}
     t_fits = time.perf_counter() - started - t_coordination
 
     # ---- per-state distributions and fabric
@@ -290,6 +299,7 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
         "branch": branch,
         "jamming": jamming_json,
         "pressure": pressure_json,
+        "compaction_equations": equations_json,
         "forces": {"form": "P(f/f_av) ~ x^(q(gamma-1)) exp[-(lambda |x^q - f_0|)^alpha], SPEC 5",
                    "regions": REGION_TEXT,
                    "states": forces_states},

@@ -144,7 +144,7 @@ def test_cli_writes_json_and_plots(recording, tmp_path, capsys):
     j = json.loads(out.read_text())
     assert j["settings"]["eps_tol"] == 1e-4 and j["settings"]["gap_in_radii"] == 3.0
     names = sorted(p.name for p in plots.iterdir())
-    assert names == ["coordination.png", "distributions_record13.png", "fabric_record13.png", "laguerre.png",
+    assert names == ["compaction_equations.png", "coordination.png", "distributions_record13.png", "fabric_record13.png", "laguerre.png",
                      "layering.png", "parameters_vs_density.png", "pressure.png", "structure.png"]
     cells = j["laguerre"]["states"][0]
     assert cells["record"] == 13 and abs(cells["tiling_error"]) < 1e-9
@@ -233,3 +233,29 @@ def test_structure_with_contact_neighbours(recording):
     assert state["mean_neighbours_bulk"] == pytest.approx(j["steps"]["Z"][-1], rel=1e-9)
     with pytest.raises(ValueError, match="structure_neighbours"):
         analyze(recording, states=[], structure_neighbours="voronoi")
+
+
+def test_compaction_equations_fit_the_loaded_loading_branch(recording, result):
+    eq = result.json["compaction_equations"]
+    steps = result.json["steps"]
+    loaded = [k for k, flag in enumerate(steps["loaded"]) if flag]
+    assert eq["sigma"] == "sigma_upper"
+    assert eq["heckel"]["fit"]["points"] == len(loaded) == eq["kawakita"]["fit"]["points"]
+    assert eq["heckel"]["fit"]["pressure_range"] == [min(steps["sigma_upper"][k] for k in loaded),
+                                                      max(steps["sigma_upper"][k] for k in loaded)]
+    for name in ("P_y", "A", "D_A", "D_B"):
+        assert is_estimate(eq["heckel"][name])
+    for name in ("a", "b", "P_K"):
+        assert is_estimate(eq["kawakita"][name])
+    windowed = analyze(recording, states=[], equation_range=(eq["heckel"]["fit"]["pressure_range"][1] / 10, None))
+    assert windowed.json["compaction_equations"]["heckel"]["fit"]["points"] < len(loaded)
+
+
+def test_cli_prints_the_compaction_equations_and_checks_their_window(recording, capsys):
+    assert run_cli(["analyze", str(recording), "--states", "-1", "--equation-range", "1e3,"]) == 0
+    printed = capsys.readouterr().out
+    assert "Heckel: P_y = " in printed and "Kawakita: a = " in printed and "R^2 = " in printed
+    for bad in ("5e9,1e8", "x,1e9", "1e8", "-1,"):
+        with pytest.raises(SystemExit):
+            run_cli(["analyze", str(recording), "--equation-range", bad])
+        assert "--equation-range" in capsys.readouterr().err

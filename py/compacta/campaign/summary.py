@@ -5,7 +5,9 @@ summary.json (format "compacta-campaign-summary", version 1)::
   campaign, counts {done, failed, running, pending}
   runs     one row per planned run, in plan order: name, bed, m, seed, state; for a done run rho_c, Z_c, Z_0,
            theta (jamming fit), K, beta, K_over_kappa (pressure fit), each {value, ci95} or null, onset
-           {last_unjammed_rho, first_loaded_rho, width} (the analysis's bracket of the jamming point), final_rho,
+           {last_unjammed_rho, first_loaded_rho, width} (the analysis's bracket of the jamming point), heckel
+           {P_y, D_A, D_B, r_squared} and kawakita {a, P_K, r_squared} (the compaction equations; null without
+           them, {error} when the fit failed), final_rho,
            steps, and timing {seconds, compaction_seconds, analysis_seconds (wall), compaction_cpu_seconds,
            analysis_cpu_seconds (null when the worker did not record them), host, resumed_at_step (a
            compaction resumed from a killed one's records: its times cover the steps after it)}; for a failed run
@@ -31,6 +33,7 @@ SUMMARY_FORMAT = "compacta-campaign-summary"
 SUMMARY_VERSION = 1
 JAMMING_KEYS = ("rho_c", "Z_c", "Z_0", "theta")
 PRESSURE_KEYS = ("K", "beta", "K_over_kappa")
+EQUATION_KEYS = {"heckel": ("P_y", "D_A", "D_B"), "kawakita": ("a", "P_K")}
 
 
 def summarize(directory: CampaignDirectory) -> dict:
@@ -76,6 +79,7 @@ def _fitted(analysis: dict) -> dict:
     out = {key: _estimate(jam.get(key)) for key in JAMMING_KEYS}
     out["onset"] = jam.get("onset")  # the densities that bracket the jamming point (compacta/analysis.py)
     out.update({key: _estimate(pr.get(key)) for key in PRESSURE_KEYS})
+    out.update(_equations(analysis.get("compaction_equations", {})))
     fit_errors = {name: part["error"] for name, part in (("jamming", jam), ("pressure", pr)) if "error" in part}
     if fit_errors:
         out["fit_errors"] = fit_errors
@@ -88,6 +92,21 @@ def _fitted(analysis: dict) -> dict:
                      "analysis_seconds": campaign.get("analysis_seconds"),
                      "analysis_cpu_seconds": campaign.get("analysis_cpu_seconds"), "host": campaign.get("host"),
                      "resumed_at_step": compaction.get("resumed_at_step")}  # > 0: times cover the later steps
+    return out
+
+
+def _equations(equations: dict) -> dict:
+    """The Heckel and Kawakita parameters of a run, with R^2 of each line (null: the analysis has no such fit)."""
+    out = {}
+    for name, keys in EQUATION_KEYS.items():
+        fit = equations.get(name)
+        if not isinstance(fit, dict):
+            out[name] = None
+        elif "error" in fit:
+            out[name] = {"error": fit["error"]}
+        else:
+            out[name] = {key: _estimate(fit.get(key)) for key in keys}
+            out[name]["r_squared"] = fit.get("fit", {}).get("r_squared")
     return out
 
 
@@ -157,6 +176,7 @@ def markdown_table(summary: dict) -> str:
                      + f" | {'–' if final is None else f'{final:.4f}'} | {row.get('steps', '–') or '–'} | "
                      + " | ".join("–" if v is None else f"{v:.1f}" for v in seconds) + " |")
     lines.append("")
+    lines.extend(_equation_table(summary["runs"]))
     for bed, fitted in summary["fits"].items():
         for name, parts in (("beta", ("beta_inf", "beta_1")), ("K_over_kappa", ("K_over_kappa_1", "K_over_kappa_inf"))):
             fit = fitted[name]
@@ -167,6 +187,26 @@ def markdown_table(summary: dict) -> str:
                 lines.append(f"- {bed}, {fit['model']}: {values} ({fit['n_points']} runs, residual std "
                              f"{fit['residual_std']:.3g} in units of the runs' standard errors)")
     return "\n".join(lines) + "\n"
+
+
+def _equation_table(rows) -> list:
+    """The compaction equations of the done runs, one row each: Heckel's P_y, D_A, D_B and Kawakita's a, P_K."""
+    done = [row for row in rows if row["state"] == "done" and (row.get("heckel") or row.get("kawakita"))]
+    if not done:
+        return []
+    lines = ["| bed | m | seed | Heckel P_y [Pa] | D_A | D_B | R² | Kawakita a | P_K [Pa] | R² |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for row in done:
+        cells = []
+        for name, keys in EQUATION_KEYS.items():
+            fit = row.get(name) or {"error": "not fitted"}
+            if "error" in fit:
+                cells += [f"error: {fit['error']}"] + ["–"] * len(keys)
+            else:
+                r2 = fit.get("r_squared")
+                cells += [_cell(fit.get(k)) for k in keys] + ["–" if r2 is None else f"{r2:.4f}"]
+        lines.append(f"| {row['bed']} | {row['m']:g} | {row['seed']} | " + " | ".join(cells) + " |")
+    return lines + [""]
 
 
 def write(directory, bed: str | None = None) -> dict:

@@ -24,6 +24,23 @@ def _states(text: str):
         raise argparse.ArgumentTypeError(f"--states: 'auto', 'all' or comma-separated record indices, got {text!r}")
 
 
+def _pressure_window(text: str):
+    """'LOW,HIGH' in Pa, either end empty for open: the Heckel and Kawakita fits' window."""
+    parts = text.split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        low, high = (float(v) if v.strip() else None for v in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--equation-range: 'LOW,HIGH' in Pa (either may be empty), got {text!r}")
+    for end in (low, high):
+        if end is not None and not (end >= 0.0 and end < float("inf")):
+            raise argparse.ArgumentTypeError(f"--equation-range: ends must be finite and >= 0 Pa, got {text!r}")
+    if low is not None and high is not None and not low < high:
+        raise argparse.ArgumentTypeError(f"--equation-range: LOW must lie below HIGH, got {text!r}")
+    return low, high
+
+
 def configure(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     parser.add_argument("recording", metavar="RUN.h5", help="a compacta recording")
     parser.add_argument("--json", metavar="OUT.json", help="write the statistics here (schema in doc/statistics.md)")
@@ -46,6 +63,9 @@ def configure(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
                              "(default) or the non-zero contacts")
     parser.add_argument("--cutoff", type=float, default=1.2,
                         help="neighbour cutoff in units of R_i + R_j (default 1.2)")
+    parser.add_argument("--equation-range", type=_pressure_window, default=None, metavar="LOW,HIGH",
+                        help="pressure window [Pa] of the Heckel and Kawakita fits, e.g. 1e8,5e9 or 1e8, "
+                             "(default: every loaded state)")
     parser.add_argument("--state-figures", type=int, default=4,
                         help="draw per-state figures for at most this many of the states (default 4)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
@@ -71,7 +91,7 @@ def main(args) -> int:
                                       rho_c_mode=args.rho_c, states=args.states, pressure=args.pressure,
                                       jamming_z=args.jamming_z, bins=args.bins,
                                       structure_neighbours=args.structure_neighbours, cutoff=args.cutoff,
-                                      progress=tick)
+                                      equation_range=args.equation_range, progress=tick)
     except (RecordingError, ValueError) as err:
         print(f"compacta analyze: error: {err}", file=sys.stderr)
         return 2
@@ -209,6 +229,7 @@ def _summary(j, seconds, n_figures) -> str:
     else:
         lines.append(f"  pressure: K = {_fmt(pr['K'])} Pa, beta = {_fmt(pr['beta'])}")
         lines.extend(_warning_lines(pr, ("K", "beta")))
+    lines.extend(_equation_lines(j.get("compaction_equations", {})))
     structure = j.get("structure", {}).get("states", [])
     if structure:
         lines.append("  structure (neighbours: {}; crystalline: >= {} solid bonds of d6 > {}; layered bonds: "
@@ -235,6 +256,25 @@ def _summary(j, seconds, n_figures) -> str:
     lines.extend(trust_lines(j))
     lines.append(f"  {n_figures} figures, {seconds:.1f} s")
     return "\n".join(lines)
+
+
+def _equation_lines(equations: dict) -> list:
+    """Heckel and Kawakita: parameters with intervals, the window fitted and R^2 of the linear form."""
+    lines = []
+    for name, title, shown in (("heckel", "Heckel", (("P_y", "Pa"), ("A", ""), ("D_A", ""), ("D_B", ""))),
+                               ("kawakita", "Kawakita", (("a", ""), ("P_K", "Pa")))):
+        fit = equations.get(name)
+        if fit is None:
+            continue
+        if "error" in fit:
+            lines.append(f"  {title}: {fit['error']}")
+            continue
+        window = fit["fit"]["pressure_range"]
+        values = ", ".join(f"{n} = {_fmt(fit[n])}{' ' + unit if unit else ''}" for n, unit in shown if n in fit)
+        lines.append(f"  {title}: {values}; {fit['fit']['points']} states, P {window[0]:.3g} to {window[1]:.3g} Pa, "
+                     f"R^2 = {fit['fit']['r_squared']:.4f}")
+        lines.extend(f"    note {text}" for text in fit.get("warnings", []))
+    return lines
 
 
 def _laguerre_lines(j) -> list:

@@ -4,6 +4,7 @@ write_all(result, directory) writes::
 
   coordination.png               Z(rho), with and without rattlers, and the jamming fit
   pressure.png                   punch and die-wall pressures against rho - rho_c (log-log), pressure fit
+  compaction_equations.png       the Heckel and Kawakita plots with their fitted lines (equation_plots.py)
   distributions_record<k>.png    force and contact-radius PDFs against histograms, one per chosen state
   fabric_record<k>.png           polar plots of the normal density with the fitted expansions
   parameters_vs_density.png      distribution and fabric parameters (with 95 % intervals) against rho
@@ -26,6 +27,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from . import fabric, jamming, reliability  # noqa: E402
+from .equation_plots import plot_compaction_equations  # noqa: E402
 from .laguerre_plots import plot_laguerre  # noqa: E402
 from . import structure
 
@@ -35,7 +37,8 @@ def write_all(result, directory, max_state_figures: int = 4) -> list:
     last and evenly between), since each costs about a second to draw."""
     os.makedirs(directory, exist_ok=True)
     paths = [plot_coordination(result, os.path.join(directory, "coordination.png")),
-             plot_pressure(result, os.path.join(directory, "pressure.png"))]
+             plot_pressure(result, os.path.join(directory, "pressure.png")),
+             plot_compaction_equations(result, os.path.join(directory, "compaction_equations.png"))]
     for state in figure_states(result.states, max_state_figures):
         paths.append(plot_distributions(state, os.path.join(directory, f"distributions_record{state.record}.png")))
         paths.append(plot_fabric(state, os.path.join(directory, f"fabric_record{state.record}.png")))

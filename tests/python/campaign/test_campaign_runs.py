@@ -103,6 +103,10 @@ def test_failed_run_is_recorded_and_the_others_complete(local_campaign):
         onset = rows[m]["onset"]    # the analysis's bracket of the jamming point, carried into the table
         assert onset["last_unjammed_rho"] < onset["first_loaded_rho"] <= rows[m]["final_rho"]
         assert f"{onset['last_unjammed_rho']:.4f}–{onset['first_loaded_rho']:.4f}" in (out / "summary.md").read_text()
+        heckel, kawakita = rows[m]["heckel"], rows[m]["kawakita"]  # the compaction equations, per run
+        assert heckel["P_y"]["value"] > 0 and 0 < heckel["r_squared"] <= 1
+        assert 0 < kawakita["a"]["value"] < 1 and kawakita["P_K"]["value"] > 0
+    assert "| Heckel P_y [Pa] |" in (out / "summary.md").read_text()
     beta_fit = summary["fits"]["tiny"]["beta"]
     assert "beta_inf" in beta_fit or "error" in beta_fit        # three m values: a fit, unless an interval is open
     assert (out / "figures" / "vs_m.png").stat().st_size > 10_000
