@@ -40,6 +40,7 @@ class LinearFit:
     slope_se: float
     intercept_se: float
     covariance: float           # of slope and intercept
+    relative_covariance: float  # covariance / (slope intercept), free of their scales
     t95: float                  # Student t quantile at n - 2 degrees of freedom
     r_squared: float
     largest_residual: float     # in the units of y
@@ -99,21 +100,30 @@ def _reciprocal(estimate: Estimate, notes: list, name: str) -> Estimate:
 
 
 def fit_line(x, y) -> LinearFit:
-    """Ordinary least squares of y on x, with what the equations' intervals need."""
+    """Ordinary least squares of y on x, with what the equations' intervals need. The regression runs on x and y
+    divided by their largest magnitudes: a law of tiny stiffness has pressures whose squares underflow (κ = 1e-200
+    Pa gives P ~ 1e-200 Pa), and the line's parameters scale back exactly."""
     x, y = np.asarray(x, float), np.asarray(y, float)
     if x.size < MIN_POINTS:
         raise EquationFitError(f"{x.size} points, a line with an interval needs at least {MIN_POINTS}")
     if np.ptp(x) <= 0.0:
         raise EquationFitError("every point has the same pressure")
-    result = scipy_stats.linregress(x, y)
-    residuals = y - (result.slope * x + result.intercept)
-    total = float(np.sum((y - y.mean()) ** 2))
+    x_scale = float(np.max(np.abs(x)))
+    y_scale = float(np.max(np.abs(y))) or 1.0
+    u, v = x / x_scale, y / y_scale
+    result = scipy_stats.linregress(u, v)
+    residuals = v - (result.slope * u + result.intercept)
+    total = float(np.sum((v - v.mean()) ** 2))
     r_squared = 1.0 - float(np.sum(residuals ** 2)) / total if total > 0.0 else float("nan")
-    return LinearFit(slope=float(result.slope), intercept=float(result.intercept), slope_se=float(result.stderr),
-                     intercept_se=float(result.intercept_stderr),
-                     covariance=-float(x.mean()) * float(result.stderr) ** 2,   # cov(b, a) of OLS = -x_mean var(b)
+    # cov(slope, intercept) of OLS is -mean(x) var(slope); in the scaled units, then back
+    covariance_uv = -float(u.mean()) * float(result.stderr) ** 2
+    ratio = y_scale / x_scale
+    return LinearFit(slope=float(result.slope) * ratio, intercept=float(result.intercept) * y_scale,
+                     slope_se=float(result.stderr) * ratio, intercept_se=float(result.intercept_stderr) * y_scale,
+                     covariance=covariance_uv * ratio * y_scale,
+                     relative_covariance=covariance_uv / (float(result.slope) * float(result.intercept)),
                      t95=float(scipy_stats.t.ppf(0.975, x.size - 2)), r_squared=r_squared,
-                     largest_residual=float(np.max(np.abs(residuals))), n=int(x.size))
+                     largest_residual=float(np.max(np.abs(residuals))) * y_scale, n=int(x.size))
 
 
 def _window(rho, pressure, pressure_range):
@@ -173,7 +183,7 @@ def kawakita(rho, pressure, initial_density: float, pressure_range=None) -> Comp
     # P_K = 1/b = intercept / slope; delta method with the covariance of the two
     p_k = line.intercept / line.slope
     relative_variance = ((line.intercept_se / line.intercept) ** 2 + (line.slope_se / line.slope) ** 2
-                         - 2.0 * line.covariance / (line.intercept * line.slope))
+                         - 2.0 * line.relative_covariance)
     half = line.t95 * p_k * math.sqrt(max(relative_variance, 0.0))
     p_k_estimate = Estimate(p_k, (p_k - half, p_k + half))
     parameters = {"a": a, "P_K": p_k_estimate, "b": _reciprocal(p_k_estimate, notes, "b")}

@@ -130,3 +130,22 @@ def test_json_has_every_parameter_as_an_estimate():
             assert set(out[name][p]) >= {"value", "ci95"}, (name, p)
         assert out[name]["fit"]["points"] == PRESSURES.size
         assert 0.0 < out[name]["fit"]["r_squared"] <= 1.0
+
+
+def test_tiny_pressures_give_the_same_fit_scaled():
+    """A law of tiny stiffness (kappa = 1e-200 Pa) has pressures whose squares underflow: the fit is the same
+    as at ordinary pressures, scaled, and raises no floating-point warning."""
+    import warnings
+    d0, a, b = 0.49, 0.45, 1.0 / 3e8
+    rho = kawakita_density(PRESSURES, d0, a, b) + np.linspace(0, 1e-4, PRESSURES.size) ** 2
+    scale = 1e-210
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        tiny = ce.fit_equations(rho, PRESSURES * scale, d0)
+    ordinary = ce.fit_equations(rho, PRESSURES, d0)
+    for name, key, power in (("heckel", "P_y", 1), ("heckel", "k", -1), ("kawakita", "P_K", 1),
+                             ("kawakita", "a", 0)):
+        for got, want in zip([tiny[name][key]["value"]] + tiny[name][key]["ci95"],
+                             [ordinary[name][key]["value"]] + ordinary[name][key]["ci95"]):
+            assert got == pytest.approx(want * scale ** power, rel=1e-9), (name, key)
+    assert tiny["kawakita"]["fit"]["r_squared"] == pytest.approx(ordinary["kawakita"]["fit"]["r_squared"], rel=1e-12)
