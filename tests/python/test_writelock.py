@@ -54,6 +54,9 @@ SECOND_WRITERS = [["resume", "{out}"], ["resume", "{out}", "--rho-max", "0.6"], 
 def test_second_writer_is_refused_while_the_first_runs(launcher, bed_file, tmp_path):
     out, other = tmp_path / "live.h5", tmp_path / "other.h5"
     writer = _start_writer(launcher, bed_file, out)
+    # Stopped (SIGSTOP) while the second commands run, the writer holds its lock however slowly they start on a
+    # loaded machine; a stopped process is alive, and the lock is its own.
+    os.kill(writer.pid, signal.SIGSTOP)
     try:
         seconds = []
         for command in SECOND_WRITERS:
@@ -62,6 +65,7 @@ def test_second_writer_is_refused_while_the_first_runs(launcher, bed_file, tmp_p
                                           text=True, timeout=120))
         assert writer.poll() is None, "the writer ended before the second commands ran: the test proves nothing"
     finally:
+        os.kill(writer.pid, signal.SIGCONT)
         stdout, stderr = writer.communicate(timeout=300)
     for command, second in zip(SECOND_WRITERS, seconds):
         assert second.returncode == 2, (command, second.stderr)
