@@ -118,8 +118,9 @@ def analyze(source, eps_tol: float = DEFAULT_EPS_TOL, gap_in_radii: float = DEFA
     fitted ("upper", "lower" or "die"); jamming_z: the coordination fitted ("all" bulk particles or
     "non_rattlers"); structure_neighbours: the bonds of the bond-order statistics, "cutoff" (pairs
     closer than cutoff (R_i + R_j)) or "contacts" (the non-zero contacts); equation_range: the pressure window
-    (low, high) in Pa, either end None, of the Heckel and Kawakita fits (None: every loaded state). progress: an optional
-    callable(done, total) over the work units (each record's coordination, then each state's statistics).
+    (low, high) in Pa, either end None, of the Heckel and Kawakita fits (None: every loaded state).
+    progress: an optional callable(done, total) over the work units (each record's coordination, then each
+    state's statistics).
     """
     if structure_neighbours not in ("cutoff", "contacts"):
         raise ValueError(f"structure_neighbours must be 'cutoff' or 'contacts', got {structure_neighbours!r}")

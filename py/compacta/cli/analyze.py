@@ -269,10 +269,10 @@ def _equation_lines(equations: dict) -> list:
         if "error" in fit:
             lines.append(f"  {title}: {fit['error']}")
             continue
-        window = fit["fit"]["pressure_range"]
+        window, r2 = fit["fit"]["pressure_range"], fit["fit"]["r_squared"]
         values = ", ".join(f"{n} = {_fmt(fit[n])}{' ' + unit if unit else ''}" for n, unit in shown if n in fit)
         lines.append(f"  {title}: {values}; {fit['fit']['points']} states, P {window[0]:.3g} to {window[1]:.3g} Pa, "
-                     f"R^2 = {fit['fit']['r_squared']:.4f}")
+                     f"R^2 = {'n/a' if r2 is None else format(r2, '.4f')}")
         lines.extend(f"    note {text}" for text in fit.get("warnings", []))
     return lines
 

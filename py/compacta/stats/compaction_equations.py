@@ -39,8 +39,7 @@ class LinearFit:
     intercept: float
     slope_se: float
     intercept_se: float
-    covariance: float           # of slope and intercept
-    relative_covariance: float  # covariance / (slope intercept), free of their scales
+    relative_covariance: float  # cov(slope, intercept) / (slope intercept), free of their scales (nan at 0)
     t95: float                  # Student t quantile at n - 2 degrees of freedom
     r_squared: float
     largest_residual: float     # in the units of y
@@ -115,13 +114,13 @@ def fit_line(x, y) -> LinearFit:
     residuals = v - (result.slope * u + result.intercept)
     total = float(np.sum((v - v.mean()) ** 2))
     r_squared = 1.0 - float(np.sum(residuals ** 2)) / total if total > 0.0 else float("nan")
-    # cov(slope, intercept) of OLS is -mean(x) var(slope); in the scaled units, then back
-    covariance_uv = -float(u.mean()) * float(result.stderr) ** 2
+    # cov(slope, intercept) of OLS is -mean(x) var(slope); relative to their product it is scale-free
+    product = float(result.slope) * float(result.intercept)
+    relative_covariance = -float(u.mean()) * float(result.stderr) ** 2 / product if product != 0.0 else float("nan")
     ratio = y_scale / x_scale
     return LinearFit(slope=float(result.slope) * ratio, intercept=float(result.intercept) * y_scale,
                      slope_se=float(result.stderr) * ratio, intercept_se=float(result.intercept_stderr) * y_scale,
-                     covariance=covariance_uv * ratio * y_scale,
-                     relative_covariance=covariance_uv / (float(result.slope) * float(result.intercept)),
+                     relative_covariance=relative_covariance,
                      t95=float(scipy_stats.t.ppf(0.975, x.size - 2)), r_squared=r_squared,
                      largest_residual=float(np.max(np.abs(residuals))) * y_scale, n=int(x.size))
 

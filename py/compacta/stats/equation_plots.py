@@ -34,8 +34,9 @@ def _panel(ax, p, ordinate, fit, ylabel, title, text, y_scale=1.0):
                 label=f"fitted ({fit['fit']['points']} states)")
         grid = np.linspace(low, high, 100)
         slope, intercept = fit["fit"]["slope"]["value"], fit["fit"]["intercept"]["value"]
+        r2 = fit["fit"]["r_squared"]
         ax.plot(grid / 1e6, (slope * grid + intercept) / y_scale, "-", color="C3",
-                label=f"{text}\nR² = {fit['fit']['r_squared']:.4f}")
+                label=f"{text}\nR² = {'n/a' if r2 is None else format(r2, '.4f')}")
         ax.set_title(title, fontsize=9)
     ax.set_xlabel("punch pressure P (MPa)")
     ax.set_ylabel(ylabel)

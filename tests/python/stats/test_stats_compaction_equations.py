@@ -149,3 +149,10 @@ def test_tiny_pressures_give_the_same_fit_scaled():
                              [ordinary[name][key]["value"]] + ordinary[name][key]["ci95"]):
             assert got == pytest.approx(want * scale ** power, rel=1e-9), (name, key)
     assert tiny["kawakita"]["fit"]["r_squared"] == pytest.approx(ordinary["kawakita"]["fit"]["r_squared"], rel=1e-12)
+
+
+def test_line_through_the_origin_is_fitted():
+    """A Heckel line with A = 0 exactly (the intercept is then 0): no division by it."""
+    p = np.array([1.0, 2.0, 3.0, 4.0]) * 1e8
+    fit = ce.heckel(1.0 - np.exp(-1e-9 * p), p)
+    assert fit["A"].value == pytest.approx(0.0, abs=1e-12) and fit["k"].value == pytest.approx(1e-9, rel=1e-9)
