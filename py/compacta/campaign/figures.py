@@ -6,6 +6,7 @@
   rho at several m, for one bed (the first with done runs, or the one asked for);
 - fabric_BED.png: the fabric coefficients a20, a40 of all and of strong contacts against rho, coloured by m;
 - structure.png: the scalar structure statistics of the analyses against m, when the analyses carry them;
+- equations_vs_m.png: the Heckel (P_y, D_B) and Kawakita (a, P_K) parameters against m;
 - local_law.png: the fraction of particles whose displaced material no longer fits their Laguerre cell, and
   the bulk local density, against rho, one curve per run (coloured by m), when the analyses carry the cells.
 """
@@ -215,6 +216,42 @@ def _scalars(value, prefix="", depth=0):
         yield from _scalars(value[-1], f"{prefix}[last]", depth + 1)
 
 
+# (equation, parameter, axis label, scale): the compaction equations' panels of equations_vs_m.png
+EQUATION_PANELS = [("heckel", "P_y", "Heckel yield pressure $P_y$ (MPa)", 1e-6),
+                   ("heckel", "D_B", "Heckel $D_B = D_A - D_0$", 1.0),
+                   ("kawakita", "a", "Kawakita $a$", 1.0),
+                   ("kawakita", "P_K", "Kawakita $P_K = 1/b$ (MPa)", 1e-6)]
+
+
+def _equation_parameter(row, equation, name):
+    fit = row.get(equation)
+    return None if not isinstance(fit, dict) or "error" in fit else fit.get(name)
+
+
+def equations_vs_m(summary, path) -> bool:
+    """The figure, when some done run has a compaction-equation fit; False (nothing written) otherwise."""
+    by_bed = _done_by_bed(summary)
+    if not any(_equation_parameter(r, equation, name) for rows in by_bed.values() for r in rows
+               for equation, name, _, _ in EQUATION_PANELS):
+        return False
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(EQUATION_PANELS), figsize=(4.2 * len(EQUATION_PANELS), 3.8))
+    beds = list(by_bed)
+    for ax, (equation, name, label, scale) in zip(axes, EQUATION_PANELS):
+        for k, (bed, rows) in enumerate(by_bed.items()):
+            _errorbar(ax, [r["m"] for r in rows], [_equation_parameter(r, equation, name) for r in rows], scale,
+                      fmt=_marker(bed, beds), color=f"C{k}", label=bed, markersize=5)
+        ax.set_xlabel("m")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"campaign {summary.get('campaign')}: compaction equations of the done runs; bars: 95 % intervals")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
 def write_all(summary, folder, bed: str | None = None) -> list:
     folder = Path(folder)
     paths = []
@@ -240,5 +277,8 @@ def write_all(summary, folder, bed: str | None = None) -> list:
         paths.append(target)
     target = folder / "local_law.png"
     if local_law_vs_rho(summary, target):
+        paths.append(target)
+    target = folder / "equations_vs_m.png"
+    if equations_vs_m(summary, target):
         paths.append(target)
     return paths

@@ -115,6 +115,7 @@ def test_failed_run_is_recorded_and_the_others_complete(local_campaign):
     for run in cells.values():
         assert run["states"] and all(0 <= s["violating_fraction"] <= 1 for s in run["states"])
     assert (out / "figures" / "local_law.png").stat().st_size > 10_000
+    assert (out / "figures" / "equations_vs_m.png").stat().st_size > 10_000
     assert f"| tiny | {FAILING_M:g} | 1 | failed: ConvergenceError |" in (out / "summary.md").read_text()
 
 
