@@ -64,6 +64,7 @@ class AnalysisResult:
     jamming_fit: object = None         # jamming.PowerLawFit or None
     pressure_fit: object = None
     pressure_rho_c: float | None = None
+    equation_points: tuple | None = None  # (rho, pressure) of the loaded loading branch the equations fit
     states: list = field(default_factory=list)     # StateSamples of the selected states
 
 
@@ -248,9 +249,9 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
 
     # ---- compaction equations, over the same loaded states of the loading branch
     initial = float(rec.parameters.get("initial_density", curves["rho"][0]))
+    result.equation_points = (curves["rho"][loaded], sigma[loaded])
     equations_json = {"sigma": PRESSURES[pressure], "initial_density": initial,
-                      **compaction_equations.fit_equations(curves["rho"][loaded], sigma[loaded], initial,
-                                                           equation_range)}
+                      **compaction_equations.fit_equations(*result.equation_points, initial, equation_range)}
     t_fits = time.perf_counter() - started - t_coordination
 
     # ---- per-state distributions and fabric

@@ -55,7 +55,6 @@ class LinearFit:
 @dataclass
 class CompactionEquationFit:
     """One equation's fit: its parameters (name -> Estimate), the line behind them and the window it used."""
-    equation: str
     form: str
     parameters: dict
     line: LinearFit
@@ -125,6 +124,16 @@ def fit_line(x, y) -> LinearFit:
                      largest_residual=float(np.max(np.abs(residuals))) * y_scale, n=int(x.size))
 
 
+def heckel_ordinate(density):
+    """ln(1/(1 - D)), the Heckel plot's ordinate."""
+    return -np.log1p(-np.asarray(density, float))
+
+
+def kawakita_strain(density, initial_density: float):
+    """C = 1 - D_0/D, the volume strain of a die of fixed mass (Kawakita's P/C is pressure over it)."""
+    return 1.0 - float(initial_density) / np.asarray(density, float)
+
+
 def _window(rho, pressure, pressure_range):
     """The states inside the pressure window (P > 0 always: both forms need a loaded die)."""
     rho, pressure = np.asarray(rho, float), np.asarray(pressure, float)
@@ -147,7 +156,7 @@ def heckel(rho, pressure, pressure_range=None, initial_density: float | None = N
     d, p, requested = _window(rho, pressure, pressure_range)
     if np.any(d >= 1.0):
         raise EquationFitError("a state at relative density 1 or above has no Heckel ordinate ln(1/(1 - D))")
-    line = fit_line(p, -np.log1p(-d))
+    line = fit_line(p, heckel_ordinate(d))
     k = line.slope_estimate()
     if not line.slope > 0.0:
         raise EquationFitError(f"the Heckel slope is {line.slope:.3g} 1/Pa: density does not rise with pressure")
@@ -159,7 +168,7 @@ def heckel(rho, pressure, pressure_range=None, initial_density: float | None = N
         d0 = float(initial_density)
         parameters["D_0"] = exact(d0)
         parameters["D_B"] = parameters["D_A"].mapped(lambda v: v - d0)
-    return CompactionEquationFit("heckel", "ln(1/(1 - D)) = k P + A;  P_y = 1/k, D_A = 1 - exp(-A), D_B = D_A - D_0",
+    return CompactionEquationFit("ln(1/(1 - D)) = k P + A;  P_y = 1/k, D_A = 1 - exp(-A), D_B = D_A - D_0",
                                  parameters, line, (float(p.min()), float(p.max())), (float(d.min()), float(d.max())),
                                  requested, notes)
 
@@ -170,7 +179,7 @@ def kawakita(rho, pressure, initial_density: float, pressure_range=None) -> Comp
     if not 0.0 < d0 < 1.0:
         raise ValueError(f"initial density must lie in (0, 1), got {d0!r}")
     d, p, requested = _window(rho, pressure, pressure_range)
-    strain = 1.0 - d0 / d
+    strain = kawakita_strain(d, d0)
     if np.any(strain <= 0.0):
         raise EquationFitError(f"a loaded state is not denser than the initial density {d0:.4f}: C <= 0")
     line = fit_line(p, p / strain)
@@ -186,7 +195,7 @@ def kawakita(rho, pressure, initial_density: float, pressure_range=None) -> Comp
     half = line.t95 * p_k * math.sqrt(max(relative_variance, 0.0))
     p_k_estimate = Estimate(p_k, (p_k - half, p_k + half))
     parameters = {"a": a, "P_K": p_k_estimate, "b": _reciprocal(p_k_estimate, notes, "b")}
-    return CompactionEquationFit("kawakita", "P/C = P/a + 1/(a b), C = 1 - D_0/D;  P_K = 1/b", parameters, line,
+    return CompactionEquationFit("P/C = P/a + 1/(a b), C = 1 - D_0/D;  P_K = 1/b", parameters, line,
                                  (float(p.min()), float(p.max())), (float(d.min()), float(d.max())), requested,
                                  notes)
 

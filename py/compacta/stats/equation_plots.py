@@ -6,15 +6,7 @@ from .figure_support import save as _save  # first: it sets matplotlib's Agg bac
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-
-def _loaded_branch(result):
-    """D and P of the loaded states of the loading branch, the states both fits take their window from."""
-    c, j = result.curves, result.json
-    peak = j.get("branch", {}).get("peak_record", len(c["rho"]) - 1)
-    keep = c["loaded"] & (c["record"] <= peak)
-    pressure = c[j["compaction_equations"]["sigma"]]
-    keep &= pressure > 0
-    return c["rho"][keep], pressure[keep]
+from .compaction_equations import heckel_ordinate, kawakita_strain  # noqa: E402
 
 
 def _panel(ax, p, ordinate, fit, ylabel, title, text, y_scale=1.0):
@@ -52,9 +44,11 @@ def _show(entry, scale=1.0, unit=""):
 
 def plot_compaction_equations(result, path):
     equations = result.json.get("compaction_equations")
-    if not equations:
+    if not equations or result.equation_points is None:
         return None
-    d, p = _loaded_branch(result)
+    d, p = result.equation_points
+    keep = p > 0  # the states either fit can take (compaction_equations._window)
+    d, p = d[keep], p[keep]
     if d.size == 0:
         return None
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
@@ -62,8 +56,8 @@ def plot_compaction_equations(result, path):
     heckel, kawakita = equations["heckel"], equations["kawakita"]
     heckel_text = ("error" not in heckel and f"P_y = {_show(heckel['P_y'], 1e6, ' MPa')}, "
                    f"D_A = {_show(heckel['D_A'])}")
-    _panel(axes[0], p, -np.log1p(-d), heckel, "ln(1/(1 − D))", "Heckel  ln(1/(1 − D)) = k P + A", heckel_text)
-    strain = 1.0 - equations["initial_density"] / d
+    _panel(axes[0], p, heckel_ordinate(d), heckel, "ln(1/(1 − D))", "Heckel  ln(1/(1 − D)) = k P + A", heckel_text)
+    strain = kawakita_strain(d, equations["initial_density"])
     kawakita_text = ("error" not in kawakita and f"a = {_show(kawakita['a'])}, "
                      f"P_K = 1/b = {_show(kawakita['P_K'], 1e6, ' MPa')}")
     with np.errstate(divide="ignore", invalid="ignore"):
