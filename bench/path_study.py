@@ -20,6 +20,7 @@ same-state: from states along a compaction of a small bed, one punch increment s
 
 report: the tables of both studies (markdown on stdout, figures into --figures): ensemble-report (per setting,
     mean and standard error over the seeds), cost-report (where each run's iterations go around its onset),
+    size-report (the iterations within a band of the onset, per bed and m: how they grow with the bed),
     resample-fits (the fits of a fine path's curves at the densities the jamming schedule would have
     visited: whether two paths differ in the curve or only in its sampling).
 """
@@ -478,6 +479,37 @@ def cost_report(paths, span=0.03):
     return "\n".join(lines)
 
 
+def onset_iterations(curve, band):
+    """A run's relaxation iterations in the unjammed and jammed states within `band` of density below and
+    above its jamming onset, in all, and in its costliest step."""
+    rho, it = np.asarray(curve["rho"], float), np.asarray(curve["iterations"], float)
+    onset = jamming_onset(curve)
+    below = (rho < onset - 1e-12) & (rho >= onset - band)
+    above = (rho >= onset - 1e-12) & (rho < onset + band)
+    return {"below": it[below].sum(), "above": it[above].sum(), "total": it.sum(), "worst": it.max()}
+
+
+def size_report(paths, band=0.01):
+    """Per bed and m, mean and standard error over the seeds of onset_iterations and of the CPU per
+    iteration: how the onset's iterations grow with the bed."""
+    groups = {}
+    for key, entry in finished_jammed_runs(paths):
+        bed, _, m = key[:3]
+        variant = key[7] if len(key) > 7 else "mono"
+        row = onset_iterations(entry["curve"], band)
+        row["ms"] = 1e3 * entry["cost"]["cpu"] / row["total"]
+        groups.setdefault((bed, entry["n"], m, variant), []).append(row)
+    lines = [f"| bed (N) | m | variant | seeds | iterations within {band:g} below the onset | within {band:g} above | "
+             "all | costliest step | CPU per iteration [ms] |", "|---|---|---|---|---|---|---|---|---|"]
+    for (bed, n, m, variant), rows in sorted(groups.items(), key=lambda g: g[0][1:]):
+        cells = []
+        for name in ("below", "above", "total", "worst", "ms"):
+            mean, sem, _ = mean_sem([r[name] for r in rows])
+            cells.append(f"{mean:.3f} ± {sem:.3f}" if name == "ms" else f"{mean:,.0f} ± {sem:,.0f}")
+        lines.append(f"| {bed} ({n}) | {m:g} | {variant} | {len(rows)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def interpolate(curve, key, rho):
     """The curve's `key` at density rho (nan beyond the recorded states; a run's last state is rho_max up to
     the punch's rounding)."""
@@ -747,6 +779,9 @@ def main(argv=None):
     w = sub.add_parser("cost-report", help="where each finished run's iterations go, relative to its onset")
     w.add_argument("results", nargs="+")
     w.add_argument("--span", type=float, default=0.03, help="the density above the onset counted as its span")
+    z = sub.add_parser("size-report", help="the iterations around each bed's onset, per bed and m")
+    z.add_argument("results", nargs="+")
+    z.add_argument("--band", type=float, default=0.01, help="the density below and above the onset counted")
     v = sub.add_parser("resample-fits", help="the fits of each finished run as it ran and at the schedule's "
                                              "densities (1e-3 through onset + 0.03, then doubling to 1.6e-2)")
     v.add_argument("results", nargs="+")
@@ -771,6 +806,8 @@ def main(argv=None):
             ensemble_figure(groups, bed, variant, float(m), solver, png, args.densities)
     if args.command == "cost-report":
         print(cost_report(args.results, args.span))
+    if args.command == "size-report":
+        print(size_report(args.results, args.band))
     if args.command == "resample-fits":
         print(resample_report(args.results, args.fit_rho_max))
     if args.command == "ensemble":
