@@ -2,23 +2,25 @@
 only the geometry cross the first jammed step in fewer linear solves than L-BFGS takes iterations?
 (studies/solver_onset.md, section 8.)
 
-bench/onset_valley.py found that along L-BFGS's path the energy's quadratic model fails within a few hundred
-iterations (contacts open), while the gaps stay linear in the moves for about a thousand. This probe solves the
-step that way. At the current state x_k every candidate contact's gap is linearized, gap_c - a_c.dx, and the
-model
+bench/onset_valley.py found that along L-BFGS's path the energy's quadratic model fails within 20-200
+iterations (contacts open), while the gaps stay linear in the moves for about a thousand. This probe solves
+the step that way. At the current state x_k every candidate contact's overlap is linearized,
+overlap_c - a_c.dx, and the model
 
-    S(dx) = sum_c W(max(0, gap_c - a_c.dx)) + walls + mu |dx|^2 / 2
+    S(dx) = sum_c W(max(0, overlap_c - a_c.dx)) + walls + mu |dx|^2 / 2
 
-is minimized exactly (it is convex: W is convex and its argument linear) by Newton's method with a backtracking
-line search; each Newton iteration is one sparse linear solve (SuperLU, COLAMD ordering, here). The step is taken when the true
-energy falls, and mu is a trust-region weight: smaller after a step whose energy fell as the model said, larger
-after one that did not. The outer loop ends when |r|_inf / f_mean <= tol on the true energy (the engine's
-criterion) or after --outer steps. Then the end state is compared, particle by particle, with the one L-BFGS
-reaches from the same start (the gradient-flow minimum of the same-state test).
+is minimized exactly (it is convex: W is convex and its argument linear) by Newton's method with a
+backtracking line search; each Newton iteration is one sparse linear solve (SuperLU, COLAMD ordering). The
+step is taken when the true energy falls, and mu is a trust-region weight: smaller after a step whose energy
+fell as the model said, larger after one that did not. The loop starts one L-BFGS iteration into the step and
+ends when |r|_inf / f_mean <= tol on the true energy (the engine's criterion) or after --outer steps. Then L-BFGS
+solves the step from the same start, and the two end states are compared particle by particle.
 
-The energy is onset_valley.DieEnergy's (single radius, Storakers, flat die wall):
+The energy is onset_valley.DieEnergy's (single radius, Storakers, flat die wall). The hardest step of a
+2 000-sphere run:
 
-    PYTHONPATH=build/python:py /usr/bin/python3 bench/onset_scp.py new6k95_m1.h5 --records 229
+    build/bin/compacta compact --n 2000 --diameter 5.4e-3 --m 1 --rho-max 0.65 --out b2k_m1.h5
+    PYTHONPATH=build/python:py /usr/bin/python3 bench/onset_scp.py b2k_m1.h5 --records 182 --outer 40
 """
 from __future__ import annotations
 
@@ -144,8 +146,8 @@ def convex_steps(energy, x, tol, margin, outer, inner):
     energy, the steps and the Newton solves taken."""
     mu, solves, e = None, 0, energy.energy(x)
     e0 = e
-    print("| step | \\|r\\|∞/f̄ before | mu / mean stiffness | Newton solves | rms move / R | taken | energy after [J] | "
-          "energy / start |")
+    print("| step | \\|r\\|∞/f̄ before | mu / mean stiffness | Newton solves | rms move / R | taken | "
+          "energy after [J] | energy / start |")
     print("|---|---|---|---|---|---|---|---|")
     steps = 0
     for steps in range(outer):
