@@ -33,7 +33,6 @@ import time
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
-from scipy.spatial import cKDTree
 
 import compacta as cp
 
@@ -56,38 +55,22 @@ class LinearizedModel:
     walls within it, their gaps and gradients frozen at x."""
 
     def __init__(self, energy: DieEnergy, x, margin):
-        self.e, r = energy, energy.radius
-        ij = cKDTree(x).query_pairs(2.0 * r * (1.0 + margin), output_type="ndarray")
-        d = x[ij[:, 1]] - x[ij[:, 0]]
-        dist = np.linalg.norm(d, axis=1)
+        self.e = energy
+        ij, d, dist = energy.pairs(x, margin)
         n = d / dist[:, None]
         rows = np.repeat(np.arange(len(ij)), 6)
         cols = np.concatenate([3 * ij[:, [1]] + np.arange(3), 3 * ij[:, [0]] + np.arange(3)], axis=1).ravel()
         vals = np.concatenate([n, -n], axis=1).ravel()
         self.pairs = sp.csr_matrix((vals, (rows, cols)), shape=(len(ij), 3 * len(x)))  # a_c: d(distance)/dx
-        self.overlap = 2.0 * r - dist
-        wall_rows, wall_cols, wall_vals, wall_overlap = [], [], [], []
-        listed = 0  # wall contacts so far: the row of the next one
-        for w in energy.walls:  # delta = R - gap grows along u = d delta/dx; for the die, linearized
-            if w["kind"] == "plane":
-                normal = np.asarray(w["normal"], float)
-                delta = r - (x - np.asarray(w["point"], float)) @ normal
-                u = np.tile(-normal, (len(x), 1))
-            else:
-                rel = x[:, :2] - np.asarray(w["axis"], float)
-                radial = np.hypot(rel[:, 0], rel[:, 1])
-                delta = r + radial - w["radius"]
-                u = np.zeros_like(x)
-                u[:, :2] = rel / radial[:, None]
-            k = np.nonzero(delta > -2.0 * r * margin)[0]
-            wall_rows.append(listed + np.repeat(np.arange(k.size), 3))
-            listed += k.size
-            wall_cols.append((3 * k[:, None] + np.arange(3)).ravel())
-            wall_vals.append(u[k].ravel())
-            wall_overlap.append(delta[k])
-        self.wall_overlap = np.concatenate(wall_overlap)
-        self.walls = sp.csr_matrix((np.concatenate(wall_vals), (np.concatenate(wall_rows), np.concatenate(wall_cols))),
-                                   shape=(self.wall_overlap.size, 3 * len(x)))
+        self.overlap = 2.0 * energy.radius - dist
+        # delta grows along u = d delta/dx (for the die, linearized): one row per wall contact
+        walls = energy.wall_contacts(x, margin)
+        particles = np.concatenate([k for k, _, _, _ in walls])
+        grows = np.concatenate([u for _, u, _, _ in walls])
+        self.wall_overlap = np.concatenate([delta for _, _, delta, _ in walls])
+        self.walls = sp.csr_matrix((grows.ravel(), (np.repeat(np.arange(particles.size), 3),
+                                                    (3 * particles[:, None] + np.arange(3)).ravel())),
+                                   shape=(particles.size, 3 * len(x)))
 
     def overlaps(self, dx):
         return self.overlap - self.pairs @ dx, self.wall_overlap + self.walls @ dx
@@ -149,7 +132,6 @@ def convex_steps(energy, x, tol, margin, outer, inner):
     print("| step | \\|r\\|∞/f̄ before | mu / mean stiffness | Newton solves | rms move / R | taken | "
           "energy after [J] | energy / start |")
     print("|---|---|---|---|---|---|---|---|")
-    steps = 0
     for steps in range(outer):
         ratio = residual_ratio(energy, x)
         if ratio <= tol:

@@ -76,30 +76,33 @@ class DieEnergy:
     def work(self, g):
         return self.c * g ** (self.p + 1.0) / (self.p + 1.0)
 
-    def pairs(self, x):
-        """Touching pairs (i < j), x_j - x_i and the centre distance."""
-        ij = cKDTree(x).query_pairs(2.0 * self.radius, output_type="ndarray")
+    def pairs(self, x, margin=0.0):
+        """Pairs (i < j) closer than 2R (1 + margin): the touching ones at 0. x_j - x_i and the centre distance."""
+        reach = 2.0 * self.radius * (1.0 + margin)
+        ij = cKDTree(x).query_pairs(reach, output_type="ndarray")
         d = x[ij[:, 1]] - x[ij[:, 0]]
         dist = np.linalg.norm(d, axis=1)
-        keep = dist < 2.0 * self.radius
+        keep = dist < reach
         return ij[keep], d[keep], dist[keep]
 
-    def wall_contacts(self, x):
-        """Per wall: the touching particles, the unit vector along which delta grows (d delta/dx), delta,
-        and for the die its centre distances (the curvature of delta), for a plane None."""
+    def wall_contacts(self, x, margin=0.0):
+        """Per wall: the particles with delta > -2R margin (the touching ones at 0), the unit vector along which
+        delta grows (d delta/dx), delta, and for the die its centre distances (the curvature of delta), for a
+        plane None."""
         out = []
+        floor = -2.0 * self.radius * margin
         for w in self.walls:
             if w["kind"] == "plane":
                 normal = np.asarray(w["normal"], float)
                 delta = self.radius - (x - np.asarray(w["point"], float)) @ normal
-                k = np.nonzero(delta > 0)[0]
+                k = np.nonzero(delta > floor)[0]
                 out.append((k, np.tile(-normal, (k.size, 1)), delta[k], None))
             else:
                 axis = np.asarray(w["axis"], float)
                 rel = x[:, :2] - axis
                 r = np.hypot(rel[:, 0], rel[:, 1])
                 delta = self.radius + r - w["radius"]
-                k = np.nonzero(delta > 0)[0]
+                k = np.nonzero(delta > floor)[0]
                 outward = np.zeros((k.size, 3))
                 outward[:, :2] = rel[k] / r[k, None]
                 out.append((k, outward, delta[k], r[k]))

@@ -134,15 +134,21 @@ def kawakita_strain(density, initial_density: float):
     return 1.0 - float(initial_density) / np.asarray(density, float)
 
 
+def fittable(rho, pressure):
+    """Whether each state can enter either fit: finite, and P > 0 (both forms need a loaded die)."""
+    rho, pressure = np.asarray(rho, float), np.asarray(pressure, float)
+    return np.isfinite(rho) & np.isfinite(pressure) & (pressure > 0.0)
+
+
 def _window(rho, pressure, pressure_range):
-    """The states inside the pressure window (P > 0 always: both forms need a loaded die)."""
+    """The fittable states inside the pressure window."""
     rho, pressure = np.asarray(rho, float), np.asarray(pressure, float)
     if rho.shape != pressure.shape:
         raise ValueError(f"rho and pressure differ in length ({rho.size} and {pressure.size})")
     low, high = pressure_range if pressure_range is not None else (None, None)
     if low is not None and high is not None and not low < high:
         raise ValueError(f"pressure range: the lower end {low:g} Pa must lie below the upper {high:g} Pa")
-    keep = np.isfinite(rho) & np.isfinite(pressure) & (pressure > 0.0)
+    keep = fittable(rho, pressure)
     if low is not None:
         keep &= pressure >= low
     if high is not None:

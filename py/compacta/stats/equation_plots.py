@@ -6,7 +6,7 @@ from .figure_support import save as _save  # first: it sets matplotlib's Agg bac
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .compaction_equations import heckel_ordinate, kawakita_strain  # noqa: E402
+from .compaction_equations import fittable, heckel_ordinate, kawakita_strain  # noqa: E402
 
 
 def _panel(ax, p, ordinate, fit, ylabel, title, text, y_scale=1.0):
@@ -47,7 +47,7 @@ def plot_compaction_equations(result, path):
     if not equations or result.equation_points is None:
         return None
     d, p = result.equation_points
-    keep = p > 0  # the states either fit can take (compaction_equations._window)
+    keep = fittable(d, p)
     d, p = d[keep], p[keep]
     if d.size == 0:
         return None
