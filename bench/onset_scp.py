@@ -34,8 +34,6 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 
-import compacta as cp
-
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from onset_step import solver, step_scene  # noqa: E402
 from onset_valley import DieEnergy, state_after  # noqa: E402
@@ -162,26 +160,41 @@ def convex_steps(energy, x, tol, margin, outer, inner):
     return x, e, steps, solves
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def step_arguments(doc):
+    """The arguments every probe of one step takes: the recording, the step, the end criterion."""
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("recording")
     ap.add_argument("--records", type=int, required=True, help="the step after this many records")
     ap.add_argument("--tol", type=float, default=1e-9, help="|r|_inf / f_mean at the end (the engine's default)")
+    return ap
+
+
+def step_start(args):
+    """The step's start one L-BFGS iteration in, and its energy."""
+    x, walls, radius, law = state_after(args.recording, args.records, 1)
+    return x, DieEnergy(walls, radius, law)
+
+
+def compare_with_lbfgs(energy, x, e, args, what):
+    """Solve the step with L-BFGS from the same start and print both ends (`what` describes the probe's)."""
+    end, iterations, lbfgs_cpu = lbfgs_end(args.recording, args.records)
+    apart = np.linalg.norm(x - end, axis=1) / energy.radius
+    print(f"\n{what}, end |r|∞/f̄ {residual_ratio(energy, x):.2e}, energy {e:.6e}; L-BFGS: {iterations} iterations, "
+          f"{lbfgs_cpu:.1f} s, energy {energy.energy(end):.6e}, |r|∞/f̄ {residual_ratio(energy, end):.2e}; the two "
+          f"end states apart: max {apart.max():.2e} R, median {np.median(apart):.2e} R")
+
+
+def main():
+    ap = step_arguments(__doc__)
     ap.add_argument("--margin", type=float, default=0.02, help="candidate gaps, as a fraction of 2R")
     ap.add_argument("--outer", type=int, default=200, help="at most this many convex steps")
     ap.add_argument("--inner", type=int, default=30, help="at most this many Newton iterations per step")
     args = ap.parse_args()
-    x, walls, radius, law = state_after(args.recording, args.records, 1)  # the step's start, one iteration in
-    energy = DieEnergy(walls, radius, law)
+    x, energy = step_start(args)
     start = time.process_time()
     x, e, steps, solves = convex_steps(energy, x, args.tol, args.margin, args.outer, args.inner)
     cpu = time.process_time() - start
-    end, iterations, lbfgs_cpu = lbfgs_end(args.recording, args.records)
-    apart = np.linalg.norm(x - end, axis=1) / radius
-    print(f"\nconvex steps: {steps}, Newton solves {solves}, CPU {cpu:.1f} s, end |r|∞/f̄ "
-          f"{residual_ratio(energy, x):.2e}, energy {e:.6e}; L-BFGS: {iterations} iterations, {lbfgs_cpu:.1f} s, "
-          f"energy {energy.energy(end):.6e}, |r|∞/f̄ {residual_ratio(energy, end):.2e}; the two end states apart: "
-          f"max {apart.max():.2e} R, median {np.median(apart):.2e} R")
+    compare_with_lbfgs(energy, x, e, args, f"convex steps: {steps}, Newton solves {solves}, CPU {cpu:.1f} s")
 
 
 if __name__ == "__main__":

@@ -8,7 +8,9 @@
 - structure.png: the scalar structure statistics of the analyses against m, when the analyses carry them;
 - equations_vs_m.png: the Heckel (P_y, D_B) and Kawakita (a, P_K) parameters against m;
 - local_law.png: the fraction of particles whose displaced material no longer fits their Laguerre cell, and
-  the bulk local density, against rho, one curve per run (coloured by m), when the analyses carry the cells.
+  the bulk local density, against rho, one curve per run (coloured by m), when the analyses carry the cells;
+- curves_BED.png, compaction_equations_BED.png, crystalline_BED.png, distributions_vs_m_BED.png: the curves
+  along the loading branch and the parameters against m at the onset and at the end (curve_figures.py).
 """
 from __future__ import annotations
 
@@ -151,7 +153,7 @@ def structure_vs_m(summary, path) -> bool:
     beds = sorted({b for s in series.values() for b, _, _ in s})
     for ax, name in zip(axes.flat, names):
         for k, bed in enumerate(beds):
-            points = sorted((m, v) for b, m, v in series[name] if b == bed)
+            points = sorted(((m, v) for b, m, v in series[name] if b == bed), key=lambda p: p[0])  # seeds tie in m
             _errorbar(ax, [m for m, _ in points], [v for _, v in points], fmt=_marker(bed, beds), color=f"C{k}",
                       label=bed, markersize=4)
         ax.set_title(name, fontsize=8)
@@ -272,6 +274,8 @@ def write_all(summary, folder, bed: str | None = None) -> list:
                                     ("strong contacts", "fabric_strong", ("a20", "a40", "a60"))],
                        target, "fabric (count-weighted projection)")
         paths.append(target)
+        from . import curve_figures  # it draws with this module's helpers
+        paths.extend(curve_figures.write_for_bed(summary, folder, b))
     target = folder / "structure.png"
     if structure_vs_m(summary, target):
         paths.append(target)

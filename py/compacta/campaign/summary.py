@@ -21,11 +21,16 @@ summary.json (format "compacta-campaign-summary", version 1)::
              density, violating_fraction (particles whose V_sphere > V_cell: the local law's displaced material
              no longer fits), the fitted k and its KS distance, and the median pore hole radius / R (absent
              otherwise)
+  curves   per bed, per done run: its loading branch (rho, the fitted pressure sigma, Z, loaded per record),
+           rho_c, the initial density and the bulk crystalline fraction of each analysed state (curves.py)
+  spread   per bed and m with two or more done seeds: mean, std, sem and n over the seeds of the onset, rho_c,
+           Z_c, theta, beta, K_over_kappa and the last analysed state's bulk crystalline fraction
 """
 from __future__ import annotations
 
 from ..stats import laguerre
 from . import fits
+from .curves import run_curve, seed_spread, spread_table, states_table
 from ..atomic import write_atomic
 from .store import CampaignDirectory, write_json
 
@@ -38,7 +43,7 @@ EQUATION_KEYS = {"heckel": ("P_y", "D_A", "D_B"), "kawakita": ("a", "P_K")}
 
 def summarize(directory: CampaignDirectory) -> dict:
     plan = directory.plan()
-    rows, states, structure, cells = [], {}, {}, {}
+    rows, states, structure, cells, curves = [], {}, {}, {}, {}
     counts = {"done": 0, "failed": 0, "running": 0, "pending": 0}
     for run, state in directory.states():
         spec = run["spec"]
@@ -49,6 +54,7 @@ def summarize(directory: CampaignDirectory) -> dict:
             analysis = directory.load_analysis(run["name"], run["hash"])
             row.update(_fitted(analysis))
             states.setdefault(row["bed"], []).append(_states(row, analysis))
+            curves.setdefault(row["bed"], []).append(run_curve(row, analysis))
             if "structure" in analysis:
                 structure[run["name"]] = {"bed": row["bed"], "m": row["m"], "seed": row["seed"],
                                           "structure": analysis["structure"]}
@@ -66,7 +72,8 @@ def summarize(directory: CampaignDirectory) -> dict:
     fitted = {bed: {"beta": fits.fit_beta(bed_rows), "K": fits.fit_k(bed_rows, "K"),
                     "K_over_kappa": fits.fit_k(bed_rows, "K_over_kappa")} for bed, bed_rows in by_bed.items()}
     summary = {"format": SUMMARY_FORMAT, "format_version": SUMMARY_VERSION, "campaign": plan.get("name"),
-               "counts": counts, "runs": rows, "fits": fitted, "states": states}
+               "counts": counts, "runs": rows, "fits": fitted, "states": states, "curves": curves,
+               "spread": seed_spread(rows, curves)}
     if structure:
         summary["structure"] = structure
     if cells:
@@ -176,6 +183,8 @@ def markdown_table(summary: dict) -> str:
                      + f" | {'–' if final is None else f'{final:.4f}'} | {row.get('steps', '–') or '–'} | "
                      + " | ".join("–" if v is None else f"{v:.1f}" for v in seconds) + " |")
     lines.append("")
+    lines.extend(spread_table(summary.get("spread", [])))
+    lines.extend(states_table(summary))
     lines.extend(_equation_table(summary["runs"]))
     for bed, fitted in summary["fits"].items():
         for name, parts in (("beta", ("beta_inf", "beta_1")), ("K_over_kappa", ("K_over_kappa_1", "K_over_kappa_inf"))):

@@ -116,6 +116,15 @@ def test_failed_run_is_recorded_and_the_others_complete(local_campaign):
         assert run["states"] and all(0 <= s["violating_fraction"] <= 1 for s in run["states"])
     assert (out / "figures" / "local_law.png").stat().st_size > 10_000
     assert (out / "figures" / "equations_vs_m.png").stat().st_size > 10_000
+    curves = {c["m"]: c for c in summary["curves"]["tiny"]}     # each done run's loading branch
+    assert sorted(curves) == sorted(M_VALUES)
+    for m, curve in curves.items():
+        assert len(curve["rho"]) == len(curve["sigma"]) == len(curve["Z"]) == rows[m]["steps"]  # a record per step
+        assert curve["rho"][-1] == pytest.approx(rows[m]["final_rho"])
+        assert curve["rho_c"] == rows[m]["rho_c"]["value"] and curve["structure"]
+    assert summary["spread"] == []                              # one seed per m: no spread to give
+    for name in ("curves", "compaction_equations", "crystalline", "distributions_vs_m"):
+        assert (out / "figures" / f"{name}_tiny.png").stat().st_size > 10_000
     assert f"| tiny | {FAILING_M:g} | 1 | failed: ConvergenceError |" in (out / "summary.md").read_text()
 
 

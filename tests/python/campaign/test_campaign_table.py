@@ -100,8 +100,14 @@ def test_restrict_keeps_identities():
 def test_study_table_is_the_study():
     from pathlib import Path
     study = table.load(Path(__file__).parents[3] / "scenes" / "study_campaign.toml")
-    assert len(study.runs) == 45
+    # The 3 beds x 15 exponents at seed 1, and three more seeds on the 6k bed at m = 1, 3 and 10.
+    assert len(study.runs) == 45 + 9
     assert sorted({r.m for r in study.runs}) == [1, 1.5, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 13, 15, 17]
+    seeds = {}
+    for r in study.runs:
+        seeds.setdefault((r.bed["name"], r.m), set()).add(r.bed["seed"])
+    assert {key for key, s in seeds.items() if s != {1}} == {("6k", 1), ("6k", 3), ("6k", 10)}
+    assert seeds["6k", 3] == {1, 2, 3, 4}
     assert {r.compaction["rho_max"] for r in study.runs} == {0.95}
     # The 40k rows take the uniform path, the others the default schedule (the table's override).
     uniform = {r.bed["name"] for r in study.runs if r.compaction.get("jamming_increment", 1e-3) == 0.0}
