@@ -41,7 +41,8 @@ def continuation(energy, x, tol, solves, every, delta0, delta_min, delta_max):
     stiffness = mean_stiffness(energy.hessian(x))
     delta = delta0 * stiffness
     refused = 0
-    print("| solves | refused | delta / mean stiffness | energy / start | \\|r\\|∞/f̄ | rms move of the last step / R |")
+    print("| solves | refused | delta / mean stiffness | energy / start | \\|r\\|∞/f̄ | "
+          "rms move of the last step / R |")
     print("|---|---|---|---|---|---|")
     move = 0.0
     for k in range(1, solves + 1):

@@ -22,7 +22,9 @@ The estimate is crude, and says how:
   cost 1.9x and 2.4x at m = 1 and 10, studies/performance.md);
 - the jamming schedule (jamming_increment > 0, the default): MEASURED is the uniform path, so the schedule's
   extra CPU is added: SCHEDULE_EXTRA_6K, the default's CPU to rho = 0.95 on the 6k bed minus the uniform path's
-  (MEASURED), at m = 1 and 10 (studies/solver_onset.md), linear in m between them, scaled by (N / 6512)^p like
+  (MEASURED), a line in m fitted to the compaction CPU of the study's 24 runs of the 6k bed (15 exponents, 4
+  seeds at m = 1, 3, 10; studies/study.md), which ran two at a time on the machine's two cores (one such run
+  alone took 275.5 s at m = 1 and 239.2 s at m = 10, studies/solver_onset.md); scaled by (N / 6512)^p like
   the bed and by 1e-3 / jamming_increment (the fine steps' number). On the 20k and 40k beds that is an
   extrapolation: the default has not been run on them to rho = 0.95, and near its jamming point a large bed's
   fine step costs more than the 6k's scaled (the schedule before this one took about 1.4x its estimate on the
@@ -35,11 +37,12 @@ The estimate is crude, and says how:
   - per step, STEP_SECONDS of fixed cost (the Python step loop, the recorder's flush, the collider's
     bookkeeping): the tiny runs took 1.05 s of compaction CPU against 0.33 s from MEASURED scaled down, 2.3 ms
     per step more; negligible on a large bed, most of the cost of a small one;
-  - the analysis: ANALYSIS_RECORD_SECONDS per record and sphere (the coordination of every record) plus
-    ANALYSIS_STATE_SECONDS per analysed state (its distributions, fabric and structure; a constant and a part
-    per sphere), from the tiny table's analyses (1.05-1.19 s CPU for 315-320 records and one state), a
-    300-sphere one on a loaded machine (0.0052 s per record, 0.86 s per state) and the 6k campaign's
-    (6-26 s wall for 42 records and 8 states, studies/campaign_6k.md): 1.3 s per 6k state;
+  - the analysis: ANALYSIS_RECORD_SECONDS per record (the coordination of every record: a constant, the
+    reading of the record, and a part per sphere) plus ANALYSIS_STATE_SECONDS per analysed state (its
+    distributions, fabric and structure; a constant and a part per sphere). From the tiny table's analyses
+    (1.05-1.19 s CPU for 315-320 records and one state: 2.3-2.7 ms per record) and the study's 6k analyses
+    on the default path (studies/study.md: 252-276 records and 8 states, 2.6-5.0 ms per record, 0.83-1.55 s
+    per state, the machine's two cores shared by two runs);
   - the steps (for both): the fine increment from RHO0_TYPICAL (a deposited bed's density, 0.41-0.45 on small
     beds) to the onset, the ramp back to the nominal increment (ln(strain / fine) / ln(ramp) steps), and the
     nominal increment to rho_max;
@@ -56,7 +59,9 @@ import numpy as np
 REFERENCE_RHO, REFERENCE_STRAIN, ONSET_RHO = 0.95, 1.6e-2, 0.62
 NEWTON_OVER_FIRE = 3.0
 SCHEDULE_REFERENCE_INCREMENT = 1e-3
-SCHEDULE_EXTRA_6K = {1: 275.5 - 79.8, 10: 239.2 - 86.0}  # CPU s: 6k to rho = 0.95, the default minus the uniform path
+# CPU s: 6k to rho = 0.95, the default minus the uniform path (MEASURED): the line in m fitted to the study's
+# 24 runs of the 6k bed (262.1 + 8.81 m; residual standard deviation 84 s a run), given by its ends
+SCHEDULE_EXTRA_6K = {1: 270.9, 17: 411.9}
 MEASURED = {   # preset -> solver -> {m: CPU seconds to rho 0.95}
     "6k": {"lbfgs": {1: 79.8, 5: 64.8, 10: 86.0, 17: 85.3},
            "fire": {1: 96.3, 5: 149.3, 10: 154.6, 17: 148.2}},
@@ -66,7 +71,7 @@ MEASURED = {   # preset -> solver -> {m: CPU seconds to rho 0.95}
 PRESET_N = {"6k": 6512, "20k": 22180, "40k": 39914}
 RHO0_TYPICAL = 0.45
 STEP_SECONDS = 2.3e-3
-ANALYSIS_RECORD_SECONDS = 1.5e-5          # per record and sphere
+ANALYSIS_RECORD_SECONDS = (2.4e-3, 1.6e-7)  # per record: constant, per sphere
 ANALYSIS_STATE_SECONDS = (0.3, 1.5e-4)    # per analysed state: constant, per sphere
 CLIENT_SECONDS = 1.4
 WORKER_START_SECONDS = 0.5
@@ -143,7 +148,8 @@ def analysis_seconds(spec) -> float:
     chosen = spec.analysis.get("states", "auto")
     states = (len(chosen) if isinstance(chosen, list) else
               int(spec.analysis.get("auto_states", 8)) if chosen == "auto" else steps(spec) / 10)
-    return steps(spec) * n * ANALYSIS_RECORD_SECONDS + states * (ANALYSIS_STATE_SECONDS[0] + ANALYSIS_STATE_SECONDS[1] * n)
+    per_record = ANALYSIS_RECORD_SECONDS[0] + ANALYSIS_RECORD_SECONDS[1] * n
+    return steps(spec) * per_record + states * (ANALYSIS_STATE_SECONDS[0] + ANALYSIS_STATE_SECONDS[1] * n)
 
 
 def estimate(specs, workers: int) -> dict:

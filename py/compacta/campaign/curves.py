@@ -1,8 +1,9 @@
-"""The per-run curves, the seed-to-seed spread and the per-state table that `compacta campaign report` carries beside the fits.
+"""The per-run curves, the seed-to-seed spread and the per-state table that `compacta campaign report` carries
+beside the fits.
 
-- `run_curve`: a done run's loading branch as the analysis has it (ρ, the fitted pressure, Z̄ and whether the
-  state is loaded, per record) with its ρ_c and the bed's initial density, and the bulk crystalline fraction
-  of each analysed state. The report's curve figures (curve_figures.py) draw these.
+- `run_curve`: a done run's loading branch as the analysis has it (ρ, the fitted pressure, Z̄ with and without
+  rattlers and whether the state is loaded, per record) with its ρ_c and the bed's initial density, and the
+  bulk crystalline fraction of each analysed state. The report's curve figures (curve_figures.py) draw these.
 - `seed_spread`: for every bed and m with runs of two or more seeds, the mean, the standard deviation and the
   standard error of the mean over the seeds of each headline statistic. A difference between exponents or
   between beds is judged against this spread, since one compaction path is one sample of a chaotic process;
@@ -28,7 +29,7 @@ def run_curve(row: dict, analysis: dict) -> dict:
     return {"name": row["name"], "m": row["m"], "seed": row["seed"], "rho_c": rho_c,
             "initial_density": analysis.get("compaction_equations", {}).get("initial_density"),
             "pressure": pressure_key, "rho": pick("rho"), "sigma": pick(pressure_key), "Z": pick("Z"),
-            "loaded": pick("loaded"), "structure": structure}
+            "Z_non_rattlers": pick("Z_non_rattlers"), "loaded": pick("loaded"), "structure": structure}
 
 
 def _headline(row: dict, curve: dict | None) -> dict:
@@ -58,12 +59,13 @@ def seed_spread(rows: list, curves: dict) -> list:
         entry = {"bed": bed, "m": m, "seeds": sorted(r["seed"] for r in members)}
         for key in SPREAD_KEYS:
             values = [h[key] for h in headlines if h[key] is not None]
-            entry[key] = _moments(values)
+            entry[key] = moments(values)
         out.append(entry)
     return out
 
 
-def _moments(values: list):
+def moments(values: list):
+    """mean, std (n - 1), sem and n of the values; None for none, std and sem None for one."""
     if not values:
         return None
     n = len(values)

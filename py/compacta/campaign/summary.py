@@ -21,8 +21,9 @@ summary.json (format "compacta-campaign-summary", version 1)::
              density, violating_fraction (particles whose V_sphere > V_cell: the local law's displaced material
              no longer fits), the fitted k and its KS distance, and the median pore hole radius / R (absent
              otherwise)
-  curves   per bed, per done run: its loading branch (rho, the fitted pressure sigma, Z, loaded per record),
-           rho_c, the initial density and the bulk crystalline fraction of each analysed state (curves.py)
+  curves   per bed, per done run: its loading branch (rho, the fitted pressure sigma, Z, Z_non_rattlers,
+           loaded per record), rho_c, the initial density and the bulk crystalline fraction of each analysed
+           state (curves.py)
   spread   per bed and m with two or more done seeds: mean, std, sem and n over the seeds of the onset, rho_c,
            Z_c, theta, beta, K_over_kappa and the last analysed state's bulk crystalline fraction
 """

@@ -39,9 +39,9 @@ def summary():
     states = {"tiny": [{"name": r["name"], "m": r["m"], "seed": r["seed"], "states": [
         {"rho": 0.612, "forces_pp": {"alpha": {"value": 2.2, "ci95": [2.1, 2.3]}}},
         {"rho": 0.95, "forces_pp": {"alpha": {"value": 3.0, "ci95": [2.9, 3.1]}}}]} for r, _ in runs]}
+    last = lambda a: a["structure"]["states"][-1]["crystalline_fraction_bulk"]  # noqa: E731
     structure = {r["name"]: {"bed": "tiny", "m": r["m"], "seed": r["seed"],
-                             "structure": {"crystalline_fraction": a["structure"]["states"][-1]["crystalline_fraction_bulk"]}}
-                 for r, a in runs}
+                             "structure": {"crystalline_fraction": last(a)}} for r, a in runs}
     return {"campaign": "tiny", "counts": {"done": 3, "failed": 1, "running": 0, "pending": 0}, "runs": rows,
             "fits": {}, "states": states, "curves": curves, "spread": seed_spread(rows, curves),
             "structure": structure}

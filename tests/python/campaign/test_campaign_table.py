@@ -127,7 +127,8 @@ def test_cost_estimate_reproduces_the_measured_rows_and_scales():
     finer_schedule = parse(BASE + "[compaction]\nrho_max = 0.95\njamming_increment = 5e-4\n").runs[0]
     assert cost.run_seconds(finer_schedule) == pytest.approx(79.8 + 2 * cost.SCHEDULE_EXTRA_6K[1])
     at_10 = parse(BASE.replace("m = [1, 2]", "m = [10]") + "[compaction]\nrho_max = 0.95\n").runs[0]
-    assert cost.run_seconds(at_10) == pytest.approx(86.0 + cost.SCHEDULE_EXTRA_6K[10])
+    extra = cost.SCHEDULE_EXTRA_6K     # a line in m between its two ends, m = 1 and 17
+    assert cost.run_seconds(at_10) == pytest.approx(86.0 + (extra[1] * 7 + extra[17] * 9) / 16)
     assert 1.5 < cost.size_exponent() < 2.5
     one, two = cost.estimate(six, workers=1), cost.estimate(six, workers=2)
     runs = [79.8 + cost.STEP_SECONDS * cost.steps(r) + cost.analysis_seconds(r) for r in six[:1]] + \
@@ -139,7 +140,7 @@ def test_cost_estimate_reproduces_the_measured_rows_and_scales():
     # the uniform path to 0.95 from rho0 = 0.45: ln(0.95 / 0.45) / -ln(1 - 0.016) steps; 8 states analysed
     assert cost.steps(six[0]) == pytest.approx(np.log(0.95 / 0.45) / -np.log1p(-0.016))
     assert cost.analysis_seconds(six[0]) == pytest.approx(
-        cost.steps(six[0]) * 6512 * cost.ANALYSIS_RECORD_SECONDS + 8 * (0.3 + 1.5e-4 * 6512))
+        cost.steps(six[0]) * (2.4e-3 + 1.6e-7 * 6512) + 8 * (0.3 + 1.5e-4 * 6512))
 
 
 def test_cost_estimate_calls_the_schedule_on_large_beds_a_lower_bound():

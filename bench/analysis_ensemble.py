@@ -1,0 +1,81 @@
+"""Mean ± standard error over seeds of the headline statistics of several `compacta analyze --json` files:
+the onset (the last unjammed density), rho_c, Z_c, theta, beta, K and the bulk crystalline fraction of the
+last analysed state, as one Markdown table row per file and a last row for the ensemble.
+The study's elastic control (studies/study.md):
+
+    for s in 1 2 3 4; do
+        build/bin/compacta compact --preset 6k --seed $s --law hertz --rho-max 0.95 --out hertz6k_s$s.h5
+        build/bin/compacta analyze hertz6k_s$s.h5 --json hertz6k_s$s.json --quiet
+    done
+    PYTHONPATH=build/python:py /usr/bin/python3 bench/analysis_ensemble.py hertz6k_s*.json
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+
+import numpy as np
+
+from compacta.campaign.curves import moments
+
+COLUMNS = (("onset", "last unjammed ρ"), ("rho_c", "ρ_c"), ("Z_c", "Z̄_c"), ("theta", "θ"), ("beta", "β"),
+           ("K", "K [Pa]"), ("crystalline", "bulk crystalline fraction (last state)"))
+
+
+def near_onset_slope(analysis: dict, low: float, high: float):
+    """d ln sigma / d ln(rho - rho_c) over the loaded states of the loading branch in [low, high]."""
+    steps, rho_c = analysis["steps"], (analysis["jamming"].get("rho_c") or {}).get("value")
+    if rho_c is None:
+        return None
+    peak = analysis.get("branch", {}).get("peak_record")
+    rho, sigma = np.asarray(steps["rho"]), np.asarray(steps[analysis["pressure"].get("sigma", "sigma_upper")])
+    keep = (np.asarray(steps["loaded"], bool) & (sigma > 0) & (rho - rho_c >= low) & (rho - rho_c <= high)
+            & (peak is None or np.asarray(steps["record"]) <= peak))
+    if keep.sum() < 3:
+        return None
+    return float(np.polyfit(np.log(rho[keep] - rho_c), np.log(sigma[keep]), 1)[0])
+
+
+def headline(analysis: dict) -> dict:
+    jamming, pressure = analysis["jamming"], analysis["pressure"]
+    value = lambda entry: entry.get("value") if isinstance(entry, dict) else None  # noqa: E731
+    states = analysis.get("structure", {}).get("states", [])
+    return {"onset": (jamming.get("onset") or {}).get("last_unjammed_rho"), "rho_c": value(jamming.get("rho_c")),
+            "Z_c": value(jamming.get("Z_c")), "theta": value(jamming.get("theta")),
+            "beta": value(pressure.get("beta")), "K": value(pressure.get("K")),
+            "crystalline": states[-1].get("crystalline_fraction_bulk") if states else None}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("analyses", nargs="+", help="`compacta analyze --json` files, one per seed")
+    ap.add_argument("--near-onset", type=float, nargs=2, metavar=("LOW", "HIGH"),
+                    help="also the pressure's log-log slope over LOW <= rho - rho_c <= HIGH")
+    args = ap.parse_args()
+    columns = list(COLUMNS)
+    if args.near_onset:
+        low, high = args.near_onset
+        columns.append(("near_onset", f"slope of ln σ, {low:g} ≤ ρ − ρ_c ≤ {high:g}"))
+    rows = []
+    for path in args.analyses:
+        with open(path) as f:
+            analysis = json.load(f)
+        row = headline(analysis)
+        if args.near_onset:
+            row["near_onset"] = near_onset_slope(analysis, *args.near_onset)
+        rows.append((path, row))
+    print("| run | " + " | ".join(title for _, title in columns) + " |")
+    print("|---|" + "---|" * len(columns))
+    show = lambda v: "–" if v is None else f"{v:.4g}"  # noqa: E731
+    for path, row in rows:
+        print(f"| {os.path.basename(path)} | " + " | ".join(show(row[key]) for key, _ in columns) + " |")
+    cells = []
+    for key, _ in columns:
+        stats = moments([row[key] for _, row in rows if row[key] is not None])
+        cells.append("–" if not stats or stats["std"] is None else f"{stats['mean']:.4g} ± {stats['sem']:.2g}")
+    print(f"| mean ± SEM ({len(rows)} seeds) | " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    main()
