@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..stats.compaction_equations import fittable, heckel_ordinate, kawakita_strain
-from .figures import _errorbar, _pyplot
+from .plotting import errorbar, pyplot
 
 DISTRIBUTION_PANELS = (("forces_pp", "alpha", "forces pp α"), ("forces_pp", "gamma", "forces pp γ"),
                        ("forces_pw", "alpha", "forces pw α"), ("radii_pp", "alpha", "radii pp α"),
@@ -41,7 +41,7 @@ def _colour(plt, entries):
 
 def _two_panels(summary, bed):
     """pyplot, the runs to draw (one per m), a colour for each m and a figure of two panels."""
-    plt = _pyplot()
+    plt = pyplot()
     runs = _one_per_m(summary["curves"].get(bed, []))
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     return plt, runs, _colour(plt, runs), fig, axes
@@ -110,7 +110,7 @@ def crystalline(summary, bed, path):
 
 
 def distributions_vs_m(summary, bed, path):
-    plt = _pyplot()
+    plt = pyplot()
     runs = _one_per_m(summary["states"].get(bed, []))
     fig, axes = plt.subplots(2, len(DISTRIBUTION_PANELS), figsize=(3.4 * len(DISTRIBUTION_PANELS), 6.2),
                              squeeze=False)
@@ -119,7 +119,7 @@ def distributions_vs_m(summary, bed, path):
         for ax, (key, param, title) in zip(row_axes, DISTRIBUTION_PANELS):
             chosen = [run for run in runs if run["states"]]
             entries = [run["states"][pick].get(key, {}).get(param) for run in chosen]
-            _errorbar(ax, [run["m"] for run in chosen], entries, fmt="o", markersize=3)
+            errorbar(ax, [run["m"] for run in chosen], entries, fmt="o", markersize=3)
             rhos = sorted({round(run["states"][pick]["rho"], 3) for run in chosen})
             ax.set_title(f"{title}, {where}\nρ = {', '.join(f'{r:g}' for r in rhos)}", fontsize=7)
             ax.set_xlabel("m")

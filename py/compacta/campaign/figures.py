@@ -19,18 +19,12 @@ import math
 import numpy as np
 from pathlib import Path
 
-from . import fits
+from . import curve_figures, fits
+from .plotting import errorbar, pyplot
 
 MARKERS = {"6k": "o", "20k": "s", "40k": "^"}
 OTHER_MARKERS = "DvP*Xh"
 MAX_CURVES = 6
-
-
-def _pyplot():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
 
 
 def _marker(bed: str, beds: list) -> str:
@@ -38,22 +32,6 @@ def _marker(bed: str, beds: list) -> str:
         return MARKERS[bed]
     others = [b for b in beds if b not in MARKERS]
     return OTHER_MARKERS[others.index(bed) % len(OTHER_MARKERS)]
-
-
-def _errorbar(ax, xs, entries, scale=1.0, **kwargs):
-    """Points with asymmetric 95 % bars; an open interval end is drawn as no bar on that side."""
-    x, y, lo, hi = [], [], [], []
-    for xv, e in zip(xs, entries):
-        if e is None or e.get("value") is None:
-            continue
-        v = e["value"] * scale
-        low, high = e.get("ci95") or (None, None)
-        x.append(xv)
-        y.append(v)
-        lo.append(max(v - low * scale, 0.0) if low is not None else 0.0)
-        hi.append(max(high * scale - v, 0.0) if high is not None else 0.0)
-    if x:
-        ax.errorbar(x, y, yerr=[lo, hi], fmt=kwargs.pop("fmt", "o"), capsize=2, **kwargs)
 
 
 def _done_by_bed(summary):
@@ -67,7 +45,7 @@ def _done_by_bed(summary):
 
 
 def vs_m(summary, path):
-    plt = _pyplot()
+    plt = pyplot()
     panels = [("rho_c", r"$\rho_c$", 1.0), ("Z_c", r"$\bar Z_c$", 1.0), ("theta", r"$\theta$", 1.0),
               ("beta", r"$\beta$", 1.0), ("K_over_kappa", r"$K/\kappa$", 1.0)]
     fig, axes = plt.subplots(1, 5, figsize=(19, 3.8))
@@ -76,7 +54,7 @@ def vs_m(summary, path):
     colors = {bed: f"C{k}" for k, bed in enumerate(beds)}
     for ax, (key, label, scale) in zip(axes, panels):
         for bed, rows in by_bed.items():
-            _errorbar(ax, [r["m"] for r in rows], [r.get(key) for r in rows], scale, fmt=_marker(bed, beds),
+            errorbar(ax, [r["m"] for r in rows], [r.get(key) for r in rows], scale, fmt=_marker(bed, beds),
                       color=colors[bed], label=bed, markersize=5)
             fit = summary["fits"].get(bed, {}).get("beta" if key == "beta" else key)
             if key in ("beta", "K_over_kappa") and fit and "error" not in fit:
@@ -110,7 +88,7 @@ def _spread(entries: list, count: int = MAX_CURVES) -> list:
 
 def _curves_vs_rho(summary, bed, groups, path, title):
     """groups: [(row title, state key, parameters)]; one column per parameter, one line per m."""
-    plt = _pyplot()
+    plt = pyplot()
     runs = _spread(summary["states"].get(bed, []))
     columns = max(len(params) for _, _, params in groups)
     fig, axes = plt.subplots(len(groups), columns, figsize=(3.6 * columns, 3.0 * len(groups)), squeeze=False)
@@ -122,7 +100,7 @@ def _curves_vs_rho(summary, bed, groups, path, title):
                 color = cmap((run["m"] - min(ms)) / (max(ms) - min(ms)) if max(ms) > min(ms) else 0.5)
                 rhos = [s["rho"] for s in run["states"]]
                 entries = [s.get(key, {}).get(param) for s in run["states"]]
-                _errorbar(ax, rhos, entries, fmt="o-", color=color, markersize=3, lw=0.8, label=f"m = {run['m']:g}")
+                errorbar(ax, rhos, entries, fmt="o-", color=color, markersize=3, lw=0.8, label=f"m = {run['m']:g}")
             ax.set_title(f"{row_title}: {param}", fontsize=9)
             ax.set_xlabel(r"$\rho$")
             ax.grid(alpha=0.3)
@@ -145,7 +123,7 @@ def structure_vs_m(summary, path) -> bool:
             series.setdefault(name, []).append((item["bed"], item["m"], value))
     if not series:
         return False
-    plt = _pyplot()
+    plt = pyplot()
     names = sorted(series)[:12]
     columns = min(4, len(names))
     rows = math.ceil(len(names) / columns)
@@ -154,7 +132,7 @@ def structure_vs_m(summary, path) -> bool:
     for ax, name in zip(axes.flat, names):
         for k, bed in enumerate(beds):
             points = sorted(((m, v) for b, m, v in series[name] if b == bed), key=lambda p: p[0])  # seeds tie in m
-            _errorbar(ax, [m for m, _ in points], [v for _, v in points], fmt=_marker(bed, beds), color=f"C{k}",
+            errorbar(ax, [m for m, _ in points], [v for _, v in points], fmt=_marker(bed, beds), color=f"C{k}",
                       label=bed, markersize=4)
         ax.set_title(name, fontsize=8)
         ax.set_xlabel("m")
@@ -174,7 +152,7 @@ def local_law_vs_rho(summary, path) -> bool:
     runs = summary.get("laguerre", {})
     if not runs:
         return False
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     ms = sorted({r["m"] for r in runs.values()})
     cmap = plt.get_cmap("viridis")
@@ -236,12 +214,12 @@ def equations_vs_m(summary, path) -> bool:
     if not any(_equation_parameter(r, equation, name) for rows in by_bed.values() for r in rows
                for equation, name, _, _ in EQUATION_PANELS):
         return False
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(EQUATION_PANELS), figsize=(4.2 * len(EQUATION_PANELS), 3.8))
     beds = list(by_bed)
     for ax, (equation, name, label, scale) in zip(axes, EQUATION_PANELS):
         for k, (bed, rows) in enumerate(by_bed.items()):
-            _errorbar(ax, [r["m"] for r in rows], [_equation_parameter(r, equation, name) for r in rows], scale,
+            errorbar(ax, [r["m"] for r in rows], [_equation_parameter(r, equation, name) for r in rows], scale,
                       fmt=_marker(bed, beds), color=f"C{k}", label=bed, markersize=5)
         ax.set_xlabel("m")
         ax.set_ylabel(label)
@@ -274,7 +252,6 @@ def write_all(summary, folder, bed: str | None = None) -> list:
                                     ("strong contacts", "fabric_strong", ("a20", "a40", "a60"))],
                        target, "fabric (count-weighted projection)")
         paths.append(target)
-        from . import curve_figures  # it draws with this module's helpers
         paths.extend(curve_figures.write_for_bed(summary, folder, b))
     target = folder / "structure.png"
     if structure_vs_m(summary, target):
