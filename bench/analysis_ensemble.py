@@ -17,34 +17,23 @@ import os
 
 import numpy as np
 
-from compacta.campaign.curves import moments
+from compacta.campaign.curves import headline, moments, run_curve
+from compacta.campaign.summary import fitted_row
 
 COLUMNS = (("onset", "last unjammed ρ"), ("rho_c", "ρ_c"), ("Z_c", "Z̄_c"), ("theta", "θ"), ("beta", "β"),
-           ("K", "K [Pa]"), ("crystalline", "bulk crystalline fraction (last state)"))
+           ("K", "K [Pa]"), ("crystalline_final", "bulk crystalline fraction (last state)"))
 
 
-def near_onset_slope(analysis: dict, low: float, high: float):
-    """d ln sigma / d ln(rho - rho_c) over the loaded states of the loading branch in [low, high]."""
-    steps, rho_c = analysis["steps"], (analysis["jamming"].get("rho_c") or {}).get("value")
-    if rho_c is None:
+def near_onset_slope(curve: dict, low: float, high: float):
+    """d ln sigma / d ln(rho - rho_c) over the loaded states of the curve (its loading branch) with
+    low <= rho - rho_c <= high."""
+    if curve["rho_c"] is None:
         return None
-    peak = analysis.get("branch", {}).get("peak_record")
-    rho, sigma = np.asarray(steps["rho"]), np.asarray(steps[analysis["pressure"].get("sigma", "sigma_upper")])
-    keep = (np.asarray(steps["loaded"], bool) & (sigma > 0) & (rho - rho_c >= low) & (rho - rho_c <= high)
-            & (peak is None or np.asarray(steps["record"]) <= peak))
+    excess, sigma = np.asarray(curve["rho"]) - curve["rho_c"], np.asarray(curve["sigma"])
+    keep = np.asarray(curve["loaded"], bool) & (sigma > 0) & (excess >= low) & (excess <= high)
     if keep.sum() < 3:
         return None
-    return float(np.polyfit(np.log(rho[keep] - rho_c), np.log(sigma[keep]), 1)[0])
-
-
-def headline(analysis: dict) -> dict:
-    jamming, pressure = analysis["jamming"], analysis["pressure"]
-    value = lambda entry: entry.get("value") if isinstance(entry, dict) else None  # noqa: E731
-    states = analysis.get("structure", {}).get("states", [])
-    return {"onset": (jamming.get("onset") or {}).get("last_unjammed_rho"), "rho_c": value(jamming.get("rho_c")),
-            "Z_c": value(jamming.get("Z_c")), "theta": value(jamming.get("theta")),
-            "beta": value(pressure.get("beta")), "K": value(pressure.get("K")),
-            "crystalline": states[-1].get("crystalline_fraction_bulk") if states else None}
+    return float(np.polyfit(np.log(excess[keep]), np.log(sigma[keep]), 1)[0])
 
 
 def main():
@@ -61,9 +50,10 @@ def main():
     for path in args.analyses:
         with open(path) as f:
             analysis = json.load(f)
-        row = headline(analysis)
+        curve = run_curve({"name": path, "m": None, "seed": None}, analysis)
+        row = headline(fitted_row(analysis), curve)  # the statistics a campaign summary gives a run
         if args.near_onset:
-            row["near_onset"] = near_onset_slope(analysis, *args.near_onset)
+            row["near_onset"] = near_onset_slope(curve, *args.near_onset)
         rows.append((path, row))
     print("| run | " + " | ".join(title for _, title in columns) + " |")
     print("|---|" + "---|" * len(columns))

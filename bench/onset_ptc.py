@@ -38,7 +38,8 @@ def continuation(energy, x, tol, solves, every, delta0, delta_min, delta_max):
     """The loop of the module docstring from x: the end state, its energy, the solves and refusals."""
     e = e0 = energy.energy(x)
     g = energy.gradient(x).ravel()
-    stiffness = mean_stiffness(energy.hessian(x))
+    hessian = energy.hessian(x)  # rebuilt only when the state moves: a refused step keeps it
+    stiffness = mean_stiffness(hessian)
     delta = delta0 * stiffness
     refused = 0
     print("| solves | refused | delta / mean stiffness | energy / start | \\|r\\|∞/f̄ | "
@@ -46,26 +47,24 @@ def continuation(energy, x, tol, solves, every, delta0, delta_min, delta_max):
     print("|---|---|---|---|---|---|")
     move = 0.0
     for k in range(1, solves + 1):
-        shifted = (energy.hessian(x) + delta * sp.identity(g.size)).tocsc()
+        shifted = (hessian + delta * sp.identity(g.size)).tocsc()
         try:
             dx = sla.spsolve(shifted, -g, permc_spec="COLAMD")
         except RuntimeError:  # exactly singular: a larger shift makes it regular
             dx = None
-        if dx is None or not np.all(np.isfinite(dx)) or g @ dx >= 0:
+        descends = dx is not None and np.all(np.isfinite(dx)) and g @ dx < 0
+        trial = x + dx.reshape(-1, 3) if descends else None
+        e_trial = energy.energy(trial) if descends else np.inf
+        if e_trial < e:
+            g_new = energy.gradient(trial).ravel()
+            delta = float(np.clip(delta * np.linalg.norm(g_new) / np.linalg.norm(g),
+                                  delta_min * stiffness, delta_max * stiffness))
+            move = np.sqrt((dx ** 2).reshape(-1, 3).sum(axis=1).mean()) / energy.radius
+            x, e, g = trial, e_trial, g_new
+            hessian = energy.hessian(x)
+        else:
             refused += 1
             delta = min(10.0 * delta, delta_max * stiffness)
-        else:
-            trial = x + dx.reshape(-1, 3)
-            e_trial = energy.energy(trial)
-            if e_trial < e:
-                g_new = energy.gradient(trial).ravel()
-                delta = float(np.clip(delta * np.linalg.norm(g_new) / np.linalg.norm(g),
-                                      delta_min * stiffness, delta_max * stiffness))
-                move = np.sqrt((dx ** 2).reshape(-1, 3).sum(axis=1).mean()) / energy.radius
-                x, e, g = trial, e_trial, g_new
-            else:
-                refused += 1
-                delta = min(10.0 * delta, delta_max * stiffness)
         ratio = residual_ratio(energy, x) if k % every == 0 or k == solves else None
         if ratio is not None:
             print(f"| {k} | {refused} | {delta / stiffness:.1e} | {e / e0:.4f} | {ratio:.2e} | {move:.2e} |",

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..stats.compaction_equations import fittable, heckel_ordinate, kawakita_strain
-from .plotting import errorbar, pyplot
+from .plotting import colour_by_m, errorbar, pyplot
 
 DISTRIBUTION_PANELS = (("forces_pp", "alpha", "forces pp α"), ("forces_pp", "gamma", "forces pp γ"),
                        ("forces_pw", "alpha", "forces pw α"), ("radii_pp", "alpha", "radii pp α"),
@@ -32,19 +32,12 @@ def _one_per_m(entries: list) -> list:
     return [chosen[m] for m in sorted(chosen)]
 
 
-def _colour(plt, entries):
-    ms = [e["m"] for e in entries]
-    low, high = (min(ms), max(ms)) if ms else (0.0, 1.0)
-    cmap = plt.get_cmap("viridis")
-    return lambda m: cmap((m - low) / (high - low) if high > low else 0.5)
-
-
 def _two_panels(summary, bed):
     """pyplot, the runs to draw (one per m), a colour for each m and a figure of two panels."""
     plt = pyplot()
     runs = _one_per_m(summary["curves"].get(bed, []))
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
-    return plt, runs, _colour(plt, runs), fig, axes
+    return plt, runs, colour_by_m(plt, [r["m"] for r in runs]), fig, axes
 
 
 def _finish(plt, fig, path, title, legend_ax):

@@ -12,7 +12,7 @@ beside the fits.
 """
 from __future__ import annotations
 
-import math
+import statistics
 
 SPREAD_KEYS = ("onset", "rho_c", "Z_c", "theta", "beta", "K_over_kappa", "crystalline_final")
 
@@ -32,12 +32,13 @@ def run_curve(row: dict, analysis: dict) -> dict:
             "Z_non_rattlers": pick("Z_non_rattlers"), "loaded": pick("loaded"), "structure": structure}
 
 
-def _headline(row: dict, curve: dict | None) -> dict:
-    """The statistics of one done run that the spread covers (None where the run has no value)."""
+def headline(row: dict, curve: dict | None) -> dict:
+    """The headline statistics of one done run, from its summary row and its curve: those of SPREAD_KEYS and K
+    (None where the run has no value)."""
     value = lambda entry: entry.get("value") if isinstance(entry, dict) else None  # noqa: E731
     onset = row.get("onset") or {}
     out = {"onset": onset.get("last_unjammed_rho")}
-    out.update({key: value(row.get(key)) for key in ("rho_c", "Z_c", "theta", "beta", "K_over_kappa")})
+    out.update({key: value(row.get(key)) for key in ("rho_c", "Z_c", "theta", "beta", "K", "K_over_kappa")})
     states = (curve or {}).get("structure") or []
     out["crystalline_final"] = states[-1]["crystalline_fraction_bulk"] if states else None
     return out
@@ -55,7 +56,7 @@ def seed_spread(rows: list, curves: dict) -> list:
         if len(members) < 2:
             continue
         by_name = {c["name"]: c for c in curves.get(bed, [])}
-        headlines = [_headline(r, by_name.get(r["name"])) for r in members]
+        headlines = [headline(r, by_name.get(r["name"])) for r in members]
         entry = {"bed": bed, "m": m, "seeds": sorted(r["seed"] for r in members)}
         for key in SPREAD_KEYS:
             values = [h[key] for h in headlines if h[key] is not None]
@@ -69,9 +70,8 @@ def moments(values: list):
     if not values:
         return None
     n = len(values)
-    mean = sum(values) / n
-    std = math.sqrt(sum((v - mean) ** 2 for v in values) / (n - 1)) if n > 1 else None
-    return {"mean": mean, "std": std, "sem": None if std is None else std / math.sqrt(n), "n": n}
+    std = statistics.stdev(values) if n > 1 else None
+    return {"mean": statistics.fmean(values), "std": std, "sem": None if std is None else std / n ** 0.5, "n": n}
 
 
 def spread_table(spread: list) -> list:
@@ -109,13 +109,6 @@ def states_table(summary: dict) -> list:
     crystalline = {c["name"]: c["structure"] for bed in summary.get("curves", {}).values() for c in bed}
     lines = []
     for bed, runs in summary.get("states", {}).items():
-        if not lines:
-            header = " | ".join(f"{title} ({where})" for where in ("first", "last") for _, _, title in STATE_COLUMNS)
-            lines += ["Per analysed state: first = the state nearest the onset, last = the densest (values; 95 % "
-                      "intervals in summary.json).", "",
-                      f"| bed | m | seed | ρ first | ρ last | {header} | crystalline bulk (first) | "
-                      "crystalline bulk (last) |",
-                      "|---|---|---|---|---|" + "---|" * (2 * len(STATE_COLUMNS) + 2)]
         for run in sorted(runs, key=lambda r: (r["m"], r["seed"])):
             if not run["states"]:
                 continue
@@ -127,7 +120,13 @@ def states_table(summary: dict) -> list:
             cells += [_number(e.get("crystalline_fraction_bulk")) for e in ends]
             lines.append(f"| {bed} | {run['m']:g} | {run['seed']} | {first['rho']:.4f} | {last['rho']:.4f} | "
                          + " | ".join(cells) + " |")
-    return lines + [""] if lines else []
+    if not lines:
+        return []
+    header = " | ".join(f"{title} ({where})" for where in ("first", "last") for _, _, title in STATE_COLUMNS)
+    return ["Per analysed state: first = the state nearest the onset, last = the densest (values; 95 % "
+            "intervals in summary.json).", "",
+            f"| bed | m | seed | ρ first | ρ last | {header} | crystalline bulk (first) | crystalline bulk (last) |",
+            "|---|---|---|---|---|" + "---|" * (2 * len(STATE_COLUMNS) + 2)] + lines + [""]
 
 
 def _value(entry) -> str:

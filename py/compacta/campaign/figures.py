@@ -20,7 +20,7 @@ import numpy as np
 from pathlib import Path
 
 from . import curve_figures, fits
-from .plotting import errorbar, pyplot
+from .plotting import colour_by_m, errorbar, pyplot
 
 MARKERS = {"6k": "o", "20k": "s", "40k": "^"}
 OTHER_MARKERS = "DvP*Xh"
@@ -92,12 +92,11 @@ def _curves_vs_rho(summary, bed, groups, path, title):
     runs = _spread(summary["states"].get(bed, []))
     columns = max(len(params) for _, _, params in groups)
     fig, axes = plt.subplots(len(groups), columns, figsize=(3.6 * columns, 3.0 * len(groups)), squeeze=False)
-    cmap = plt.get_cmap("viridis")
-    ms = [r["m"] for r in runs]
+    colour = colour_by_m(plt, [r["m"] for r in runs])
     for row_axes, (row_title, key, params) in zip(axes, groups):
         for ax, param in zip(row_axes, params):
             for run in runs:
-                color = cmap((run["m"] - min(ms)) / (max(ms) - min(ms)) if max(ms) > min(ms) else 0.5)
+                color = colour(run["m"])
                 rhos = [s["rho"] for s in run["states"]]
                 entries = [s.get(key, {}).get(param) for s in run["states"]]
                 errorbar(ax, rhos, entries, fmt="o-", color=color, markersize=3, lw=0.8, label=f"m = {run['m']:g}")

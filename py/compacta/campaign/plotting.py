@@ -10,6 +10,13 @@ def pyplot():
     return plt
 
 
+def colour_by_m(plt, ms):
+    """A function m -> viridis colour, linear in m over the range of `ms` (mid-scale when they are all one m)."""
+    low, high = (min(ms), max(ms)) if ms else (0.0, 1.0)
+    cmap = plt.get_cmap("viridis")
+    return lambda m: cmap((m - low) / (high - low) if high > low else 0.5)
+
+
 def errorbar(ax, xs, entries, scale=1.0, **kwargs):
     """Points with asymmetric 95 % bars; an open interval end is drawn as no bar on that side."""
     x, y, lo, hi = [], [], [], []

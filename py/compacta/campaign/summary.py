@@ -53,7 +53,7 @@ def summarize(directory: CampaignDirectory) -> dict:
         counts[state] += 1
         if state == "done":
             analysis = directory.load_analysis(run["name"], run["hash"])
-            row.update(_fitted(analysis))
+            row.update(fitted_row(analysis))
             states.setdefault(row["bed"], []).append(_states(row, analysis))
             curves.setdefault(row["bed"], []).append(run_curve(row, analysis))
             if "structure" in analysis:
@@ -82,7 +82,8 @@ def summarize(directory: CampaignDirectory) -> dict:
     return summary
 
 
-def _fitted(analysis: dict) -> dict:
+def fitted_row(analysis: dict) -> dict:
+    """The fitted part of a run's summary row, from its analysis (the `runs` entries of the module docstring)."""
     jam, pr = analysis.get("jamming", {}), analysis.get("pressure", {})
     out = {key: _estimate(jam.get(key)) for key in JAMMING_KEYS}
     out["onset"] = jam.get("onset")  # the densities that bracket the jamming point (compacta/analysis.py)
