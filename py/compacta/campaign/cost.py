@@ -41,7 +41,7 @@ The estimate is crude, and says how:
     reading of the record, and a part per sphere) plus ANALYSIS_STATE_SECONDS per analysed state (its
     distributions, fabric and structure; a constant and a part per sphere). From the tiny table's analyses
     (1.05-1.19 s CPU for 315-320 records and one state: 2.3-2.7 ms per record) and the study's 6k analyses
-    on the default path (studies/study.md: 252-276 records and 8 states, 2.6-5.0 ms per record, 0.83-1.55 s
+    on the default path (studies/study.md: 250-276 records and 8 states, 2.6-9.6 ms per record, 0.83-1.77 s
     per state, the machine's two cores shared by two runs);
   - the steps (for both): the fine increment from RHO0_TYPICAL (a deposited bed's density, 0.41-0.45 on small
     beds) to the onset, the ramp back to the nominal increment (ln(strain / fine) / ln(ramp) steps), and the
