@@ -8,6 +8,10 @@ The study's elastic control (studies/study.md):
         build/bin/compacta analyze hertz6k_s$s.h5 --json hertz6k_s$s.json --quiet
     done
     PYTHONPATH=build/python:py /usr/bin/python3 bench/analysis_ensemble.py hertz6k_s*.json
+
+--cooper-eaton adds Cooper and Eaton's parameters: the analysis's own fit where it has one, else the same fit
+(compacta.stats.cooper_eaton, on the same loaded states of the loading branch) made here from its curve, so
+that analyses written before the fit existed get it too.
 """
 from __future__ import annotations
 
@@ -19,6 +23,7 @@ import numpy as np
 
 from compacta.campaign.curves import headline, moments, run_curve
 from compacta.campaign.summary import fitted_row
+from compacta.stats import cooper_eaton
 
 COLUMNS = (("onset", "last unjammed ρ"), ("rho_c", "ρ_c"), ("Z_c", "Z̄_c"), ("theta", "θ"), ("beta", "β"),
            ("K", "K [Pa]"), ("crystalline_final", "bulk crystalline fraction (last state)"))
@@ -36,16 +41,37 @@ def near_onset_slope(curve: dict, low: float, high: float):
     return float(np.polyfit(np.log(excess[keep]), np.log(sigma[keep]), 1)[0])
 
 
+COOPER_EATON = (("ce_a_1", "C–E a_1"), ("ce_k_1", "k_1 [Pa]"), ("ce_a_2", "a_2"), ("ce_k_2", "k_2 [Pa]"),
+                ("ce_a_sum", "a_1 + a_2"), ("ce_r_squared", "C–E R²"))
+
+
+def cooper_eaton_row(analysis: dict, curve: dict) -> dict:
+    """ce_* of COOPER_EATON: the analysis's Cooper-Eaton fit, or that fit made from the curve's loaded states."""
+    fit = analysis.get("compaction_equations", {}).get("cooper_eaton")
+    if fit is None:
+        keep = np.asarray(curve["loaded"], bool)
+        fit = cooper_eaton.fit_json(np.asarray(curve["rho"])[keep], np.asarray(curve["sigma"])[keep],
+                                    curve["initial_density"])
+    if "error" in fit:
+        return {key: None for key, _ in COOPER_EATON}
+    out = {f"ce_{name}": fit[name]["value"] for name in ("a_1", "k_1", "a_2", "k_2", "a_sum")}
+    out["ce_r_squared"] = fit["fit"]["r_squared"]
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("analyses", nargs="+", help="`compacta analyze --json` files, one per seed")
     ap.add_argument("--near-onset", type=float, nargs=2, metavar=("LOW", "HIGH"),
                     help="also the pressure's log-log slope over LOW <= rho - rho_c <= HIGH")
+    ap.add_argument("--cooper-eaton", action="store_true", help="also Cooper and Eaton's parameters")
     args = ap.parse_args()
     columns = list(COLUMNS)
     if args.near_onset:
         low, high = args.near_onset
         columns.append(("near_onset", f"slope of ln σ, {low:g} ≤ ρ − ρ_c ≤ {high:g}"))
+    if args.cooper_eaton:
+        columns.extend(COOPER_EATON)
     rows = []
     for path in args.analyses:
         with open(path) as f:
@@ -54,6 +80,8 @@ def main():
         row = headline(fitted_row(analysis), curve)  # the statistics a campaign summary gives a run
         if args.near_onset:
             row["near_onset"] = near_onset_slope(curve, *args.near_onset)
+        if args.cooper_eaton:
+            row.update(cooper_eaton_row(analysis, curve))
         rows.append((path, row))
     print("| run | " + " | ".join(title for _, title in columns) + " |")
     print("|---|" + "---|" * len(columns))

@@ -15,7 +15,7 @@ import numpy as np
 
 from . import recording as recording_module
 from .recording import RecordingError
-from .stats import (compaction_equations, coordination, distributions, fabric, jamming, laguerre, radius_limit,
+from .stats import (compaction_equations, cooper_eaton, coordination, distributions, fabric, jamming, laguerre, radius_limit,
                     reliability, structure)
 from .stats.estimate import Estimate, finite_or_none
 from .stats.lsq import FitError
@@ -119,7 +119,8 @@ def analyze(source, eps_tol: float = DEFAULT_EPS_TOL, gap_in_radii: float = DEFA
     fitted ("upper", "lower" or "die"); jamming_z: the coordination fitted ("all" bulk particles or
     "non_rattlers"); structure_neighbours: the bonds of the bond-order statistics, "cutoff" (pairs
     closer than cutoff (R_i + R_j)) or "contacts" (the non-zero contacts); equation_range: the pressure window
-    (low, high) in Pa, either end None, of the Heckel and Kawakita fits (None: every loaded state).
+    (low, high) in Pa, either end None, of the Heckel, Kawakita and Cooper-Eaton fits (None: every loaded
+    state).
     progress: an optional callable(done, total) over the work units (each record's coordination, then each
     state's statistics).
     """
@@ -251,7 +252,8 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
     initial = float(rec.parameters.get("initial_density", curves["rho"][0]))
     result.equation_points = (curves["rho"][loaded], sigma[loaded])
     equations_json = {"sigma": PRESSURES[pressure], "initial_density": initial,
-                      **compaction_equations.fit_equations(*result.equation_points, initial, equation_range)}
+                      **compaction_equations.fit_equations(*result.equation_points, initial, equation_range),
+                      "cooper_eaton": cooper_eaton.fit_json(*result.equation_points, initial, equation_range)}
     t_fits = time.perf_counter() - started - t_coordination
 
     # ---- per-state distributions and fabric

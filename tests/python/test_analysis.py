@@ -247,6 +247,11 @@ def test_compaction_equations_fit_the_loaded_loading_branch(recording, result):
         assert is_estimate(eq["heckel"][name])
     for name in ("a", "b", "P_K"):
         assert is_estimate(eq["kawakita"][name])
+    ce = eq["cooper_eaton"]                                  # on the same states
+    assert "error" not in ce and ce["fit"]["points"] == len(loaded)
+    for name in ("a_1", "k_1", "a_2", "k_2", "a_sum"):
+        assert is_estimate(ce[name])
+    assert ce["k_1"]["value"] < ce["k_2"]["value"]
     windowed = analyze(recording, states=[], equation_range=(eq["heckel"]["fit"]["pressure_range"][1] / 10, None))
     assert windowed.json["compaction_equations"]["heckel"]["fit"]["points"] < len(loaded)
 
@@ -255,6 +260,7 @@ def test_cli_prints_the_compaction_equations_and_checks_their_window(recording, 
     assert run_cli(["analyze", str(recording), "--states", "-1", "--equation-range", "1e3,"]) == 0
     printed = capsys.readouterr().out
     assert "Heckel: P_y = " in printed and "Kawakita: a = " in printed and "R^2 = " in printed
+    assert "Cooper-Eaton: " in printed
     for bad in ("5e9,1e8", "x,1e9", "1e8", "-1,"):
         with pytest.raises(SystemExit):
             run_cli(["analyze", str(recording), "--equation-range", bad])

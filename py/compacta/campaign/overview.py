@@ -2,11 +2,15 @@
 
 A run is done when its analysis JSON is complete, failed when it has an error record, running when the live
 client of the directory reports it on a worker, pending otherwise (including the runs of a killed client).
+The plan is the whole table of the last `campaign run`, whatever beds it selected. A run that is not done
+shows how far it has compacted (the records and density of the recording its worker writes, or of the partial
+recording it will resume from) and its note, the reason it is left (`campaign note`, notes.py).
 """
 from __future__ import annotations
 
 import time
 
+from .notes import RunNotes
 from .store import CampaignDirectory
 
 STATES = ("done", "running", "failed", "pending")
@@ -14,6 +18,7 @@ STATES = ("done", "running", "failed", "pending")
 
 def collect(directory) -> dict:
     directory = directory if isinstance(directory, CampaignDirectory) else CampaignDirectory(directory)
+    notes = RunNotes(directory).load()
     rows = []
     for run, state in directory.states():
         spec = run["spec"]
@@ -23,21 +28,48 @@ def collect(directory) -> dict:
             campaign = directory.load_analysis(run["name"], run["hash"])["campaign"]
             row["seconds"] = campaign.get("seconds")
             row["final_rho"] = campaign.get("compaction", {}).get("final", {}).get("density")
-        elif state == "failed":
-            error = directory.load_error(run["name"], run["hash"]) or {}
-            row["error"] = f"{error.get('type')}: {error.get('message')}"
+        else:
+            row.update(left(directory, run, state, notes))
         rows.append(row)
     client = directory.client()
     return {"counts": {s: sum(r["state"] == s for r in rows) for s in STATES}, "runs": rows,
             "client": client}
 
 
+def left(directory: CampaignDirectory, run: dict, state: str, notes: dict) -> dict:
+    """What status and the report say of a run that is not done: its error, its progress, its note."""
+    out = {}
+    if state == "failed":
+        error = directory.load_error(run["name"], run["hash"]) or {}
+        out["error"] = f"{error.get('type')}: {error.get('message')}"
+    progress = directory.progress(run["name"])
+    if progress is not None:
+        out["progress"] = progress
+    if run["name"] in notes:
+        out["note"] = notes[run["name"]]["reason"]
+    return out
+
+
+def describe_left(row: dict) -> str:
+    """The progress and note of a run that is not done, in one line ("" for a done run)."""
+    parts = []
+    progress = row.get("progress")
+    if progress:
+        rho = "" if progress.get("rho") is None else f" to rho {progress['rho']:.4f}"
+        verb = "compacting" if progress["source"] == "running" else "partial, resumes"
+        parts.append(f"{verb}: {progress['records']} records{rho}")
+    if row.get("note"):
+        parts.append(f"note: {row['note']}")
+    return "; ".join(parts)
+
+
 def format_status(info: dict) -> str:
-    lines = [f"{'run':<40} {'state':<8} {'rho':>7} {'seconds':>8}  error"]
+    lines = [f"{'run':<40} {'state':<8} {'rho':>7} {'seconds':>8}  error, progress, note"]
     for row in info["runs"]:
         rho = f"{row['final_rho']:.4f}" if row.get("final_rho") is not None else ""
         seconds = f"{row['seconds']:.1f}" if row.get("seconds") is not None else ""
-        lines.append(f"{row['name']:<40} {row['state']:<8} {rho:>7} {seconds:>8}  {row.get('error', '')[:120]}")
+        detail = "; ".join(part for part in (row.get("error", "")[:120], describe_left(row)) if part)
+        lines.append(f"{row['name']:<40} {row['state']:<8} {rho:>7} {seconds:>8}  {detail}")
     counts = info["counts"]
     lines.append(", ".join(f"{counts[s]} {s}" for s in STATES) + f" of {len(info['runs'])}")
     client = info["client"]

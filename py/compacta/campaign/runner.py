@@ -35,34 +35,36 @@ def plan(campaign) -> list:
     return planned
 
 
-def run(table, out, *, beds=None, scheduler: str | None = None, workers: int | None = None, dry_run: bool = False,
-        retry_failed: bool = False, workers_write: bool = False, report: bool = True, echo=sys.stdout) -> dict:
-    """Run a campaign table into directory `out` (only the runs of `beds`, if given); returns the counts
-    {done, failed, computed}, or {planned, to_run, computed} for a dry run."""
+def run(table, out, *, beds=None, m=None, scheduler: str | None = None, workers: int | None = None,
+        dry_run: bool = False, retry_failed: bool = False, workers_write: bool = False, report: bool = True,
+        echo=sys.stdout) -> dict:
+    """Run a campaign table into directory `out`: only the runs of `beds` and exponents `m`, if given, while
+    the directory's plan (what status and the report show) is the whole table. Returns the counts
+    {done, failed, computed}, or {planned, to_run, computed} for a dry run (planned: the selected runs)."""
     campaign = table if isinstance(table, table_module.Campaign) else table_module.load(table)
-    if beds:
-        campaign = table_module.restrict(campaign, beds)
     planned = plan(campaign)
+    chosen = {id(spec) for spec in table_module.restrict(campaign, beds, m).runs}   # the table's own RunSpecs
+    selected = [p for p, spec in zip(planned, campaign.runs) if id(spec) in chosen]
     directory = CampaignDirectory(out)
-    specs = {p["name"]: table_module.RunSpec.from_json(p["spec"]) for p in planned}
-    todo = [p for p in planned if not directory.is_done(p["name"], p["hash"])
+    specs = {p["name"]: table_module.RunSpec.from_json(p["spec"]) for p in selected}
+    todo = [p for p in selected if not directory.is_done(p["name"], p["hash"])
             and (retry_failed or directory.load_error(p["name"], p["hash"]) is None)]
     reuse = {p["name"] for p in todo if directory.load_compaction(p["name"], p["compaction_hash"]) is not None}
-    finished = len(planned) - len(todo)
+    finished = len(selected) - len(todo)
     # Longest first (the shortest wall time); a run whose recording exists is only analysed: charged nothing.
     todo.sort(key=lambda p: 0.0 if p["name"] in reuse else -cost.run_seconds(specs[p["name"]]))
     to_compact = [specs[p["name"]] for p in todo if p["name"] not in reuse]
     if dry_run:
         n_workers = workers or os.cpu_count() or 1
-        print(f"campaign {campaign.name}: {len(planned)} runs, {finished} finished or failed, {len(todo)} to run"
-              f"{_reuse_note(reuse)}", file=echo)
+        print(f"campaign {campaign.name}: {_selection(planned, selected)}, {finished} finished or failed, "
+              f"{len(todo)} to run{_reuse_note(reuse)}", file=echo)
         print(cost.describe(cost.estimate(to_compact, n_workers)), file=echo)
-        return {"planned": len(planned), "to_run": len(todo), "computed": 0}
+        return {"planned": len(selected), "to_run": len(todo), "computed": 0}
     with directory.exclusive():
         directory.create(campaign, planned)
         directory.remove_stale_temporaries()
         backend = DaskCluster(scheduler, workers_write=workers_write) if scheduler else LocalPool(workers)
-        print(f"campaign {campaign.name}: {len(planned)} runs, {finished} finished or failed (skipped), "
+        print(f"campaign {campaign.name}: {_selection(planned, selected)}, {finished} finished or failed (skipped), "
               f"{len(todo)} to run{_reuse_note(reuse)} on a {backend.kind} of {backend.workers} worker(s)", file=echo)
         print(cost.describe(cost.estimate(to_compact, backend.workers)), file=echo, flush=True)
         counts = _execute(directory, backend, todo, reuse, echo)
@@ -71,6 +73,12 @@ def run(table, out, *, beds=None, scheduler: str | None = None, workers: int | N
         paths = report_module.write(directory)
         print(f"summary: {paths['summary']}; {len(paths['figures'])} figure(s) in {directory.figures_dir}", file=echo)
     return counts
+
+
+def _selection(planned, selected) -> str:
+    if len(selected) == len(planned):
+        return f"{len(planned)} runs"
+    return f"{len(selected)} of its {len(planned)} runs selected"
 
 
 def _reuse_note(reuse) -> str:

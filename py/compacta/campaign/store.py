@@ -32,6 +32,7 @@ import time
 from pathlib import Path
 
 from ..atomic import write_atomic
+from .. import writelock
 from ..writelock import process_alive as _alive
 from .table import CampaignError
 from ..recording import Recording, RecordingError
@@ -164,6 +165,16 @@ class CampaignDirectory:
             out.append((run, state))
         return out
 
+    def progress(self, name: str) -> dict | None:
+        """How far a run that is not done has compacted: {records, rho, source} from the recording a worker is
+        writing now ("running") or the partial one it resumes from ("partial"); None without either."""
+        writing = sorted(self.runs_dir.glob(f".tmp-{name}-*.h5"), key=lambda path: path.stat().st_mtime)
+        for path, source in [(path, "running") for path in reversed(writing)] + [(self.partial(name), "partial")]:
+            reached = _reached(path)
+            if reached is not None:
+                return {**reached, "source": source}
+        return None
+
     # ---- writing results (client only)
     def store(self, run: dict, result: dict) -> str:
         """Write a worker's result; returns "done" or "failed". A finished compaction's recording is kept even
@@ -241,6 +252,10 @@ class CampaignDirectory:
                     continue
             with contextlib.suppress(OSError):
                 path.unlink()
+        for path in self.runs_dir.glob("..tmp-*.lock"):      # writer locks (writelock.py) of those recordings
+            if writelock.holder(path.parent / path.name[1:-len(".lock")]) is None:
+                with contextlib.suppress(OSError):
+                    path.unlink()
 
     @contextlib.contextmanager
     def exclusive(self):
@@ -256,6 +271,21 @@ class CampaignDirectory:
                 yield
             finally:
                 fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def _reached(path: Path) -> dict | None:
+    """{records, rho} of a recording's complete records (rho: the last record's density); None if it has none
+    or cannot be read (a recording a worker has only begun)."""
+    if not path.exists():
+        return None
+    try:
+        with Recording(path) as rec:
+            if len(rec) == 0:
+                return None
+            density = rec.observables.get("density")
+            return {"records": len(rec), "rho": None if density is None else float(density[-1])}
+    except (RecordingError, OSError, KeyError, ValueError):
+        return None
 
 
 def _records(path: Path) -> int:

@@ -6,12 +6,13 @@ summary.json (format "compacta-campaign-summary", version 1)::
   runs     one row per planned run, in plan order: name, bed, m, seed, state; for a done run rho_c, Z_c, Z_0,
            theta (jamming fit), K, beta, K_over_kappa (pressure fit), each {value, ci95} or null, onset
            {last_unjammed_rho, first_loaded_rho, width} (the analysis's bracket of the jamming point), heckel
-           {P_y, D_A, D_B, r_squared} and kawakita {a, P_K, r_squared} (the compaction equations; null without
-           them, {error} when the fit failed), final_rho,
+           {P_y, D_A, D_B, r_squared}, kawakita {a, P_K, r_squared} and cooper_eaton {a_1, k_1, a_2, k_2,
+           r_squared} (the compaction equations; null without them, {error} when the fit failed), final_rho,
            steps, and timing {seconds, compaction_seconds, analysis_seconds (wall), compaction_cpu_seconds,
            analysis_cpu_seconds (null when the worker did not record them), host, resumed_at_step (a
            compaction resumed from a killed one's records: its times cover the steps after it)}; for a failed run
-           error {type, message, stage, step, density}
+           error {type, message, stage, step, density}; for a run not done, progress {records, rho, source} when
+           it has records (overview.py) and note, the reason it is left (notes.py), when it has one
   fits     per bed: beta and K, K_over_kappa across m (fits.py)
   states   per bed, per done run: the force and radius distribution parameters and the fabric coefficients
            of each analysed state (rho, pp/pw fits, all/strong a20, a40, a60)
@@ -32,6 +33,8 @@ from __future__ import annotations
 from ..stats import laguerre
 from . import fits
 from .curves import run_curve, seed_spread, spread_table, states_table
+from .notes import RunNotes
+from .overview import describe_left, left
 from ..atomic import write_atomic
 from .store import CampaignDirectory, write_json
 
@@ -39,11 +42,13 @@ SUMMARY_FORMAT = "compacta-campaign-summary"
 SUMMARY_VERSION = 1
 JAMMING_KEYS = ("rho_c", "Z_c", "Z_0", "theta")
 PRESSURE_KEYS = ("K", "beta", "K_over_kappa")
-EQUATION_KEYS = {"heckel": ("P_y", "D_A", "D_B"), "kawakita": ("a", "P_K")}
+EQUATION_KEYS = {"heckel": ("P_y", "D_A", "D_B"), "kawakita": ("a", "P_K"),
+                 "cooper_eaton": ("a_1", "k_1", "a_2", "k_2")}
 
 
 def summarize(directory: CampaignDirectory) -> dict:
     plan = directory.plan()
+    notes = RunNotes(directory).load()
     rows, states, structure, cells, curves = [], {}, {}, {}, {}
     counts = {"done": 0, "failed": 0, "running": 0, "pending": 0}
     for run, state in directory.states():
@@ -62,9 +67,11 @@ def summarize(directory: CampaignDirectory) -> dict:
             if analysis.get("laguerre", {}).get("states"):
                 cells[run["name"]] = {"bed": row["bed"], "m": row["m"], "seed": row["seed"],
                                       "states": [laguerre.headline(s) for s in analysis["laguerre"]["states"]]}
-        elif state == "failed":
-            error = directory.load_error(run["name"], run["hash"]) or {}
-            row["error"] = {k: error.get(k) for k in ("type", "message", "stage", "step", "density")}
+        else:
+            row.update({k: v for k, v in left(directory, run, state, notes).items() if k != "error"})
+            if state == "failed":
+                error = directory.load_error(run["name"], run["hash"]) or {}
+                row["error"] = {k: error.get(k) for k in ("type", "message", "stage", "step", "density")}
         rows.append(row)
     by_bed = {}
     for row in rows:
@@ -105,7 +112,8 @@ def fitted_row(analysis: dict) -> dict:
 
 
 def _equations(equations: dict) -> dict:
-    """The Heckel and Kawakita parameters of a run, with R^2 of each line (null: the analysis has no such fit)."""
+    """The Heckel, Kawakita and Cooper-Eaton parameters of a run, with R^2 of each fit (null: the analysis has no
+    such fit; an analysis of before Cooper-Eaton has none of it)."""
     out = {}
     for name, keys in EQUATION_KEYS.items():
         fit = equations.get(name)
@@ -178,6 +186,7 @@ def markdown_table(summary: dict) -> str:
         seconds = [timing.get(k) for k in ("compaction_seconds", "analysis_seconds", "compaction_cpu_seconds",
                                            "analysis_cpu_seconds")]
         state = row["state"] if row["state"] != "failed" else f"failed: {row['error'].get('type')}"
+        state = "; ".join(part for part in (state, describe_left(row)) if part)
         final = row.get("final_rho")
         lines.append(f"| {row['bed']} | {row['m']:g} | {row['seed']} | {state} | "
                      + " | ".join(_cell(row.get(k)) for k in ("rho_c", "Z_c", "theta", "beta", "K_over_kappa"))
@@ -201,12 +210,14 @@ def markdown_table(summary: dict) -> str:
 
 
 def _equation_table(rows) -> list:
-    """The compaction equations of the done runs, one row each: Heckel's P_y, D_A, D_B and Kawakita's a, P_K."""
-    done = [row for row in rows if row["state"] == "done" and (row.get("heckel") or row.get("kawakita"))]
+    """The compaction equations of the done runs, one row each: Heckel's P_y, D_A, D_B, Kawakita's a, P_K and
+    Cooper-Eaton's a_1, k_1, a_2, k_2 ("not fitted" where the analysis has none of an equation)."""
+    done = [row for row in rows if row["state"] == "done" and any(row.get(name) for name in EQUATION_KEYS)]
     if not done:
         return []
-    lines = ["| bed | m | seed | Heckel P_y [Pa] | D_A | D_B | R² | Kawakita a | P_K [Pa] | R² |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| bed | m | seed | Heckel P_y [Pa] | D_A | D_B | R² | Kawakita a | P_K [Pa] | R² | "
+             "Cooper–Eaton a_1 | k_1 [Pa] | a_2 | k_2 [Pa] | R² |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in done:
         cells = []
         for name, keys in EQUATION_KEYS.items():

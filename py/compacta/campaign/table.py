@@ -190,15 +190,26 @@ def _check_ranges(spec: RunSpec) -> None:
         raise CampaignError(f"{where}: {err}") from None
 
 
-def restrict(campaign: Campaign, beds) -> Campaign:
-    """The campaign's runs on these beds only (their identities unchanged)."""
-    names = {r.bed["name"] for r in campaign.runs}
-    unknown = sorted(set(beds) - names)
-    if unknown:
-        raise CampaignError(f"bed(s) {', '.join(unknown)} have no runs in campaign {campaign.name!r} "
-                            f"(its beds: {', '.join(sorted(names))})")
-    return Campaign(name=campaign.name, runs=[r for r in campaign.runs if r.bed["name"] in set(beds)],
-                    source=campaign.source)
+def restrict(campaign: Campaign, beds=None, m=None) -> Campaign:
+    """The campaign's runs on these beds and at these exponents only (None: all of them), identities unchanged;
+    CampaignError naming a bed or an exponent that has no runs."""
+    runs = campaign.runs
+    if beds:
+        names = {r.bed["name"] for r in runs}
+        unknown = sorted(set(beds) - names)
+        if unknown:
+            raise CampaignError(f"bed(s) {', '.join(unknown)} have no runs in campaign {campaign.name!r} "
+                                f"(its beds: {', '.join(sorted(names))})")
+        runs = [r for r in runs if r.bed["name"] in set(beds)]
+    if m:
+        exponents = {float(r.m) for r in runs}
+        unknown = sorted(set(float(v) for v in m) - exponents)
+        if unknown:
+            raise CampaignError(f"m = {', '.join(f'{v:g}' for v in unknown)} has no runs in campaign "
+                                f"{campaign.name!r}{' on these beds' if beds else ''} (its m: "
+                                f"{', '.join(f'{v:g}' for v in sorted(exponents))})")
+        runs = [r for r in runs if float(r.m) in {float(v) for v in m}]
+    return Campaign(name=campaign.name, runs=runs, source=campaign.source)
 
 
 def _bed_definitions(custom) -> dict:

@@ -64,7 +64,7 @@ def configure(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     parser.add_argument("--cutoff", type=float, default=1.2,
                         help="neighbour cutoff in units of R_i + R_j (default 1.2)")
     parser.add_argument("--equation-range", type=_pressure_window, default=None, metavar="LOW,HIGH",
-                        help="pressure window [Pa] of the Heckel and Kawakita fits, e.g. 1e8,5e9 or 1e8, "
+                        help="pressure window [Pa] of the Heckel, Kawakita and Cooper-Eaton fits, e.g. 1e8,5e9 or 1e8, "
                              "(default: every loaded state)")
     parser.add_argument("--state-figures", type=int, default=4,
                         help="draw per-state figures for at most this many of the states (default 4)")
@@ -259,10 +259,13 @@ def _summary(j, seconds, n_figures) -> str:
 
 
 def _equation_lines(equations: dict) -> list:
-    """Heckel and Kawakita: parameters with intervals, the window fitted and R^2 of the linear form."""
+    """Heckel, Kawakita and Cooper-Eaton: parameters with intervals, the window fitted and R^2 (of the linear form
+    for the first two)."""
     lines = []
     for name, title, shown in (("heckel", "Heckel", (("P_y", "Pa"), ("A", ""), ("D_A", ""), ("D_B", ""))),
-                               ("kawakita", "Kawakita", (("a", ""), ("P_K", "Pa")))):
+                               ("kawakita", "Kawakita", (("a", ""), ("P_K", "Pa"))),
+                               ("cooper_eaton", "Cooper-Eaton", (("a_1", ""), ("k_1", "Pa"), ("a_2", ""),
+                                                                 ("k_2", "Pa"), ("a_sum", "")))):
         fit = equations.get(name)
         if fit is None:
             continue

@@ -6,6 +6,8 @@ import sys
 
 from .. import validation
 from ..campaign import overview as status, runner
+from ..campaign.notes import RunNotes, select
+from ..campaign.store import CampaignDirectory
 from ..campaign.table import CampaignError
 
 
@@ -24,6 +26,8 @@ def add_parser(subparsers):
                      help="with --scheduler: workers write recordings into DIR themselves (DIR must be the same "
                           "path on every worker); default: they send them back")
     run.add_argument("--beds", nargs="+", metavar="BED", help="only the runs of these beds (e.g. --beds 6k)")
+    run.add_argument("--m", nargs="+", type=float, metavar="M", help="only the runs at these exponents "
+                     "(e.g. --beds 40k --m 1 10); the directory's plan stays the whole table")
     run.add_argument("--retry-failed", action="store_true", help="run the failed runs again")
     run.add_argument("--dry-run", action="store_true", help="print the plan and its estimated cost only")
     run.add_argument("--no-report", action="store_true", help="do not write the summary at the end")
@@ -32,6 +36,16 @@ def add_parser(subparsers):
     status.add_argument("dir", metavar="DIR")
     status.add_argument("--json", action="store_true", help="print the status as JSON")
     status.set_defaults(func=_status)
+    note = sub.add_parser("note", help="record why runs are left (shown by status and the report until the "
+                                       "run is done)")
+    note.add_argument("dir", metavar="DIR")
+    note.add_argument("--beds", nargs="+", metavar="BED", help="the runs of these beds (default: any)")
+    note.add_argument("--m", nargs="+", type=float, metavar="M", help="the runs at these exponents (default: any)")
+    note.add_argument("--seeds", nargs="+", type=int, metavar="SEED", help="the runs of these seeds (default: any)")
+    what = note.add_mutually_exclusive_group(required=True)
+    what.add_argument("--reason", help="the reason, one line")
+    what.add_argument("--clear", action="store_true", help="remove the selected runs' notes")
+    note.set_defaults(func=_note)
     report = sub.add_parser("report", help="write DIR/summary.json and DIR/figures/")
     report.add_argument("dir", metavar="DIR")
     report.add_argument("--bed", help="bed of the distribution and fabric figures (default: the first)")
@@ -54,9 +68,9 @@ def _run(args) -> int:
         validation.output_folder(args.out, "--out")
 
     def action():
-        counts = runner.run(args.table, args.out, beds=args.beds, scheduler=args.scheduler, workers=args.workers,
-                            dry_run=args.dry_run, retry_failed=args.retry_failed, workers_write=args.workers_write,
-                            report=not args.no_report)
+        counts = runner.run(args.table, args.out, beds=args.beds, m=args.m, scheduler=args.scheduler,
+                            workers=args.workers, dry_run=args.dry_run, retry_failed=args.retry_failed,
+                            workers_write=args.workers_write, report=not args.no_report)
         return 1 if counts.get("failed") else 0
     return _guard(action)
 
@@ -66,6 +80,19 @@ def _status(args) -> int:
     def action():
         info = status.collect(args.dir)
         print(json.dumps(info, indent=1) if args.json else status.format_status(info))
+        return 0
+    return _guard(action)
+
+
+def _note(args) -> int:
+    def action():
+        reason = None if args.clear else " ".join(args.reason.split())
+        if reason == "":
+            raise CampaignError("--reason is empty: say why the runs are left, or use --clear")
+        directory = CampaignDirectory(args.dir)
+        names = select(directory.plan(), beds=args.beds, m=args.m, seeds=args.seeds)
+        RunNotes(directory).set(names, reason)
+        print(f"{'cleared the notes of' if reason is None else 'noted'} {len(names)} run(s)")
         return 0
     return _guard(action)
 

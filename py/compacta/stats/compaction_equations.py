@@ -140,7 +140,7 @@ def fittable(rho, pressure):
     return np.isfinite(rho) & np.isfinite(pressure) & (pressure > 0.0)
 
 
-def _window(rho, pressure, pressure_range):
+def pressure_window(rho, pressure, pressure_range):
     """The fittable states inside the pressure window."""
     rho, pressure = np.asarray(rho, float), np.asarray(pressure, float)
     if rho.shape != pressure.shape:
@@ -159,7 +159,7 @@ def _window(rho, pressure, pressure_range):
 def heckel(rho, pressure, pressure_range=None, initial_density: float | None = None) -> CompactionEquationFit:
     """Heckel's line ln(1/(1 - D)) = k P + A over the states with P in pressure_range ((low, high) in Pa, either
     end None for open)."""
-    d, p, requested = _window(rho, pressure, pressure_range)
+    d, p, requested = pressure_window(rho, pressure, pressure_range)
     if np.any(d >= 1.0):
         raise EquationFitError("a state at relative density 1 or above has no Heckel ordinate ln(1/(1 - D))")
     line = fit_line(p, heckel_ordinate(d))
@@ -184,7 +184,7 @@ def kawakita(rho, pressure, initial_density: float, pressure_range=None) -> Comp
     d0 = float(initial_density)
     if not 0.0 < d0 < 1.0:
         raise ValueError(f"initial density must lie in (0, 1), got {d0!r}")
-    d, p, requested = _window(rho, pressure, pressure_range)
+    d, p, requested = pressure_window(rho, pressure, pressure_range)
     strain = kawakita_strain(d, d0)
     if np.any(strain <= 0.0):
         raise EquationFitError(f"a loaded state is not denser than the initial density {d0:.4f}: C <= 0")

@@ -15,8 +15,9 @@ Version 2, top level::
   jamming                    {rho_c, Z_c, Z_0, theta, fit} or {error}; both with onset {last_unjammed_rho,
                              first_loaded_rho, width}
   pressure                   {rho_c, K, beta, [K_over_kappa], fit, sigma, rho_c_mode} or {error}
-  compaction_equations       {sigma, initial_density, heckel, kawakita}: each {parameters..., form, fit} or
-                             {error} (compaction_equations.py; added within version 2)
+  compaction_equations       {sigma, initial_density, heckel, kawakita, cooper_eaton}: each {parameters...,
+                             form, fit} or {error} (compaction_equations.py, cooper_eaton.py; added within
+                             version 2, cooper_eaton after the other two)
   regions                    what bulk, pp, pp_near_wall and pw mean
   forces                     {regions, states: [{record, step, rho, pp, pp_near_wall, pw}]}; each fit has
                              region, identifiable, goodness_of_fit {ks_statistic, ks_p_value, describes_data}

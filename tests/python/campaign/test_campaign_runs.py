@@ -106,7 +106,11 @@ def test_failed_run_is_recorded_and_the_others_complete(local_campaign):
         heckel, kawakita = rows[m]["heckel"], rows[m]["kawakita"]  # the compaction equations, per run
         assert heckel["P_y"]["value"] > 0 and 0 < heckel["r_squared"] <= 1
         assert 0 < kawakita["a"]["value"] < 1 and kawakita["P_K"]["value"] > 0
+        cooper_eaton = rows[m]["cooper_eaton"]                  # a fit, or the reason the curve allows none
+        assert "error" in cooper_eaton or (cooper_eaton["k_1"]["value"] < cooper_eaton["k_2"]["value"]
+                                           and 0 < cooper_eaton["r_squared"] <= 1)
     assert "| Heckel P_y [Pa] |" in (out / "summary.md").read_text()
+    assert "| Cooper–Eaton a_1 |" in (out / "summary.md").read_text()
     beta_fit = summary["fits"]["tiny"]["beta"]
     assert "beta_inf" in beta_fit or "error" in beta_fit        # three m values: a fit, unless an interval is open
     assert (out / "figures" / "vs_m.png").stat().st_size > 10_000
