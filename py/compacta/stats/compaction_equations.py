@@ -67,19 +67,27 @@ class CompactionEquationFit:
         return self.parameters[name]
 
     def to_json(self) -> dict:
-        out = {name: estimate.to_json() for name, estimate in self.parameters.items()}
-        out["form"] = self.form
-        out["fit"] = {"method": "ordinary least squares of the linear form against P",
-                      "points": self.line.n, "r_squared": finite_or_none(self.line.r_squared),
-                      "largest_residual": finite_or_none(self.line.largest_residual),
-                      "slope": self.line.slope_estimate().to_json(),
-                      "intercept": self.line.intercept_estimate().to_json(),
-                      "pressure_range": [finite_or_none(v) for v in self.pressure_range],
-                      "density_range": [finite_or_none(v) for v in self.density_range],
-                      "requested_pressure_range": [finite_or_none(v) for v in self.requested_range]}
-        if self.notes:
-            out["warnings"] = list(self.notes)
-        return out
+        fit = {"method": "ordinary least squares of the linear form against P",
+               "points": self.line.n, "r_squared": finite_or_none(self.line.r_squared),
+               "largest_residual": finite_or_none(self.line.largest_residual),
+               "slope": self.line.slope_estimate().to_json(),
+               "intercept": self.line.intercept_estimate().to_json()}
+        return equation_json(self.parameters, self.form, fit, self.pressure_range, self.density_range,
+                             self.requested_range, self.notes)
+
+
+def equation_json(parameters: dict, form: str, fit: dict, pressure_range, density_range, requested_range,
+                  notes) -> dict:
+    """A compaction equation's JSON (doc/statistics.md): its parameters, its form, the fit's description with
+    the window it used, and its warnings."""
+    out = {name: estimate.to_json() for name, estimate in parameters.items()}
+    out["form"] = form
+    out["fit"] = {**fit, "pressure_range": [finite_or_none(v) for v in pressure_range],
+                  "density_range": [finite_or_none(v) for v in density_range],
+                  "requested_pressure_range": [finite_or_none(v) for v in requested_range]}
+    if notes:
+        out["warnings"] = list(notes)
+    return out
 
 
 def _interval(value, se, t95) -> Estimate:

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import optimize, stats as scipy_stats
 
-from .compaction_equations import EquationFitError, kawakita_strain, pressure_window
+from .compaction_equations import EquationFitError, equation_json, kawakita_strain, pressure_window
 from .estimate import Estimate, finite_or_none
 
 MIN_POINTS = 6                       # four parameters and at least two degrees of freedom
@@ -62,17 +62,11 @@ class CooperEatonFit:
         return self.parameters[name]
 
     def to_json(self) -> dict:
-        out = {name: estimate.to_json() for name, estimate in self.parameters.items()}
-        out["form"] = FORM
-        out["fit"] = {"method": "nonlinear least squares of F against P, best of a grid of starts",
-                      "points": self.points, "r_squared": finite_or_none(self.r_squared),
-                      "largest_residual": finite_or_none(self.largest_residual),
-                      "pressure_range": [finite_or_none(v) for v in self.pressure_range],
-                      "density_range": [finite_or_none(v) for v in self.density_range],
-                      "requested_pressure_range": [finite_or_none(v) for v in self.requested_range]}
-        if self.notes:
-            out["warnings"] = list(self.notes)
-        return out
+        fit = {"method": "nonlinear least squares of F against P, best of a grid of starts",
+               "points": self.points, "r_squared": finite_or_none(self.r_squared),
+               "largest_residual": finite_or_none(self.largest_residual)}
+        return equation_json(self.parameters, FORM, fit, self.pressure_range, self.density_range,
+                             self.requested_range, self.notes)
 
 
 def cooper_eaton(rho, pressure, initial_density: float, pressure_range=None) -> CooperEatonFit:
