@@ -27,11 +27,15 @@ summary.json (format "compacta-campaign-summary", version 1)::
            state (curves.py)
   spread   per bed and m with two or more done seeds: mean, std, sem and n over the seeds of the onset, rho_c,
            Z_c, theta, beta, K_over_kappa and the last analysed state's bulk crystalline fraction
+  sizes    when two beds have done runs at one m: the beds side by side (sizes.py): beds {bed, D_over_2R},
+           pooled_seed_std, by_m [{m, beds {bed: {statistic: {mean, n}}}, pairs [{from, to, statistic:
+           {delta, z}}]}] and overall [{from, to, m_count, statistic: {mean_z, min_z, max_z, n}}] (absent
+           otherwise)
 """
 from __future__ import annotations
 
 from ..stats import laguerre
-from . import fits
+from . import fits, sizes
 from .curves import run_curve, seed_spread, spread_table, states_table
 from .notes import RunNotes
 from .overview import describe_left, left
@@ -82,6 +86,11 @@ def summarize(directory: CampaignDirectory) -> dict:
     summary = {"format": SUMMARY_FORMAT, "format_version": SUMMARY_VERSION, "campaign": plan.get("name"),
                "counts": counts, "runs": rows, "fits": fitted, "states": states, "curves": curves,
                "spread": seed_spread(rows, curves)}
+    beds = {run["spec"]["bed"]["name"]: run["spec"]["bed"] for run in plan["runs"]}
+    bed_sizes = {name: bed["die_diameter"] / (2.0 * bed["radius"]) for name, bed in beds.items()}
+    comparison = sizes.compare(summary, bed_sizes)
+    if comparison:
+        summary["sizes"] = comparison
     if structure:
         summary["structure"] = structure
     if cells:
@@ -195,6 +204,7 @@ def markdown_table(summary: dict) -> str:
                      + " | ".join("–" if v is None else f"{v:.1f}" for v in seconds) + " |")
     lines.append("")
     lines.extend(spread_table(summary.get("spread", [])))
+    lines.extend(sizes.size_table(summary.get("sizes")))
     lines.extend(states_table(summary))
     lines.extend(_equation_table(summary["runs"]))
     for bed, fitted in summary["fits"].items():
