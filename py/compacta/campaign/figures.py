@@ -10,7 +10,8 @@
 - local_law.png: the fraction of particles whose displaced material no longer fits their Laguerre cell, and
   the bulk local density, against rho, one curve per run (coloured by m), when the analyses carry the cells;
 - curves_BED.png, compaction_equations_BED.png, crystalline_BED.png, distributions_vs_m_BED.png: the curves
-  along the loading branch and the parameters against m at the onset and at the end (curve_figures.py).
+  along the loading branch and the parameters against m at the onset and at the end (curve_figures.py);
+- sizes.png: the beds side by side against 2R/D, when two beds share an m (size_figures.py).
 """
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ import math
 import numpy as np
 from pathlib import Path
 
-from . import curve_figures, fits
+from . import curve_figures, fits, size_figures
 from .plotting import colour_by_m, errorbar, pyplot
 
 MARKERS = {"6k": "o", "20k": "s", "40k": "^"}
@@ -260,5 +261,8 @@ def write_all(summary, folder, bed: str | None = None) -> list:
         paths.append(target)
     target = folder / "equations_vs_m.png"
     if equations_vs_m(summary, target):
+        paths.append(target)
+    target = folder / "sizes.png"
+    if size_figures.sizes_vs_wall_share(summary, target):
         paths.append(target)
     return paths

@@ -77,3 +77,11 @@ def test_one_bed_has_nothing_to_compare(summary):
     summary["runs"] = [row for row in summary["runs"] if row["bed"] == "small"]
     assert sizes.compare(summary, SIZES) is None
     assert sizes.size_table(None) == []
+
+
+def test_the_figure_is_drawn_when_beds_share_an_m(summary, tmp_path):
+    from compacta.campaign.size_figures import sizes_vs_wall_share
+    summary["sizes"] = sizes.compare(summary, SIZES)
+    assert sizes_vs_wall_share(summary, tmp_path / "sizes.png")
+    assert (tmp_path / "sizes.png").stat().st_size > 10_000
+    assert not sizes_vs_wall_share({"runs": []}, tmp_path / "none.png") and not (tmp_path / "none.png").exists()
