@@ -115,3 +115,19 @@ def test_restrict_by_exponent():
     assert [(r.bed["name"], r.m) for r in table.restrict(c, ["small"], [1.0]).runs] == [("small", 1)]
     with pytest.raises(table.CampaignError, match="m = 2 has no runs in campaign 'tiny' on these beds"):
         table.restrict(c, ["small"], [2])
+
+
+def test_a_new_client_removes_the_writer_locks_of_killed_workers(tmp_path):
+    from compacta import writelock
+    directory = CampaignDirectory(tmp_path)
+    directory.runs_dir.mkdir(parents=True)
+    stale = directory.runs_dir / "..tmp-6k-m1-seed1-abc-999999.h5.lock"
+    stale.write_text("999999\n")                  # left by a worker that was killed
+    live_recording = directory.runs_dir / ".tmp-6k-m3-seed1-def-4242.h5"
+    lock = writelock.acquire(live_recording)        # a writer that still runs
+    try:
+        directory.remove_stale_temporaries()
+        assert not stale.exists()
+        assert os.path.exists(writelock.lock_path(live_recording))
+    finally:
+        lock.release()
