@@ -47,12 +47,15 @@ COOPER_EATON = (("ce_a_1", "C–E a_1"), ("ce_k_1", "k_1 [Pa]"), ("ce_a_2", "a_2
 
 def cooper_eaton_row(analysis: dict, curve: dict) -> dict:
     """ce_* of COOPER_EATON: the analysis's Cooper-Eaton fit, or that fit made from the curve's loaded states."""
-    fit = analysis.get("compaction_equations", {}).get("cooper_eaton")
-    if fit is None:
+    equations = analysis.get("compaction_equations", {})
+    fit = equations.get("cooper_eaton")
+    if fit is None and curve["initial_density"] is not None:
+        # the window the analysis fitted Heckel's line in, so that the fit is the one analyze makes
+        window = equations.get("heckel", {}).get("fit", {}).get("requested_pressure_range") or [None, None]
         keep = np.asarray(curve["loaded"], bool)
         fit = cooper_eaton.fit_json(np.asarray(curve["rho"])[keep], np.asarray(curve["sigma"])[keep],
-                                    curve["initial_density"])
-    if "error" in fit:
+                                    curve["initial_density"], tuple(window))
+    if fit is None or "error" in fit:
         return {key: None for key, _ in COOPER_EATON}
     out = {f"ce_{name}": fit[name]["value"] for name in ("a_1", "k_1", "a_2", "k_2", "a_sum")}
     out["ce_r_squared"] = fit["fit"]["r_squared"]

@@ -43,9 +43,12 @@ def decompose(x: np.ndarray) -> dict:
     residual = x - grand - seed_effect - (x.mean(axis=0, keepdims=True) - grand)
     ms_seed = n_m * float(np.sum(seed_effect ** 2)) / (n_seeds - 1)
     ms_residual = float(np.sum(residual ** 2)) / ((n_seeds - 1) * (n_m - 1))
-    f = ms_seed / ms_residual if ms_residual > 0 else math.inf
+    if ms_residual > 0:
+        f = ms_seed / ms_residual
+    else:
+        f = math.inf if ms_seed > 0 else math.nan     # every run equal: nothing to split
     seed_variance = max((ms_seed - ms_residual) / n_m, 0.0)
-    return {"F": f, "p": float(stats.f.sf(f, n_seeds - 1, (n_seeds - 1) * (n_m - 1))),
+    return {"F": f, "p": float(stats.f.sf(f, n_seeds - 1, (n_seeds - 1) * (n_m - 1))) if not math.isnan(f) else None,
             "share": seed_variance / (seed_variance + ms_residual) if seed_variance + ms_residual > 0 else None,
             "seed_std": math.sqrt(seed_variance), "path_std": math.sqrt(ms_residual)}
 
@@ -71,7 +74,8 @@ def main():
         logged = key == "K_over_kappa"
         result = decompose(np.log(values) if logged else values)
         name = "ln K/κ" if logged else key
-        print(f"| {name} | {result['F']:.3g} | {result['p']:.3f} | {result['share']:.2f} | "
+        show = lambda v, spec: "–" if v is None or math.isnan(v) else format(v, spec)  # noqa: E731
+        print(f"| {name} | {show(result['F'], '.3g')} | {show(result['p'], '.3f')} | {show(result['share'], '.2f')} | "
               f"{result['seed_std']:.3g} | {result['path_std']:.3g} |")
 
 

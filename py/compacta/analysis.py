@@ -15,8 +15,8 @@ import numpy as np
 
 from . import recording as recording_module
 from .recording import RecordingError
-from .stats import (compaction_equations, cooper_eaton, coordination, distributions, fabric, jamming, laguerre, radius_limit,
-                    reliability, structure)
+from .stats import (compaction_equations, cooper_eaton, coordination, distributions, fabric, jamming, laguerre,
+                    radius_limit, reliability, structure)
 from .stats.estimate import Estimate, finite_or_none
 from .stats.lsq import FitError
 from .stats.schema import SCHEMA_NAME, SCHEMA_VERSION

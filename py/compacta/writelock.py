@@ -110,6 +110,26 @@ def _remove(name: str) -> None:
         pass
 
 
+def remove_free_lock(name) -> bool:
+    """Remove the lock file `name` when no process holds it (one a killed writer left); True if removed. It is
+    taken before it is removed, as its holder removes it on release, so a writer that opens it meanwhile finds
+    that the name no longer leads to the file it locked and tries again (acquire)."""
+    try:
+        fd = os.open(os.fspath(name), os.O_RDWR)
+    except OSError:
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        return False                      # a live writer holds it (or the filesystem has no flock)
+    removed = _same_file(fd, os.fspath(name))
+    if removed:
+        _remove(os.fspath(name))
+    os.close(fd)
+    return removed
+
+
 def remove_stale_temporaries(path: str) -> list[str]:
     """Removes `.NAME.creating-PID` and `.NAME.resuming-PID` beside `path` whose PID no longer runs."""
     folder, name = os.path.split(path)

@@ -4,9 +4,12 @@
     compacta campaign note study/ --beds 40k --clear
 
 DIR/notes.json holds {run name: {reason, time}}. Status and the report show a run's note for as long as the
-run is not done; a note changes nothing that `campaign run` does. The command may run while a client computes
-the campaign: the client never writes this file, and a lock beside it keeps two note commands from losing
-each other's change.
+run is not done; a note changes nothing that `campaign run` does. A note belongs to the run's identity (its
+name carries the compaction hash): after a change of settings or versions makes new runs of the same rows,
+their old notes are no longer shown, and `--clear` with no selection removes every note, those too. The
+command may run while a client computes the campaign: the client never writes this file, and a lock beside it
+keeps two note commands from losing each other's change. A notes file that cannot be read makes status and
+the report warn and go on without notes (`read`), so that it cannot cost the report of a long campaign.
 """
 from __future__ import annotations
 
@@ -40,11 +43,19 @@ class RunNotes:
             raise CampaignError(f"{self.path}: not a version-{NOTES_VERSION} campaign notes file")
         return data["runs"]
 
+    def read(self) -> tuple:
+        """(notes, warnings): the notes, or {} and the reason when the file cannot be read."""
+        try:
+            return self.load(), []
+        except CampaignError as err:
+            return {}, [f"notes not shown: {err}"]
+
     def set(self, names, reason: str | None) -> None:
-        """Record `reason` against each run of `names`; None clears their notes."""
+        """Record `reason` against each run of `names` (None: every run with a note); a reason of None clears
+        their notes."""
         with self._locked():
             notes = self.load()
-            for name in names:
+            for name in list(notes) if names is None else names:
                 if reason is None:
                     notes.pop(name, None)
                 else:

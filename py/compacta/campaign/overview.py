@@ -18,7 +18,7 @@ STATES = ("done", "running", "failed", "pending")
 
 def collect(directory) -> dict:
     directory = directory if isinstance(directory, CampaignDirectory) else CampaignDirectory(directory)
-    notes = RunNotes(directory).load()
+    notes, warnings = RunNotes(directory).read()
     rows = []
     for run, state in directory.states():
         spec = run["spec"]
@@ -33,7 +33,7 @@ def collect(directory) -> dict:
         rows.append(row)
     client = directory.client()
     return {"counts": {s: sum(r["state"] == s for r in rows) for s in STATES}, "runs": rows,
-            "client": client}
+            "client": client, "warnings": warnings}
 
 
 def left(directory: CampaignDirectory, run: dict, state: str, notes: dict) -> dict:
@@ -42,7 +42,7 @@ def left(directory: CampaignDirectory, run: dict, state: str, notes: dict) -> di
     if state == "failed":
         error = directory.load_error(run["name"], run["hash"]) or {}
         out["error"] = f"{error.get('type')}: {error.get('message')}"
-    progress = directory.progress(run["name"])
+    progress = directory.progress(run["name"], running=state == "running")
     if progress is not None:
         out["progress"] = progress
     if run["name"] in notes:
@@ -72,6 +72,7 @@ def format_status(info: dict) -> str:
         lines.append(f"{row['name']:<40} {row['state']:<8} {rho:>7} {seconds:>8}  {detail}")
     counts = info["counts"]
     lines.append(", ".join(f"{counts[s]} {s}" for s in STATES) + f" of {len(info['runs'])}")
+    lines.extend(f"warning: {text}" for text in info.get("warnings", []))
     client = info["client"]
     if client:
         lines.append(f"client pid {client['pid']} on {client['host']}, running for "

@@ -43,8 +43,8 @@ def run(table, out, *, beds=None, m=None, scheduler: str | None = None, workers:
     {done, failed, computed}, or {planned, to_run, computed} for a dry run (planned: the selected runs)."""
     campaign = table if isinstance(table, table_module.Campaign) else table_module.load(table)
     planned = plan(campaign)
-    chosen = {id(spec) for spec in table_module.restrict(campaign, beds, m).runs}   # the table's own RunSpecs
-    selected = [p for p, spec in zip(planned, campaign.runs) if id(spec) in chosen]
+    chosen = table_module.restrict(campaign, beds, m).runs
+    selected = [p for p, spec in zip(planned, campaign.runs) if spec in chosen]   # plan() refuses duplicates
     directory = CampaignDirectory(out)
     specs = {p["name"]: table_module.RunSpec.from_json(p["spec"]) for p in selected}
     todo = [p for p in selected if not directory.is_done(p["name"], p["hash"])

@@ -7,10 +7,12 @@ and, for each pair of beds adjacent in D/2R, the difference in units of its expe
 
     z = (x_larger - x_smaller) / (s * sqrt(1/n_larger + 1/n_smaller)),
 
-with s the seed-to-seed standard deviation of that statistic pooled over every bed and m that has two or more
-seeds (the root mean square of their standard deviations) and n the seeds behind each value. The study has
-seeds on its smallest bed only, whose spread is the largest of the beds (a larger bed averages over more
-spheres), so z is if anything too small: a drift it flags is there.
+with s the root mean square of that statistic's seed-to-seed standard deviations over every bed and m that has
+two or more seeds, and n the seeds behind each value. The study has seeds on its smallest bed only, whose
+spread is the largest of the beds (a larger bed averages over more spheres), which makes z smaller rather
+than larger. But s rests on few seeds (z is a t-like ratio with their degrees of freedom), and the table
+makes dozens of comparisons, so a few |z| above 2 come by chance: a drift is one that holds across m and
+grows with the step in D/2R.
 
 Over all m, each pair of beds gets the mean z and the range of z. The mean is judged as one z, not with an
 error shrunk by the number of m: the runs of one seed start from the same deposited bed at every m, and on the
@@ -87,7 +89,8 @@ def _mean(items):
 
 
 def _pooled_std(values: dict) -> dict:
-    """Root mean square over (bed, m) groups of two or more seeds of each statistic's standard deviation."""
+    """Root mean square over (bed, m) groups of two or more seeds of each statistic's standard deviation (the
+    groups weighted alike: the study's have four seeds each)."""
     out = {}
     for key in KEYS:
         variances = []

@@ -1,7 +1,8 @@
 """The campaign directory: one recording and one analysis per run, named by the run's hash::
 
     DIR/campaign.toml          the table the last `campaign run` used
-    DIR/plan.json              its runs: name, hash, complete settings (status and report read only this)
+    DIR/plan.json              all its runs, whatever that client selected: name, hash, complete settings
+                               (status and report take the runs from this)
     DIR/runs/NAME.h5           the recording (doc/file-format.md)
     DIR/runs/NAME.compaction.json   written once the recording is in place: compaction hash, steps, seconds,
                                final state; a run that has it is only analysed again when its analysis
@@ -12,13 +13,14 @@
     DIR/runs/NAME.curve.txt    the compaction curve as `compacta compact` prints it
     DIR/runs/NAME.partial.h5   the complete records of a compaction whose client or worker was killed; the
                                next `campaign run` resumes the run from its last record (compacta.resume)
+    DIR/notes.json             why runs are left (`campaign note`, notes.py; the client never writes it)
     DIR/log.jsonl              one line per event (submitted, done, failed) with time, host and pid
     DIR/client.json            the running client: pid, host, the runs on workers now
     DIR/summary.json, DIR/summary.md, DIR/figures/   written by `campaign report` (and at the end of `run`)
 
-Only the client writes these files; workers hand their results back (a local pool's workers, and a cluster's
-with --workers-write, leave the recording in a DIR/runs/.tmp-* file that the client renames). A lock file
-lets one client at a time run a campaign directory.
+Only the client writes these files, notes.json aside; workers hand their results back (a local pool's
+workers, and a cluster's with --workers-write, leave the recording in a DIR/runs/.tmp-* file that the client
+renames). A lock file lets one client at a time run a campaign directory.
 """
 from __future__ import annotations
 
@@ -165,15 +167,20 @@ class CampaignDirectory:
             out.append((run, state))
         return out
 
-    def progress(self, name: str) -> dict | None:
-        """How far a run that is not done has compacted: {records, rho, source} from the recording a worker is
-        writing now ("running") or the partial one it resumes from ("partial"); None without either."""
-        writing = sorted(self.runs_dir.glob(f".tmp-{name}-*.h5"), key=lambda path: path.stat().st_mtime)
-        for path, source in [(path, "running") for path in reversed(writing)] + [(self.partial(name), "partial")]:
+    def progress(self, name: str, running: bool) -> dict | None:
+        """How far a run that is not done has compacted: {records, rho, source}. For a run on a worker now
+        (`running`), from the recording the worker writes ("running"; a local pool's, or a cluster's with
+        --workers-write); else from what the next client resumes from ("partial": the partial recording, or a
+        recording a stopped worker left). None without records."""
+        candidates = [self.partial(name)] + list(self.runs_dir.glob(f".tmp-{name}-*.h5"))
+        best = None
+        for path in candidates:
             reached = _reached(path)
-            if reached is not None:
-                return {**reached, "source": source}
-        return None
+            if reached is not None and (best is None or reached["records"] > best["records"]):
+                best = reached
+        if best is None:
+            return None
+        return {**best, "source": "running" if running else "partial"}
 
     # ---- writing results (client only)
     def store(self, run: dict, result: dict) -> str:
@@ -253,9 +260,7 @@ class CampaignDirectory:
             with contextlib.suppress(OSError):
                 path.unlink()
         for path in self.runs_dir.glob("..tmp-*.lock"):      # writer locks (writelock.py) of those recordings
-            if writelock.holder(path.parent / path.name[1:-len(".lock")]) is None:
-                with contextlib.suppress(OSError):
-                    path.unlink()
+            writelock.remove_free_lock(path)
 
     @contextlib.contextmanager
     def exclusive(self):

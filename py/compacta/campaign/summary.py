@@ -13,6 +13,7 @@ summary.json (format "compacta-campaign-summary", version 1)::
            compaction resumed from a killed one's records: its times cover the steps after it)}; for a failed run
            error {type, message, stage, step, density}; for a run not done, progress {records, rho, source} when
            it has records (overview.py) and note, the reason it is left (notes.py), when it has one
+  warnings  present when the notes could not be read (notes.py): the reason
   fits     per bed: beta and K, K_over_kappa across m (fits.py)
   states   per bed, per done run: the force and radius distribution parameters and the fabric coefficients
            of each analysed state (rho, pp/pw fits, all/strong a20, a40, a60)
@@ -52,7 +53,7 @@ EQUATION_KEYS = {"heckel": ("P_y", "D_A", "D_B"), "kawakita": ("a", "P_K"),
 
 def summarize(directory: CampaignDirectory) -> dict:
     plan = directory.plan()
-    notes = RunNotes(directory).load()
+    notes, warnings = RunNotes(directory).read()
     rows, states, structure, cells, curves = [], {}, {}, {}, {}
     counts = {"done": 0, "failed": 0, "running": 0, "pending": 0}
     for run, state in directory.states():
@@ -91,6 +92,8 @@ def summarize(directory: CampaignDirectory) -> dict:
     comparison = sizes.compare(summary, bed_sizes)
     if comparison:
         summary["sizes"] = comparison
+    if warnings:
+        summary["warnings"] = warnings
     if structure:
         summary["structure"] = structure
     if cells:
@@ -187,9 +190,10 @@ def _bracket(onset) -> str:
 
 def markdown_table(summary: dict) -> str:
     """The runs as a Markdown table (value [95 % interval]), then the fits across m."""
-    lines = ["| bed | m | seed | state | ρ_c | Z̄_c | θ | β | K/κ | onset bracket | final ρ | steps | "
-             "compaction wall [s] | analysis wall [s] | compaction CPU [s] | analysis CPU [s] |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [line for text in summary.get("warnings", []) for line in (f"Warning: {text}", "")]
+    lines += ["| bed | m | seed | state | ρ_c | Z̄_c | θ | β | K/κ | onset bracket | final ρ | steps | "
+              "compaction wall [s] | analysis wall [s] | compaction CPU [s] | analysis CPU [s] |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in summary["runs"]:
         timing = row.get("timing", {})
         seconds = [timing.get(k) for k in ("compaction_seconds", "analysis_seconds", "compaction_cpu_seconds",
@@ -233,7 +237,8 @@ def _equation_table(rows) -> list:
         for name, keys in EQUATION_KEYS.items():
             fit = row.get(name) or {"error": "not fitted"}
             if "error" in fit:
-                cells += [f"error: {fit['error']}"] + ["–"] * len(keys)
+                text = fit["error"] if len(fit["error"]) <= 60 else fit["error"][:57] + "..."   # all in summary.json
+                cells += [f"error: {text}"] + ["–"] * len(keys)
             else:
                 r2 = fit.get("r_squared")
                 cells += [_cell(fit.get(k)) for k in keys] + ["–" if r2 is None else f"{r2:.4f}"]

@@ -44,7 +44,8 @@ def add_parser(subparsers):
     note.add_argument("--seeds", nargs="+", type=int, metavar="SEED", help="the runs of these seeds (default: any)")
     what = note.add_mutually_exclusive_group(required=True)
     what.add_argument("--reason", help="the reason, one line")
-    what.add_argument("--clear", action="store_true", help="remove the selected runs' notes")
+    what.add_argument("--clear", action="store_true", help="remove the selected runs' notes (no selection: "
+                      "every note)")
     note.set_defaults(func=_note)
     report = sub.add_parser("report", help="write DIR/summary.json and DIR/figures/")
     report.add_argument("dir", metavar="DIR")
@@ -90,8 +91,15 @@ def _note(args) -> int:
         if reason == "":
             raise CampaignError("--reason is empty: say why the runs are left, or use --clear")
         directory = CampaignDirectory(args.dir)
-        names = select(directory.plan(), beds=args.beds, m=args.m, seeds=args.seeds)
-        RunNotes(directory).set(names, reason)
+        plan = directory.plan()
+        notes = RunNotes(directory)
+        if reason is None and not (args.beds or args.m or args.seeds):
+            count = len(notes.load())
+            notes.set(None, None)            # every note, also those of runs no longer in the plan
+            print(f"cleared {count} note(s)")
+            return 0
+        names = select(plan, beds=args.beds, m=args.m, seeds=args.seeds)
+        notes.set(names, reason)
         print(f"{'cleared the notes of' if reason is None else 'noted'} {len(names)} run(s)")
         return 0
     return _guard(action)

@@ -13,8 +13,9 @@ Unlike Heckel's and Kawakita's, the equation has no linear form: it is nonlinear
 with the pressures scaled by their largest value, and a_i >= 0. The sum of two exponentials of 1/P has
 minima in which one term stands in for the other, so the fit starts from a grid of pressure-scale pairs and
 keeps the best. Intervals are Student-t 95 % at n - 4 degrees of freedom from the covariance s^2 (J^T J)^-1 at
-the minimum (so a k's interval maps from ln k's end to end); a fit whose two terms the data cannot tell
-apart (J^T J singular, or a_i at its bound of zero) is an error that says so, not a number.
+the minimum (so a k's interval maps from ln k's end to end; a share's lower end stops at 0, marked as at the
+bound); a fit whose two terms the data cannot tell apart (J^T J singular, or a_i at its bound of zero) is an
+error that says so, not a number.
 """
 from __future__ import annotations
 
@@ -101,20 +102,22 @@ def cooper_eaton(rho, pressure, initial_density: float, pressure_range=None) -> 
     if 1.0 / np.linalg.cond(information) < RCOND_SINGULAR:
         raise EquationFitError("the two terms cannot be told apart on this curve (singular J^T J): "
                                "their pressure scales or shares trade off against each other")
-    covariance = s2 * np.linalg.inv(information)
+    try:
+        covariance = s2 * np.linalg.inv(information)
+    except np.linalg.LinAlgError:
+        raise EquationFitError("the two terms cannot be told apart on this curve (J^T J not invertible)") from None
     t95 = float(scipy_stats.t.ppf(0.975, dof))
     se = np.sqrt(np.maximum(np.diag(covariance), 0.0))
     order = (0, 1) if x[2] <= x[3] else (1, 0)        # term 1 is the one of the lower pressure scale
     parameters = {}
     for label, term in zip(("1", "2"), order):
-        parameters[f"a_{label}"] = Estimate(float(x[term]), (float(x[term] - t95 * se[term]),
-                                                            float(x[term] + t95 * se[term])))
-        ln_k = Estimate(float(x[2 + term]), (float(x[2 + term] - t95 * se[2 + term]),
-                                             float(x[2 + term] + t95 * se[2 + term])))
-        parameters[f"k_{label}"] = ln_k.mapped(lambda v: scale * math.exp(v))
+        parameters[f"a_{label}"] = _share(float(x[term]), t95 * float(se[term]))
+        half = t95 * float(se[2 + term])
+        parameters[f"k_{label}"] = Estimate(scale * math.exp(x[2 + term]),
+                                            (_scaled_exp(scale, x[2 + term] - half),
+                                             _scaled_exp(scale, x[2 + term] + half)))
     sum_se = math.sqrt(max(covariance[0, 0] + covariance[1, 1] + 2.0 * covariance[0, 1], 0.0))
-    a_sum = float(x[0] + x[1])
-    parameters["a_sum"] = Estimate(a_sum, (a_sum - t95 * sum_se, a_sum + t95 * sum_se))
+    parameters["a_sum"] = _share(float(x[0] + x[1]), t95 * sum_se)
     total = float(np.sum((f - f.mean()) ** 2))
     r_squared = 1.0 - float(residuals @ residuals) / total if total > 0.0 else float("nan")
     notes = []
@@ -123,6 +126,19 @@ def cooper_eaton(rho, pressure, initial_density: float, pressure_range=None) -> 
         notes.append("the intervals of k_1 and k_2 overlap: the two pressure scales are not resolved apart")
     return CooperEatonFit(parameters, int(d.size), r_squared, float(np.max(np.abs(residuals))),
                           (float(p.min()), float(p.max())), (float(d.min()), float(d.max())), requested, notes)
+
+
+def _share(value: float, half: float) -> Estimate:
+    """A share a >= 0 with its symmetric interval, the lower end held at the constraint a >= 0 (marked)."""
+    low = value - half
+    return Estimate(value, (max(low, 0.0), value + half), at_bound=(low < 0.0, False))
+
+
+def _scaled_exp(scale: float, ln_value: float):
+    """scale e^ln_value for an interval end; None (unbounded) past what a double holds."""
+    if ln_value > 700.0:
+        return None
+    return scale * math.exp(ln_value)
 
 
 def _best_minimum(u, f):

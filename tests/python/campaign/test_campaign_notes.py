@@ -4,6 +4,7 @@ one) and the reason it is left, recorded with `compacta campaign note`."""
 import json
 import os
 import shutil
+import time
 
 import pytest
 
@@ -54,21 +55,30 @@ def test_a_run_not_done_shows_its_progress(selected_run, capsys):
     directory = CampaignDirectory(out)
     rows = _rows(out)
     done = directory.recording(rows["tiny", 1]["name"])
+    with compacta.open(done) as rec:
+        records, rho = len(rec), float(rec.observable("density")[-1])
     shutil.copy(done, directory.partial(rows["tiny", 3]["name"]))
     writing = directory.runs_dir / f".tmp-{rows['small', 1]['name']}-4242.h5"
     shutil.copy(done, writing)
     try:
         rows = _rows(out)
-        assert rows["tiny", 3]["progress"]["source"] == "partial"
-        assert rows["small", 1]["progress"]["source"] == "running"
-        with compacta.open(done) as rec:
-            records, rho = len(rec), float(rec.observable("density")[-1])
-        assert rows["tiny", 3]["progress"]["records"] == records
-        assert rows["tiny", 3]["progress"]["rho"] == pytest.approx(rho, rel=1e-15)
+        assert rows["tiny", 3]["progress"] == {"records": records, "rho": pytest.approx(rho, rel=1e-15),
+                                               "source": "partial"}
+        # a worker's recording with no client running it: what the next client resumes from
+        assert rows["small", 1]["progress"]["source"] == "partial"
         assert cli.main(["campaign", "status", str(out)]) == 0
-        printed = capsys.readouterr().out
-        assert f"partial, resumes: {records} records to rho {rho:.4f}" in printed
-        assert f"compacting: {records} records" in printed
+        assert f"partial, resumes: {records} records to rho {rho:.4f}" in capsys.readouterr().out
+        # the same recording while the live client reports the run on a worker
+        directory.set_running({rows["small", 1]["name"]}, time.time())
+        try:
+            rows = _rows(out)
+            assert rows["small", 1]["state"] == "running"
+            assert rows["small", 1]["progress"] == {"records": records, "rho": pytest.approx(rho, rel=1e-15),
+                                                    "source": "running"}
+            assert cli.main(["campaign", "status", str(out)]) == 0
+            assert f"compacting: {records} records to rho {rho:.4f}" in capsys.readouterr().out
+        finally:
+            directory.clear_client()
     finally:
         directory.partial(rows["tiny", 3]["name"]).unlink()
         writing.unlink()
@@ -87,7 +97,11 @@ def test_a_note_names_why_runs_are_left(selected_run, capsys):
     summary = summarize(CampaignDirectory(out))
     assert {row["note"] for row in summary["runs"] if "note" in row} == {REASON, "a run that is done"}
     assert f"| small | 3 | 1 | pending; note: {REASON} |" in markdown_table(summary)
-    assert cli.main(["campaign", "note", str(out), "--clear"]) == 0
+    RunNotes(out).set(["a-run-of-other-settings"], "an orphan: its run left the plan")
+    assert cli.main(["campaign", "note", str(out), "--beds", "small", "--clear"]) == 0
+    assert set(RunNotes(out).load()) == {"a-run-of-other-settings", rows["tiny", 1]["name"]}
+    assert cli.main(["campaign", "note", str(out), "--clear"]) == 0     # no selection: every note
+    assert "cleared 2 note(s)" in capsys.readouterr().out
     assert RunNotes(out).load() == {}
 
 
@@ -99,12 +113,16 @@ def test_bad_selections_and_notes_files_are_named(selected_run, capsys):
     assert "--reason is empty" in capsys.readouterr().err
     notes = RunNotes(out).path
     try:
+        # status and the report warn and go on: a notes file must not cost a long campaign its report
         notes.write_text(json.dumps({"format": "something else"}))
-        assert cli.main(["campaign", "status", str(out)]) == 2
-        assert "not a version-1 campaign notes file" in capsys.readouterr().err
+        assert cli.main(["campaign", "status", str(out)]) == 0
+        assert "warning: notes not shown" in capsys.readouterr().out
+        assert "not a version-1 campaign notes file" in markdown_table(summarize(CampaignDirectory(out)))
         notes.write_text("{")
-        assert cli.main(["campaign", "status", str(out)]) == 2
-        assert "notes.json: unreadable" in capsys.readouterr().err
+        assert cli.main(["campaign", "status", str(out)]) == 0
+        assert "notes.json: unreadable" in capsys.readouterr().out
+        assert cli.main(["campaign", "note", str(out), "--reason", REASON]) == 2    # it is not overwritten
+        assert "notes.json: unreadable" in capsys.readouterr().err and notes.read_text() == "{"
     finally:
         notes.unlink()
 
