@@ -11,7 +11,7 @@ with s the root mean square of that statistic's seed-to-seed standard deviations
 two or more seeds, and n the seeds behind each value. The study has seeds on its smallest bed only, whose
 spread is the largest of the beds (a larger bed averages over more spheres), which makes z smaller rather
 than larger. But s rests on few seeds (z is a t-like ratio with their degrees of freedom), and the table
-makes dozens of comparisons, so a few |z| above 2 come by chance: a drift is one that holds across m and
+makes dozens of comparisons, so a few z beyond ±2 come by chance: a drift is one that holds across m and
 grows with the step in D/2R.
 
 Over all m, each pair of beds gets the mean z and the range of z. The mean is judged as one z, not with an
