@@ -19,7 +19,7 @@ import json
 import time
 
 from .store import CampaignDirectory, write_json
-from .table import CampaignError
+from .table import CampaignError, selects
 
 NOTES_FORMAT = "compacta-campaign-notes"
 NOTES_VERSION = 1
@@ -75,17 +75,9 @@ class RunNotes:
 def select(plan: dict, beds=None, m=None, seeds=None) -> list:
     """Names of the planned runs on these beds, at these exponents and seeds (None: any); CampaignError when
     none matches, so that a mistyped selection is not a silent no-op."""
-    wanted_m = None if not m else {float(v) for v in m}
-    names = []
-    for run in plan["runs"]:
-        spec = run["spec"]
-        if beds and spec["bed"]["name"] not in set(beds):
-            continue
-        if wanted_m is not None and float(spec["law"]["m"]) not in wanted_m:
-            continue
-        if seeds and int(spec["bed"]["seed"]) not in {int(s) for s in seeds}:
-            continue
-        names.append(run["name"])
+    names = [run["name"] for run in plan["runs"]
+             if selects(run["spec"]["bed"]["name"], run["spec"]["law"]["m"], run["spec"]["bed"]["seed"],
+                        beds=beds, exponents=m, seeds=seeds)]
     if not names:
         asked = "; ".join(f"{label} {', '.join(str(v) for v in values)}"
                           for label, values in (("beds", beds), ("m", m), ("seeds", seeds)) if values)

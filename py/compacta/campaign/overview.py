@@ -29,6 +29,9 @@ def collect(directory) -> dict:
             row["seconds"] = campaign.get("seconds")
             row["final_rho"] = campaign.get("compaction", {}).get("final", {}).get("density")
         else:
+            if state == "failed":
+                error = directory.load_error(run["name"], run["hash"]) or {}
+                row["error"] = f"{error.get('type')}: {error.get('message')}"
             row.update(left(directory, run, state, notes))
         rows.append(row)
     client = directory.client()
@@ -37,11 +40,8 @@ def collect(directory) -> dict:
 
 
 def left(directory: CampaignDirectory, run: dict, state: str, notes: dict) -> dict:
-    """What status and the report say of a run that is not done: its error, its progress, its note."""
+    """What status and the report say of a run that is not done, besides its error: its progress, its note."""
     out = {}
-    if state == "failed":
-        error = directory.load_error(run["name"], run["hash"]) or {}
-        out["error"] = f"{error.get('type')}: {error.get('message')}"
     progress = directory.progress(run["name"], running=state == "running")
     if progress is not None:
         out["progress"] = progress

@@ -29,7 +29,7 @@ from __future__ import annotations
 import math
 import statistics
 
-from .curves import SPREAD_KEYS, STATE_COLUMNS, headline
+from .curves import SPREAD_KEYS, STATE_COLUMNS, headline, moments
 
 STATE_KEYS = tuple(f"{key}_{param}_{where}" for where in ("first", "last") for key, param, _ in STATE_COLUMNS)
 TITLES = {"onset": "onset", "rho_c": "ρ_c", "Z_c": "Z̄_c", "theta": "θ", "beta": "β", "K_over_kappa": "K/κ",
@@ -84,8 +84,8 @@ def compare(summary: dict, bed_sizes: dict) -> dict | None:
 
 
 def _mean(items):
-    present = [v for v in items if v is not None]
-    return {"mean": statistics.fmean(present), "n": len(present)} if present else None
+    stats = moments([v for v in items if v is not None])
+    return None if stats is None else {"mean": stats["mean"], "n": stats["n"]}
 
 
 def _pooled_std(values: dict) -> dict:

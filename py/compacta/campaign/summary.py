@@ -73,7 +73,7 @@ def summarize(directory: CampaignDirectory) -> dict:
                 cells[run["name"]] = {"bed": row["bed"], "m": row["m"], "seed": row["seed"],
                                       "states": [laguerre.headline(s) for s in analysis["laguerre"]["states"]]}
         else:
-            row.update({k: v for k, v in left(directory, run, state, notes).items() if k != "error"})
+            row.update(left(directory, run, state, notes))
             if state == "failed":
                 error = directory.load_error(run["name"], run["hash"]) or {}
                 row["error"] = {k: error.get(k) for k in ("type", "message", "stage", "step", "density")}

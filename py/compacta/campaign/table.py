@@ -200,7 +200,7 @@ def restrict(campaign: Campaign, beds=None, m=None) -> Campaign:
         if unknown:
             raise CampaignError(f"bed(s) {', '.join(unknown)} have no runs in campaign {campaign.name!r} "
                                 f"(its beds: {', '.join(sorted(names))})")
-        runs = [r for r in runs if r.bed["name"] in set(beds)]
+        runs = [r for r in runs if selects(r.bed["name"], r.m, r.bed["seed"], beds=beds)]
     if m:
         exponents = {float(r.m) for r in runs}
         unknown = sorted(set(float(v) for v in m) - exponents)
@@ -208,8 +208,15 @@ def restrict(campaign: Campaign, beds=None, m=None) -> Campaign:
             raise CampaignError(f"m = {', '.join(f'{v:g}' for v in unknown)} has no runs in campaign "
                                 f"{campaign.name!r}{' on these beds' if beds else ''} (its m: "
                                 f"{', '.join(f'{v:g}' for v in sorted(exponents))})")
-        runs = [r for r in runs if float(r.m) in {float(v) for v in m}]
+        runs = [r for r in runs if selects(r.bed["name"], r.m, r.bed["seed"], exponents=m)]
     return Campaign(name=campaign.name, runs=runs, source=campaign.source)
+
+
+def selects(bed: str, m: float, seed: int, beds=None, exponents=None, seeds=None) -> bool:
+    """Whether a run of this bed, m and seed is among the beds, exponents and seeds asked for (None or empty:
+    any). `campaign run --beds/--m` and `campaign note` select runs with it."""
+    return ((not beds or bed in set(beds)) and (not exponents or float(m) in {float(v) for v in exponents})
+            and (not seeds or int(seed) in {int(v) for v in seeds}))
 
 
 def _bed_definitions(custom) -> dict:
