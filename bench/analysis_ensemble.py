@@ -42,7 +42,7 @@ def near_onset_slope(curve: dict, low: float, high: float):
 
 
 COOPER_EATON = (("ce_a_1", "C–E a_1"), ("ce_k_1", "k_1 [Pa]"), ("ce_a_2", "a_2"), ("ce_k_2", "k_2 [Pa]"),
-                ("ce_a_sum", "a_1 + a_2"), ("ce_r_squared", "C–E R²"))
+                ("ce_a_sum", "a_1 + a_2"), ("ce_r_squared", "C–E R²"), ("ce_f_at_rho_c", "F at ρ_c"))
 
 
 def cooper_eaton_row(analysis: dict, curve: dict) -> dict:
@@ -59,6 +59,9 @@ def cooper_eaton_row(analysis: dict, curve: dict) -> dict:
         return {key: None for key, _ in COOPER_EATON}
     out = {f"ce_{name}": fit[name]["value"] for name in ("a_1", "k_1", "a_2", "k_2", "a_sum")}
     out["ce_r_squared"] = fit["fit"]["r_squared"]
+    # F at the jamming point, which a_1 (the jump at the onset) is read against
+    out["ce_f_at_rho_c"] = (None if curve["rho_c"] is None or curve["initial_density"] is None else
+                            float(cooper_eaton.fractional_compaction(curve["rho_c"], curve["initial_density"])))
     return out
 
 
