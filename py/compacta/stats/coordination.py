@@ -64,6 +64,21 @@ def non_rattlers(n: int, i, j, wall_particle, min_contacts: int = RATTLER_MIN_CO
         active &= ~rattlers
 
 
+def isostatic_ratio(n: int, i, j, wall_particle) -> float:
+    """N_c / (3 N_nr) of the network left after rattler removal: its contacts (pairs between two of its
+    particles, and wall contacts) over its force-balance equations. Frictionless spheres jam isostatic, at 1;
+    the walls are imposed, so a wall contact is an unknown and adds no equation. NaN when no particle is left.
+    (i, j, wall_particle: the contacts to count, e.g. the non-zero ones.)"""
+    i, j = np.asarray(i, np.int64), np.asarray(j, np.int64)
+    wall_particle = np.asarray(wall_particle, np.int64)
+    active, _ = non_rattlers(n, i, j, wall_particle)
+    kept = int(active.sum())
+    if kept == 0:
+        return float("nan")
+    contacts = np.count_nonzero(active[i] & active[j]) + np.count_nonzero(active[wall_particle])
+    return float(contacts) / (3.0 * kept)
+
+
 def contacts_per_particle(radii, pairs: dict, walls: dict, eps_tol: float) -> float:
     """Non-zero contacts per particle over the whole bed: a pair counts at both ends, a wall contact once
     (the criteria of nonzero_pairs and nonzero_walls; no bulk selection, rattlers kept)."""

@@ -110,3 +110,25 @@ def test_coordination_through_a_recording(tmp_path):
     # with a gap of 21 radii no particle is in the bulk: Z is undetermined (null), not 0
     steps = analyze(path, states=[], gap_in_radii=21.0).json["steps"]
     assert steps["Z"] == [None] and steps["n_bulk"] == [0]
+
+
+def ring(n: int, reach: int):
+    """Each particle touches the next `reach` ones around a ring: 2 reach contacts each, n reach in all."""
+    i = np.repeat(np.arange(n), reach)
+    j = (i + np.tile(np.arange(1, reach + 1), n)) % n
+    return i, j
+
+
+def test_isostatic_ratio_counts_contacts_against_force_balance_equations():
+    # Z = 6 everywhere is isostatic (ratio 1), Z = 12 (an fcc crystal's count) twice that
+    for reach, expected in ((3, 1.0), (6, 2.0)):
+        i, j = ring(40, reach)
+        assert co.isostatic_ratio(40, i, j, []) == pytest.approx(expected)
+    # a particle held by 3 contacts is a rattler: it and its contacts leave, the ring's ratio stays 1
+    i, j = ring(40, 3)
+    i, j = np.append(i, [40, 40, 40]), np.append(j, [0, 10, 20])
+    assert co.isostatic_ratio(41, i, j, []) == pytest.approx(1.0)
+    # with two wall contacts it has 4 and stays: 5 contacts more (3 pairs, 2 walls) for 3 equations more
+    assert co.isostatic_ratio(41, i, j, [40, 40]) == pytest.approx((120 + 5) / (3 * 41))
+    # a network of rattlers only leaves nothing to count
+    assert np.isnan(co.isostatic_ratio(4, [0, 1, 2], [1, 2, 3], []))
