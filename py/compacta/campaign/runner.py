@@ -36,20 +36,27 @@ def plan(campaign) -> list:
 
 
 def run(table, out, *, beds=None, m=None, scheduler: str | None = None, workers: int | None = None,
-        dry_run: bool = False, retry_failed: bool = False, workers_write: bool = False, report: bool = True,
-        echo=sys.stdout) -> dict:
+        dry_run: bool = False, retry_failed: bool = False, reanalyse: bool = False, workers_write: bool = False,
+        report: bool = True, echo=None) -> dict:
     """Run a campaign table into directory `out`: only the runs of `beds` and exponents `m`, if given, while
-    the directory's plan (what status and the report show) is the whole table. Returns the counts
-    {done, failed, computed}, or {planned, to_run, computed} for a dry run (planned: the selected runs)."""
+    the directory's plan (what status and the report show) is the whole table. `reanalyse`: the selected done
+    runs are analysed again from their recordings, by this compacta (a new statistic within the same analysis
+    schema does not make a run pending by itself). Returns the counts {done, failed, computed}, or {planned,
+    to_run, computed} for a dry run (planned: the selected runs). Messages go to `echo` (default: sys.stdout at
+    the time of the call)."""
+    echo = sys.stdout if echo is None else echo
     campaign = table if isinstance(table, table_module.Campaign) else table_module.load(table)
     planned = plan(campaign)
     chosen = table_module.restrict(campaign, beds, m).runs
     selected = [p for p, spec in zip(planned, campaign.runs) if spec in chosen]   # plan() refuses duplicates
     directory = CampaignDirectory(out)
     specs = {p["name"]: table_module.RunSpec.from_json(p["spec"]) for p in selected}
-    todo = [p for p in selected if not directory.is_done(p["name"], p["hash"])
+    recorded = {p["name"] for p in selected
+                if directory.load_compaction(p["name"], p["compaction_hash"]) is not None}
+    todo = [p for p in selected
+            if (not directory.is_done(p["name"], p["hash"]) or (reanalyse and p["name"] in recorded))
             and (retry_failed or directory.load_error(p["name"], p["hash"]) is None)]
-    reuse = {p["name"] for p in todo if directory.load_compaction(p["name"], p["compaction_hash"]) is not None}
+    reuse = {p["name"] for p in todo} & recorded
     finished = len(selected) - len(todo)
     # Longest first (the shortest wall time); a run whose recording exists is only analysed: charged nothing.
     todo.sort(key=lambda p: 0.0 if p["name"] in reuse else -cost.run_seconds(specs[p["name"]]))

@@ -29,6 +29,8 @@ def add_parser(subparsers):
     run.add_argument("--m", nargs="+", type=float, metavar="M", help="only the runs at these exponents "
                      "(e.g. --beds 40k --m 1 10); the directory's plan stays the whole table")
     run.add_argument("--retry-failed", action="store_true", help="run the failed runs again")
+    run.add_argument("--reanalyse", action="store_true", help="analyse the done runs again from their "
+                     "recordings (after an upgrade that adds statistics)")
     run.add_argument("--dry-run", action="store_true", help="print the plan and its estimated cost only")
     run.add_argument("--no-report", action="store_true", help="do not write the summary at the end")
     run.set_defaults(func=_run)
@@ -71,7 +73,7 @@ def _run(args) -> int:
     def action():
         counts = runner.run(args.table, args.out, beds=args.beds, m=args.m, scheduler=args.scheduler,
                             workers=args.workers, dry_run=args.dry_run, retry_failed=args.retry_failed,
-                            workers_write=args.workers_write, report=not args.no_report)
+                            reanalyse=args.reanalyse, workers_write=args.workers_write, report=not args.no_report)
         return 1 if counts.get("failed") else 0
     return _guard(action)
 
