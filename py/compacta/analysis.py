@@ -165,10 +165,13 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
     # time left it shows is roughly right.
     expected = n_records + STATE_COST * (auto_states if states in (None, "auto") else
                                          n_records if states == "all" else len(states))
+    network = []     # the same count at the solvers' force threshold (coordination.NETWORK_EPS)
     for k in range(n_records):
-        rows.append(coordination.coordination(
-            rec.positions(k), radii, rec.pair_contacts(k), rec.wall_contacts(k), die_radius,
-            float(obs["lower_punch_z"][k]), float(obs["upper_punch_z"][k]), eps_tol, gap))
+        positions, pairs, walls = rec.positions(k), rec.pair_contacts(k), rec.wall_contacts(k)
+        punches = float(obs["lower_punch_z"][k]), float(obs["upper_punch_z"][k])
+        rows.append(coordination.coordination(positions, radii, pairs, walls, die_radius, *punches, eps_tol, gap))
+        network.append(coordination.coordination(positions, radii, pairs, walls, die_radius, *punches,
+                                                 coordination.NETWORK_EPS, gap))
         progress(k + 1, expected)
     curves = {
         "record": np.arange(n_records),
@@ -184,6 +187,8 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
         "n_rattlers": np.array([r.n_rattlers for r in rows]),
         "n_pp_nonzero": np.array([r.n_pp_nonzero for r in rows]),
         "n_pw_nonzero": np.array([r.n_pw_nonzero for r in rows]),
+        "Z_network": np.array([r.z_non_rattlers for r in network]),
+        "isostatic_ratio_network": np.array([r.isostatic_ratio for r in network]),
     }
     # A state carries load when the solver says it is jammed (or, without that observable, when the
     # driven punch feels a force) and it has force-carrying contacts.
@@ -216,6 +221,7 @@ def _analyze(rec, eps_tol, gap_in_radii, rho_c_mode, states, pressure, jamming_z
         jam = None
         jamming_json = {"error": str(err)}
     jamming_json["onset"] = _onset_json(curves["rho"], loaded, rho_floor)
+    jamming_json["network_at_onset"] = _network_json(curves, loaded)
 
     # ---- pressure fit
     sigma = curves[PRESSURES[pressure]]
@@ -341,6 +347,18 @@ def _onset_json(rho, loaded, rho_floor) -> dict:
     first = float(rho[loaded].min()) if loaded.any() else None
     width = None if first is None or rho_floor is None else first - rho_floor
     return {"last_unjammed_rho": rho_floor, "first_loaded_rho": first, "width": width}
+
+
+def _network_json(curves: dict, loaded: np.ndarray) -> dict | None:
+    """The force network of the first loaded state, counted at the solvers' force threshold: frictionless
+    spheres jam isostatic, Z = 6 in the bulk and N_c / (3 N_nr) = 1 (doc/statistics.md). None without a
+    loaded state."""
+    if not loaded.any():
+        return None
+    k = int(np.flatnonzero(loaded)[0])
+    return {"eps": coordination.NETWORK_EPS, "record": int(curves["record"][k]), "rho": float(curves["rho"][k]),
+            "Z": finite_or_none(float(curves["Z_network"][k])),
+            "isostatic_ratio": finite_or_none(float(curves["isostatic_ratio_network"][k]))}
 
 
 def _state_statistics(k, pairs, wall_contacts, bulk, radii, eps_tol, m, bins) -> StateSamples:

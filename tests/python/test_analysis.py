@@ -154,6 +154,9 @@ def test_cli_writes_json_and_plots(recording, tmp_path, capsys):
     onset = j["jamming"]["onset"]
     assert (f"onset: between rho = {onset['last_unjammed_rho']:.4f} (last unjammed) and "
             f"{onset['first_loaded_rho']:.4f} (first loaded)") in printed
+    network = j["jamming"]["network_at_onset"]
+    assert network["rho"] == onset["first_loaded_rho"]
+    assert f"bulk Z = {network['Z']:.3f}, N_c/3N_nr = {network['isostatic_ratio']:.3f}" in printed
     assert "crystalline bulk / near-wall" in printed and "layered bonds" in printed
 
 

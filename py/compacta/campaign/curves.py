@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import statistics
 
-SPREAD_KEYS = ("onset", "rho_c", "Z_c", "theta", "beta", "K_over_kappa", "crystalline_final")
+SPREAD_KEYS = ("onset", "rho_c", "Z_c", "theta", "beta", "K_over_kappa", "crystalline_final", "Z_network_onset")
 
 
 def run_curve(row: dict, analysis: dict) -> dict:
@@ -41,12 +41,14 @@ def headline(row: dict, curve: dict | None) -> dict:
     out.update({key: value(row.get(key)) for key in ("rho_c", "Z_c", "theta", "beta", "K", "K_over_kappa")})
     states = (curve or {}).get("structure") or []
     out["crystalline_final"] = states[-1]["crystalline_fraction_bulk"] if states else None
+    out["Z_network_onset"] = (row.get("network_at_onset") or {}).get("Z")
     return out
 
 
 def seed_spread(rows: list, curves: dict) -> list:
     """One entry per (bed, m) with two or more done seeds: bed, m, seeds and, per statistic of SPREAD_KEYS,
-    {mean, std, sem, n} over the seeds that have it (crystalline_final: at the last analysed state)."""
+    {mean, std, sem, n} over the seeds that have it (crystalline_final: at the last analysed state;
+    Z_network_onset: the bulk Z of the force network at the first loaded state, analysis.py)."""
     groups = {}
     for row in rows:
         if row["state"] == "done":
@@ -81,8 +83,8 @@ def spread_table(spread: list) -> list:
     lines = ["Seed-to-seed spread: mean ± standard error of the mean over the seeds (standard deviation in "
              "brackets).", "",
              "| bed | m | seeds | onset (last unjammed ρ) | ρ_c | Z̄_c | θ | β | K/κ | bulk crystalline fraction, "
-             "last analysed state |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "last analysed state | Z̄ of the force network, first loaded state |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for entry in spread:
         cells = []
         for key in SPREAD_KEYS:

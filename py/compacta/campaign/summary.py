@@ -5,7 +5,9 @@ summary.json (format "compacta-campaign-summary", version 1)::
   campaign, counts {done, failed, running, pending}
   runs     one row per planned run, in plan order: name, bed, m, seed, state; for a done run rho_c, Z_c, Z_0,
            theta (jamming fit), K, beta, K_over_kappa (pressure fit), each {value, ci95} or null, onset
-           {last_unjammed_rho, first_loaded_rho, width} (the analysis's bracket of the jamming point), heckel
+           {last_unjammed_rho, first_loaded_rho, width} (the analysis's bracket of the jamming point),
+           network_at_onset {eps, record, rho, Z, isostatic_ratio} (the force network of the first loaded
+           state, counted at the solvers' force threshold; null in analyses made before it), heckel
            {P_y, D_A, D_B, r_squared}, kawakita {a, P_K, r_squared} and cooper_eaton {a_1, k_1, a_2, k_2,
            r_squared} (the compaction equations; null without them, {error} when the fit failed), final_rho,
            steps, and timing {seconds, compaction_seconds, analysis_seconds (wall), compaction_cpu_seconds,
@@ -27,7 +29,8 @@ summary.json (format "compacta-campaign-summary", version 1)::
            loaded per record), rho_c, the initial density and the bulk crystalline fraction of each analysed
            state (curves.py)
   spread   per bed and m with two or more done seeds: mean, std, sem and n over the seeds of the onset, rho_c,
-           Z_c, theta, beta, K_over_kappa and the last analysed state's bulk crystalline fraction
+           Z_c, theta, beta, K_over_kappa, the last analysed state's bulk crystalline fraction and the force
+           network's bulk Z at the first loaded state
   sizes    when two beds have done runs at one m: the beds side by side (sizes.py): beds {bed, D_over_2R},
            pooled_seed_std, by_m [{m, beds {bed: {statistic: {mean, n}}}, pairs [{from, to, statistic:
            {delta, z}}]}] and overall [{from, to, m_count, statistic: {mean_z, min_z, max_z, n}}] (absent
@@ -106,6 +109,7 @@ def fitted_row(analysis: dict) -> dict:
     jam, pr = analysis.get("jamming", {}), analysis.get("pressure", {})
     out = {key: _estimate(jam.get(key)) for key in JAMMING_KEYS}
     out["onset"] = jam.get("onset")  # the densities that bracket the jamming point (compacta/analysis.py)
+    out["network_at_onset"] = jam.get("network_at_onset")   # its force network, counted at the solvers' threshold
     out.update({key: _estimate(pr.get(key)) for key in PRESSURE_KEYS})
     out.update(_equations(analysis.get("compaction_equations", {})))
     fit_errors = {name: part["error"] for name, part in (("jamming", jam), ("pressure", pr)) if "error" in part}
@@ -188,12 +192,21 @@ def _bracket(onset) -> str:
     return f"{onset['last_unjammed_rho']:.4f}–{onset['first_loaded_rho']:.4f}"
 
 
+def _network(network) -> str:
+    """The force network at the onset as 'Z, N_c/3N_nr' (isostatic: 6, 1)."""
+    if not network or network.get("Z") is None:
+        return "–"
+    ratio = network.get("isostatic_ratio")
+    return f"{network['Z']:.3f}, {'–' if ratio is None else f'{ratio:.3f}'}"
+
+
 def markdown_table(summary: dict) -> str:
     """The runs as a Markdown table (value [95 % interval]), then the fits across m."""
     lines = [line for text in summary.get("warnings", []) for line in (f"Warning: {text}", "")]
-    lines += ["| bed | m | seed | state | ρ_c | Z̄_c | θ | β | K/κ | onset bracket | final ρ | steps | "
-              "compaction wall [s] | analysis wall [s] | compaction CPU [s] | analysis CPU [s] |",
-              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines += ["| bed | m | seed | state | ρ_c | Z̄_c | θ | β | K/κ | onset bracket | force network at the onset: "
+              "Z̄, N_c/3N_nr | final ρ | steps | compaction wall [s] | analysis wall [s] | compaction CPU [s] | "
+              "analysis CPU [s] |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in summary["runs"]:
         timing = row.get("timing", {})
         seconds = [timing.get(k) for k in ("compaction_seconds", "analysis_seconds", "compaction_cpu_seconds",
@@ -203,7 +216,7 @@ def markdown_table(summary: dict) -> str:
         final = row.get("final_rho")
         lines.append(f"| {row['bed']} | {row['m']:g} | {row['seed']} | {state} | "
                      + " | ".join(_cell(row.get(k)) for k in ("rho_c", "Z_c", "theta", "beta", "K_over_kappa"))
-                     + f" | {_bracket(row.get('onset'))}"
+                     + f" | {_bracket(row.get('onset'))} | {_network(row.get('network_at_onset'))}"
                      + f" | {'–' if final is None else f'{final:.4f}'} | {row.get('steps', '–') or '–'} | "
                      + " | ".join("–" if v is None else f"{v:.1f}" for v in seconds) + " |")
     lines.append("")

@@ -224,6 +224,12 @@ def _summary(j, seconds, n_figures) -> str:
     if onset.get("width") is not None:
         lines.append(f"  onset: between rho = {onset['last_unjammed_rho']:.4f} (last unjammed) and "
                      f"{onset['first_loaded_rho']:.4f} (first loaded), a bracket of {onset['width']:.2g}")
+    network = jam.get("network_at_onset")
+    if network and network.get("Z") is not None:
+        ratio = network.get("isostatic_ratio")
+        lines.append(f"  force network at the first loaded state (contacts above {network['eps']:g}, rattlers "
+                     f"removed): bulk Z = {network['Z']:.3f}, N_c/3N_nr = "
+                     f"{'-' if ratio is None else f'{ratio:.3f}'} (isostatic: 6 and 1)")
     if "error" in pr:
         lines.append(f"  pressure fit: {pr['error']}")
     else:

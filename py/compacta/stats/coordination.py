@@ -18,6 +18,10 @@ RATTLER_MIN_CONTACTS = 4
 # and the bulk's gap, at least 4 mean radii from the die wall and both punches.
 DEFAULT_EPS_TOL = 5e-5
 DEFAULT_GAP_IN_RADII = 4.0
+# The force network: every contact the static solvers hold in force (their force_threshold, gamma/(2R) > 1e-9).
+# Near the jamming onset most force-carrying overlaps are below DEFAULT_EPS_TOL, so the network at eps_tol is
+# undercounted there; at this threshold it is the solver's own (doc/statistics.md, "Per recorded step").
+NETWORK_EPS = 1e-9
 
 
 def nonzero_pairs(pairs: dict, radii, eps_tol: float) -> np.ndarray:
@@ -64,14 +68,16 @@ def non_rattlers(n: int, i, j, wall_particle, min_contacts: int = RATTLER_MIN_CO
         active &= ~rattlers
 
 
-def isostatic_ratio(n: int, i, j, wall_particle) -> float:
+def isostatic_ratio(n: int, i, j, wall_particle, active=None) -> float:
     """N_c / (3 N_nr) of the network left after rattler removal: its contacts (pairs between two of its
     particles, and wall contacts) over its force-balance equations. Frictionless spheres jam isostatic, at 1;
     the walls are imposed, so a wall contact is an unknown and adds no equation. NaN when no particle is left.
-    (i, j, wall_particle: the contacts to count, e.g. the non-zero ones.)"""
+    (i, j, wall_particle: the contacts to count, e.g. the non-zero ones; active: their non_rattlers mask, if
+    already known.)"""
     i, j = np.asarray(i, np.int64), np.asarray(j, np.int64)
     wall_particle = np.asarray(wall_particle, np.int64)
-    active, _ = non_rattlers(n, i, j, wall_particle)
+    if active is None:
+        active, _ = non_rattlers(n, i, j, wall_particle)
     kept = int(active.sum())
     if kept == 0:
         return float("nan")
@@ -98,6 +104,7 @@ class Coordination:
     n_rattlers: int                # over the whole bed
     n_pp_nonzero: int
     n_pw_nonzero: int
+    isostatic_ratio: float         # N_c / (3 N_nr) of the rattler-free network, walls included (1: isostatic)
 
 
 def coordination(positions, radii, pairs: dict, walls: dict, die_radius: float, lower_z: float,
@@ -119,4 +126,5 @@ def coordination(positions, radii, pairs: dict, walls: dict, die_radius: float, 
         n_rattlers=int(n - active.sum()),
         n_pp_nonzero=int(pp.sum()),
         n_pw_nonzero=int(pw.sum()),
+        isostatic_ratio=isostatic_ratio(n, i, j, wp, active),
     )

@@ -11,9 +11,10 @@ Version 2, top level::
   settings                   {eps_tol, gap_in_radii, gap, rho_c_mode, pressure, jamming_z, states, bins}
   steps                      per record arrays: record, step, rho, sigma_upper, sigma_lower, die_pressure,
                              Z, Z_non_rattlers, n_bulk, n_bulk_non_rattlers, n_rattlers, n_pp_nonzero,
-                             n_pw_nonzero, loaded
+                             n_pw_nonzero, Z_network, isostatic_ratio_network (added within version 2), loaded
   jamming                    {rho_c, Z_c, Z_0, theta, fit} or {error}; both with onset {last_unjammed_rho,
-                             first_loaded_rho, width}
+                             first_loaded_rho, width} and network_at_onset {eps, record, rho, Z,
+                             isostatic_ratio} or null (added within version 2)
   pressure                   {rho_c, K, beta, [K_over_kappa], fit, sigma, rho_c_mode} or {error}
   compaction_equations       {sigma, initial_density, heckel, kawakita, cooper_eaton}: each {parameters...,
                              form, fit} or {error} (compaction_equations.py, cooper_eaton.py; added within

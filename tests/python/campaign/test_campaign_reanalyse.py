@@ -9,6 +9,7 @@ import pytest
 from campaign_support import tiny_table
 from compacta import campaign, cli
 from compacta.campaign.store import CampaignDirectory
+from compacta.campaign.summary import markdown_table, summarize
 from compacta.campaign.table import RunSpec
 
 
@@ -66,3 +67,14 @@ def test_reanalyse_redoes_only_the_selected_analyses_and_keeps_the_recordings(fi
     analysis = json.loads(CampaignDirectory(out).analysis(again).read_text())
     assert analysis["campaign"]["analysis_only"] and analysis["campaign"]["compaction"]["steps"] > 0
     assert {run["state"] for run in campaign.status(out)["runs"]} == {"done"}
+
+
+def test_the_summary_carries_the_force_network_at_the_onset(finished):
+    _, out = finished
+    directory = CampaignDirectory(out)
+    summary = summarize(directory)
+    table = markdown_table(summary)
+    for row in summary["runs"]:
+        network = json.loads(directory.analysis(row["name"]).read_text())["jamming"]["network_at_onset"]
+        assert row["network_at_onset"] == network and network["Z"] > 0
+        assert f"{network['Z']:.3f}, {network['isostatic_ratio']:.3f}" in table

@@ -132,3 +132,31 @@ def test_isostatic_ratio_counts_contacts_against_force_balance_equations():
     assert co.isostatic_ratio(41, i, j, [40, 40]) == pytest.approx((120 + 5) / (3 * 41))
     # a network of rattlers only leaves nothing to count
     assert np.isnan(co.isostatic_ratio(4, [0, 1, 2], [1, 2, 3], []))
+
+
+def test_the_force_network_counts_the_contacts_below_eps_tol(tmp_path):
+    """Z_network and isostatic_ratio_network count at the solvers' force threshold (NETWORK_EPS): a ring of
+    Z = 6 whose contacts are all between NETWORK_EPS and eps_tol is isostatic there and collapses at eps_tol."""
+    n = 40
+    i, j = ring(n, 3)
+    angles = 2 * np.pi * np.arange(n) / n
+    positions = np.column_stack([5 * np.cos(angles), 5 * np.sin(angles), np.full(n, 20.0)])
+    record = {"step": 0, "positions": positions, "pairs": pairs(i, j, np.full(i.size, 1e-6)),
+              "walls": walls([], []),
+              "observables": {"density": 0.6, "sigma_upper": 1.0, "sigma_lower": 1.0, "die_pressure": 0.5,
+                              "upper_punch_z": 40.0, "lower_punch_z": 0.0, "jammed": 1.0}}
+    path = tmp_path / "ring.h5"
+    sr.write_recording(path, np.full(n, R), [record], {"law": "hertz", "youngs_modulus": 210e9,
+                                                       "poisson_ratio": 0.3, "die_radius": 20.0, "die_wall": "flat"})
+    assert co.NETWORK_EPS < 1e-6 < co.DEFAULT_EPS_TOL
+    result = analyze(path, states=[]).json
+    steps = result["steps"]
+    assert steps["Z_non_rattlers"] == [None] and steps["n_rattlers"] == [n]       # nothing left at eps_tol
+    assert steps["Z_network"] == [pytest.approx(6.0)]
+    assert steps["isostatic_ratio_network"] == [pytest.approx(1.0)]
+    # no loaded state (no pair contact above eps_tol): nothing to report at the onset
+    assert result["jamming"]["network_at_onset"] is None
+    # at eps_tol = 1e-7 the same ring carries load: its first loaded state is that record
+    result = analyze(path, states=[], eps_tol=1e-7).json
+    assert result["jamming"]["network_at_onset"] == {"eps": co.NETWORK_EPS, "record": 0, "rho": 0.6,
+                                                     "Z": pytest.approx(6.0), "isostatic_ratio": pytest.approx(1.0)}
