@@ -152,11 +152,13 @@ def analysis_seconds(spec) -> float:
     return steps(spec) * per_record + states * (ANALYSIS_STATE_SECONDS[0] + ANALYSIS_STATE_SECONDS[1] * n)
 
 
-def estimate(specs, workers: int) -> dict:
+def estimate(specs, workers: int, analysed=()) -> dict:
     """The campaign's CPU and wall seconds: per run its compaction (run_seconds, plus STEP_SECONDS per step)
-    and its analysis; per campaign the client's and the worker processes' fixed costs."""
-    compaction = [run_seconds(s) + STEP_SECONDS * steps(s) for s in specs]
-    analysis = [analysis_seconds(s) for s in specs]
+    and its analysis; per run of `analysed` (a recording exists: it is only analysed) its analysis; per
+    campaign the client's and the worker processes' fixed costs."""
+    specs, analysed = list(specs), list(analysed)
+    compaction = [run_seconds(s) + STEP_SECONDS * steps(s) for s in specs] + [0.0] * len(analysed)
+    analysis = [analysis_seconds(s) for s in specs + analysed]
     per_run = [c + a for c, a in zip(compaction, analysis)]
     processes = min(max(workers, 1), len(per_run))
     overhead = (CLIENT_SECONDS + WORKER_START_SECONDS * processes) if per_run else 0.0
@@ -165,11 +167,13 @@ def estimate(specs, workers: int) -> dict:
     wall = max(sum(per_run) / max(workers, 1), max(per_run, default=0.0)) + overhead / max(processes, 1)
     return {"runs": len(per_run), "cpu_seconds": total, "workers": workers, "wall_seconds": wall,
             "per_run": per_run, "compaction_seconds": float(sum(compaction)), "analysis_seconds": float(sum(analysis)),
-            "overhead_seconds": overhead, "unmeasured": sum(schedule_unmeasured(s) for s in specs)}
+            "overhead_seconds": overhead, "unmeasured": sum(schedule_unmeasured(s) for s in specs),
+            "analysis_only": len(analysed)}
 
 
 def describe(est: dict) -> str:
-    text = (f"estimated cost: {est['runs']} run(s), {_hms(est['cpu_seconds'])} CPU, ~{_hms(est['wall_seconds'])} "
+    only = f" ({est['analysis_only']} only analysed)" if est.get("analysis_only") else ""
+    text = (f"estimated cost: {est['runs']} run(s){only}, {_hms(est['cpu_seconds'])} CPU, ~{_hms(est['wall_seconds'])} "
             f"wall on {est['workers']} worker(s): compactions {_hms(est['compaction_seconds'])}, analyses "
             f"{_hms(est['analysis_seconds'])}, start-up and report {_hms(est['overhead_seconds'])} (from "
             f"studies/performance.md, studies/solver_onset.md and a measured tiny table; crude, see "

@@ -58,14 +58,15 @@ def run(table, out, *, beds=None, m=None, scheduler: str | None = None, workers:
             and (retry_failed or directory.load_error(p["name"], p["hash"]) is None)]
     reuse = {p["name"] for p in todo} & recorded
     finished = len(selected) - len(todo)
-    # Longest first (the shortest wall time); a run whose recording exists is only analysed: charged nothing.
+    # Longest first (the shortest wall time); a run whose recording exists is only analysed: last.
     todo.sort(key=lambda p: 0.0 if p["name"] in reuse else -cost.run_seconds(specs[p["name"]]))
     to_compact = [specs[p["name"]] for p in todo if p["name"] not in reuse]
+    to_analyse = [specs[p["name"]] for p in todo if p["name"] in reuse]
     if dry_run:
         n_workers = workers or os.cpu_count() or 1
         print(f"campaign {campaign.name}: {_selection(planned, selected)}, {finished} finished or failed, "
               f"{len(todo)} to run{_reuse_note(reuse)}", file=echo)
-        print(cost.describe(cost.estimate(to_compact, n_workers)), file=echo)
+        print(cost.describe(cost.estimate(to_compact, n_workers, to_analyse)), file=echo)
         return {"planned": len(selected), "to_run": len(todo), "computed": 0}
     with directory.exclusive():
         directory.create(campaign, planned)
@@ -73,7 +74,7 @@ def run(table, out, *, beds=None, m=None, scheduler: str | None = None, workers:
         backend = DaskCluster(scheduler, workers_write=workers_write) if scheduler else LocalPool(workers)
         print(f"campaign {campaign.name}: {_selection(planned, selected)}, {finished} finished or failed (skipped), "
               f"{len(todo)} to run{_reuse_note(reuse)} on a {backend.kind} of {backend.workers} worker(s)", file=echo)
-        print(cost.describe(cost.estimate(to_compact, backend.workers)), file=echo, flush=True)
+        print(cost.describe(cost.estimate(to_compact, backend.workers, to_analyse)), file=echo, flush=True)
         counts = _execute(directory, backend, todo, reuse, echo)
     if report:
         from . import summary as report_module  # heavy: its fits import scipy

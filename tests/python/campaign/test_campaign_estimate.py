@@ -25,3 +25,15 @@ def test_the_estimate_adds_the_analyses_and_the_start_up_to_the_compactions(tmp_
     assert one["cpu_seconds"] > 3 * tables
     # Two workers share the runs: the wall time falls, the CPU does not.
     assert two["wall_seconds"] < one["wall_seconds"] and two["cpu_seconds"] > one["cpu_seconds"]
+
+
+def test_a_run_that_is_only_analysed_is_charged_its_analysis(tmp_path):
+    path = tmp_path / "small.toml"
+    path.write_text(tiny_table((1, 5)))
+    first, second = table.load(path).runs
+    both = cost.estimate([first], workers=1, analysed=[second])
+    alone = cost.estimate([first], workers=1)
+    assert both["runs"] == 2 and both["analysis_only"] == 1
+    assert both["compaction_seconds"] == pytest.approx(alone["compaction_seconds"])
+    assert both["analysis_seconds"] == pytest.approx(alone["analysis_seconds"] + cost.analysis_seconds(second))
+    assert "2 run(s) (1 only analysed)" in cost.describe(both)
