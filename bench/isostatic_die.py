@@ -33,18 +33,11 @@ GAP_IN_RADII = 4.0   # SPEC 5: bulk
 
 def count(rec, k: int, eps: float) -> dict:
     """N_c / (3 N_nr), bulk Z without rattlers and the rattlers' share of record k at threshold eps."""
-    radii = np.asarray(rec.radii, float)
-    pairs, walls = rec.pair_contacts(k), rec.wall_contacts(k)
-    pp, pw = coord.nonzero_pairs(pairs, radii, eps), coord.nonzero_walls(walls, radii, eps)
-    i, j, wp = pairs["i"][pp], pairs["j"][pp], walls["particle"][pw]
-    active, counts = coord.non_rattlers(radii.size, i, j, wp)
-    obs = rec.observables
-    bulk = coord.bulk_mask(rec.positions(k), float(rec.parameters["die_radius"]), float(obs["lower_punch_z"][k]),
-                           float(obs["upper_punch_z"][k]), GAP_IN_RADII * float(radii.mean()))
-    kept = bulk & active
-    return {"ratio": coord.isostatic_ratio(radii.size, i, j, wp),
-            "z": float(counts[kept].mean()) if kept.any() else float("nan"),
-            "rattlers": 1.0 - active.sum() / radii.size}
+    radii, obs = np.asarray(rec.radii, float), rec.observables
+    c = coord.coordination(rec.positions(k), radii, rec.pair_contacts(k), rec.wall_contacts(k),
+                           float(rec.parameters["die_radius"]), float(obs["lower_punch_z"][k]),
+                           float(obs["upper_punch_z"][k]), eps, GAP_IN_RADII * float(radii.mean()))
+    return {"ratio": c.isostatic_ratio, "z": c.z_non_rattlers, "rattlers": c.n_rattlers / radii.size}
 
 
 def runs(sources):
