@@ -16,6 +16,16 @@ from .store import CampaignDirectory
 STATES = ("done", "running", "failed", "pending")
 
 
+def _run_seconds(campaign: dict) -> float | None:
+    """Wall seconds of a done run: its worker's, plus those of the compaction it reused when it was only
+    analysed (a new analysis, or --reanalyse), so that the figure stays the run's and not its last analysis'."""
+    seconds = campaign.get("seconds")
+    compaction = (campaign.get("compaction") or {}).get("seconds")
+    if seconds is None or not campaign.get("analysis_only") or compaction is None:
+        return seconds
+    return seconds + compaction
+
+
 def collect(directory) -> dict:
     directory = directory if isinstance(directory, CampaignDirectory) else CampaignDirectory(directory)
     notes, warnings = RunNotes(directory).read()
@@ -26,7 +36,7 @@ def collect(directory) -> dict:
                "state": state}
         if state == "done":
             campaign = directory.load_analysis(run["name"], run["hash"])["campaign"]
-            row["seconds"] = campaign.get("seconds")
+            row["seconds"] = _run_seconds(campaign)
             row["final_rho"] = campaign.get("compaction", {}).get("final", {}).get("density")
         else:
             if state == "failed":

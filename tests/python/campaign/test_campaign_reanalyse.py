@@ -66,7 +66,11 @@ def test_reanalyse_redoes_only_the_selected_analyses_and_keeps_the_recordings(fi
         ("submitted", again, True), ("done", again, True)]
     analysis = json.loads(CampaignDirectory(out).analysis(again).read_text())
     assert analysis["campaign"]["analysis_only"] and analysis["campaign"]["compaction"]["steps"] > 0
-    assert {run["state"] for run in campaign.status(out)["runs"]} == {"done"}
+    status = {run["name"]: run for run in campaign.status(out)["runs"]}
+    assert {run["state"] for run in status.values()} == {"done"}
+    # status gives the run's seconds, the compaction's included, not those of its last analysis alone
+    assert status[again]["seconds"] == pytest.approx(analysis["campaign"]["seconds"]
+                                                      + analysis["campaign"]["compaction"]["seconds"])
 
 
 def test_the_summary_carries_the_force_network_at_the_onset(finished):
