@@ -25,11 +25,16 @@ The estimate is crude, and says how:
   (MEASURED), a line in m fitted to the compaction CPU of the study's 24 runs of the 6k bed (15 exponents, 4
   seeds at m = 1, 3, 10; studies/study.md), which ran two at a time on the machine's two cores (one such run
   alone took 275.5 s at m = 1 and 239.2 s at m = 10, studies/solver_onset.md); scaled by (N / 6512)^p like
-  the bed and by 1e-3 / jamming_increment (the fine steps' number). On the 20k and 40k beds that is an
-  extrapolation: the default has not been run on them to rho = 0.95, and near its jamming point a large bed's
-  fine step costs more than the 6k's scaled (the schedule before this one took about 1.4x its estimate on the
-  20k bed, and failed at the 40k bed's jamming point), so describe() calls the estimate of runs above the 6k a
-  lower bound;
+  the bed and by 1e-3 / jamming_increment (the fine steps' number). On a bed larger than the 6k that is an
+  extrapolation, and near its jamming point a large bed's fine step costs more than the 6k's scaled (on the
+  20k bed the default took 1.0-2.0x this estimate; the schedule before it failed at the 40k bed's jamming
+  point), so describe() calls the estimate of such runs a lower bound, unless SCHEDULE_MEASURED holds them;
+- the default path (all compaction settings at their defaults but rho_max) on a preset where it was run to
+  rho = 0.95, SCHEDULE_MEASURED: the mean of those runs, whatever m (their spread between m is the jamming
+  point's, path to path, not a trend: 4 777-9 093 s at m = 13-17 on the 20k bed), scaled for rho_max as
+  above. The 20k values are the solve seconds summed over the steps of the study's runs (studies/study.md,
+  "Bed size": wall seconds on a core shared with the other worker; the runs resumed across clients, so their
+  CPU counters cover only part of them);
 - beyond the compactions of MEASURED, what a campaign also spends (`estimate`), measured on the tiny table of
   tests/python/campaign/campaign_support.py (200 spheres to rho = 0.70, one analysed state; 315-320 steps per run)
   with getrusage over the client and its workers:
@@ -76,6 +81,10 @@ ANALYSIS_STATE_SECONDS = (0.3, 1.5e-4)    # per analysed state: constant, per sp
 CLIENT_SECONDS = 1.4
 WORKER_START_SECONDS = 0.5
 SCHEDULE_MEASURED_N = PRESET_N["6k"]  # the largest bed whose schedule cost the extrapolation reproduces
+# seconds of the default path to rho = 0.95 where it was run on a larger preset (m = 13, 15, 17 on the 20k bed)
+SCHEDULE_MEASURED = {"20k": (9093.0, 4777.0, 7621.0)}
+DEFAULT_PATH = {"strain_increment": REFERENCE_STRAIN, "jamming_increment": SCHEDULE_REFERENCE_INCREMENT,
+                "relaxation": "lbfgs", "tol": 1e-9}
 
 
 def _at_m(points: dict, m: float) -> float:
@@ -90,9 +99,26 @@ def size_exponent(solver: str = "lbfgs") -> float:
     return float(np.polyfit(np.log(n), np.log(t), 1)[0])
 
 
+def _measured_default_path(spec) -> bool:
+    """Whether SCHEDULE_MEASURED holds the run's bed and the run takes the default path."""
+    name = spec.bed["name"]
+    return (name in SCHEDULE_MEASURED and spec.bed["n"] == PRESET_N.get(name)
+            and all(spec.compaction.get(key, value) == value for key, value in DEFAULT_PATH.items()))
+
+
+def _rho_max_share(rho_max: float) -> float:
+    """The share of a compaction to rho = 0.95 that one to rho_max costs (the module docstring)."""
+    if rho_max <= ONSET_RHO:
+        return 0.05
+    return 0.5 + 0.5 * math.log(rho_max / ONSET_RHO) / math.log(REFERENCE_RHO / ONSET_RHO)
+
+
 def run_seconds(spec) -> float:
     """Estimated CPU seconds of one compaction (see the module docstring for how)."""
     comp = spec.compaction
+    rho_max = float(comp.get("rho_max", REFERENCE_RHO))
+    if _measured_default_path(spec):
+        return float(np.mean(SCHEDULE_MEASURED[spec.bed["name"]])) * _rho_max_share(rho_max)
     solver = comp.get("relaxation", "lbfgs")
     table_solver = "fire" if solver == "newton" else solver
     if table_solver not in ("lbfgs", "fire"):
@@ -104,11 +130,7 @@ def run_seconds(spec) -> float:
         seconds = _at_m(MEASURED["6k"][table_solver], spec.m) * (n / PRESET_N["6k"]) ** size_exponent(table_solver)
     if solver == "newton":
         seconds *= NEWTON_OVER_FIRE
-    rho_max = float(comp.get("rho_max", REFERENCE_RHO))
-    if rho_max <= ONSET_RHO:
-        seconds *= 0.05
-    else:
-        seconds *= 0.5 + 0.5 * math.log(rho_max / ONSET_RHO) / math.log(REFERENCE_RHO / ONSET_RHO)
+    seconds *= _rho_max_share(rho_max)
     strain = float(comp.get("strain_increment", REFERENCE_STRAIN))
     seconds *= math.log1p(-REFERENCE_STRAIN) / math.log1p(-strain)
     jamming = float(comp.get("jamming_increment", 0.0))
@@ -120,8 +142,10 @@ def run_seconds(spec) -> float:
 
 def schedule_unmeasured(spec) -> bool:
     """Whether a run takes the jamming schedule on a bed larger than SCHEDULE_MEASURED_N, where the schedule's
-    extrapolated cost is low (studies/performance.md): its estimate is a lower bound."""
-    return float(spec.compaction.get("jamming_increment", 0.0)) > 0 and spec.bed["n"] > SCHEDULE_MEASURED_N
+    extrapolated cost is low (studies/performance.md): its estimate is a lower bound. A run of
+    SCHEDULE_MEASURED is not."""
+    return (float(spec.compaction.get("jamming_increment", 0.0)) > 0 and spec.bed["n"] > SCHEDULE_MEASURED_N
+            and not _measured_default_path(spec))
 
 
 def steps(spec) -> float:
@@ -168,6 +192,7 @@ def estimate(specs, workers: int, analysed=()) -> dict:
     return {"runs": len(per_run), "cpu_seconds": total, "workers": workers, "wall_seconds": wall,
             "per_run": per_run, "compaction_seconds": float(sum(compaction)), "analysis_seconds": float(sum(analysis)),
             "overhead_seconds": overhead, "unmeasured": sum(schedule_unmeasured(s) for s in specs),
+            "measured_path": sum(_measured_default_path(s) for s in specs),
             "analysis_only": len(analysed)}
 
 
@@ -178,6 +203,10 @@ def describe(est: dict) -> str:
             f"{_hms(est['analysis_seconds'])}, start-up and report {_hms(est['overhead_seconds'])} (from "
             f"studies/performance.md, studies/solver_onset.md and a measured tiny table; crude, see "
             f"compacta/campaign/cost.py)")
+    if est.get("measured_path"):
+        text += (f"; {est['measured_path']} run(s) take the default path on a bed where it was measured "
+                 f"({', '.join(SCHEDULE_MEASURED)}): the mean of those runs, which spread 0.7-1.3x about it "
+                 f"(studies/study.md)")
     if est.get("unmeasured"):
         text += (f"; a lower bound: {est['unmeasured']} run(s) take the jamming schedule on a bed larger than "
                  f"{SCHEDULE_MEASURED_N} spheres, whose cost there is extrapolated from the 6k bed and not "

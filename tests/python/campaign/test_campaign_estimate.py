@@ -37,3 +37,20 @@ def test_a_run_that_is_only_analysed_is_charged_its_analysis(tmp_path):
     assert both["compaction_seconds"] == pytest.approx(alone["compaction_seconds"])
     assert both["analysis_seconds"] == pytest.approx(alone["analysis_seconds"] + cost.analysis_seconds(second))
     assert "2 run(s) (1 only analysed)" in cost.describe(both)
+
+
+def test_the_default_path_on_a_bed_where_it_was_measured_is_charged_the_measured_mean():
+    spec = table.RunSpec(bed={"name": "20k", "n": cost.PRESET_N["20k"], "seed": 1},
+                         law={"m": 4.0}, compaction=dict(cost.DEFAULT_PATH, rho_max=0.95), analysis={})
+    measured = sum(cost.SCHEDULE_MEASURED["20k"]) / len(cost.SCHEDULE_MEASURED["20k"])
+    assert cost.run_seconds(spec) == pytest.approx(measured)
+    assert not cost.schedule_unmeasured(spec)
+    assert "1 run(s) take the default path on a bed where it was measured" in cost.describe(cost.estimate([spec], 1))
+    # to a lower density it is charged less, as every run is
+    lower = table.RunSpec(bed=spec.bed, law=spec.law, compaction=dict(spec.compaction, rho_max=0.8), analysis={})
+    assert 0.5 * measured < cost.run_seconds(lower) < measured
+    # another path, or another bed, is the model's: an extrapolation from the 6k bed, called a lower bound
+    for bed, compaction in ((spec.bed, dict(spec.compaction, jamming_increment=5e-4)),
+                            ({"name": "big", "n": cost.PRESET_N["20k"], "seed": 1}, spec.compaction)):
+        other = table.RunSpec(bed=bed, law=spec.law, compaction=compaction, analysis={})
+        assert cost.schedule_unmeasured(other) and cost.run_seconds(other) != pytest.approx(measured)
