@@ -19,13 +19,13 @@ threshold, the ratio N_c / (3 N_nr), the bulk Z without rattlers and the rattler
 from __future__ import annotations
 
 import argparse
-import glob
 import json
 import os
 
 import numpy as np
 
 import compacta
+from compacta.campaign.store import CampaignDirectory
 from compacta.stats import coordination as coord
 
 GAP_IN_RADII = 4.0   # SPEC 5: bulk
@@ -44,14 +44,15 @@ def runs(sources):
     """(name, analysis, recording path) of each source: a campaign directory (its done runs) or an analysis
     JSON of `compacta analyze` beside its recording (same name, .h5)."""
     for source in sources:
-        paths = (sorted(glob.glob(os.path.join(source, "runs", "*.json"))) if os.path.isdir(source) else [source])
-        for path in paths:
-            if path.endswith(".compaction.json"):
-                continue
-            recording = path[:-len(".json")] + ".h5"
-            if os.path.exists(recording):
-                with open(path) as f:
-                    yield os.path.basename(path)[:-len(".json")], json.load(f), recording
+        if os.path.isdir(source):
+            directory = CampaignDirectory(source)
+            for run, state in directory.states():
+                if state == "done":
+                    yield (run["name"], directory.load_analysis(run["name"], run["hash"]),
+                           str(directory.recording(run["name"])))
+        else:
+            with open(source) as f:
+                yield os.path.basename(source)[:-len(".json")], json.load(f), source[:-len(".json")] + ".h5"
 
 
 def main():

@@ -16,9 +16,10 @@ from .store import CampaignDirectory
 STATES = ("done", "running", "failed", "pending")
 
 
-def _run_seconds(campaign: dict) -> float | None:
-    """Wall seconds of a done run: its worker's, plus those of the compaction it reused when it was only
-    analysed (a new analysis, or --reanalyse), so that the figure stays the run's and not its last analysis'."""
+def run_seconds(campaign: dict) -> float | None:
+    """Wall seconds of a done run (its analysis's `campaign` entry): its worker's, plus those of the compaction
+    it reused when it was only analysed (a new analysis, or --reanalyse), so that the figure stays the run's
+    and not its last analysis'. Status and the summary's timing both give this."""
     seconds = campaign.get("seconds")
     compaction = (campaign.get("compaction") or {}).get("seconds")
     if seconds is None or not campaign.get("analysis_only") or compaction is None:
@@ -36,7 +37,7 @@ def collect(directory) -> dict:
                "state": state}
         if state == "done":
             campaign = directory.load_analysis(run["name"], run["hash"])["campaign"]
-            row["seconds"] = _run_seconds(campaign)
+            row["seconds"] = run_seconds(campaign)
             row["final_rho"] = campaign.get("compaction", {}).get("final", {}).get("density")
         else:
             if state == "failed":

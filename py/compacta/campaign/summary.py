@@ -42,7 +42,7 @@ from ..stats import laguerre
 from . import fits, sizes
 from .curves import run_curve, seed_spread, spread_table, states_table
 from .notes import RunNotes
-from .overview import describe_left, left
+from .overview import describe_left, left, run_seconds
 from ..atomic import write_atomic
 from .store import CampaignDirectory, write_json
 
@@ -119,7 +119,7 @@ def fitted_row(analysis: dict) -> dict:
     compaction = campaign.get("compaction", {})
     out["final_rho"] = compaction.get("final", {}).get("density")
     out["steps"] = compaction.get("steps")
-    out["timing"] = {"seconds": campaign.get("seconds"), "compaction_seconds": compaction.get("seconds"),
+    out["timing"] = {"seconds": run_seconds(campaign), "compaction_seconds": compaction.get("seconds"),
                      "compaction_cpu_seconds": compaction.get("cpu_seconds"),
                      "analysis_seconds": campaign.get("analysis_seconds"),
                      "analysis_cpu_seconds": campaign.get("analysis_cpu_seconds"), "host": campaign.get("host"),

@@ -71,6 +71,8 @@ def test_reanalyse_redoes_only_the_selected_analyses_and_keeps_the_recordings(fi
     # status gives the run's seconds, the compaction's included, not those of its last analysis alone
     assert status[again]["seconds"] == pytest.approx(analysis["campaign"]["seconds"]
                                                       + analysis["campaign"]["compaction"]["seconds"])
+    row = next(r for r in summarize(CampaignDirectory(out))["runs"] if r["name"] == again)
+    assert row["timing"]["seconds"] == status[again]["seconds"]      # the summary gives the same figure
 
 
 def test_the_summary_carries_the_force_network_at_the_onset(finished):
