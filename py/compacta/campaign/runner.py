@@ -58,8 +58,6 @@ def run(table, out, *, beds=None, m=None, scheduler: str | None = None, workers:
             and (retry_failed or directory.load_error(p["name"], p["hash"]) is None)]
     reuse = {p["name"] for p in todo} & recorded
     finished = len(selected) - len(todo)
-    # Longest first (the shortest wall time); a run whose recording exists is only analysed: last.
-    todo.sort(key=lambda p: 0.0 if p["name"] in reuse else -cost.run_seconds(specs[p["name"]]))
     to_compact = [specs[p["name"]] for p in todo if p["name"] not in reuse]
     to_analyse = [specs[p["name"]] for p in todo if p["name"] in reuse]
     if dry_run:
@@ -71,6 +69,9 @@ def run(table, out, *, beds=None, m=None, scheduler: str | None = None, workers:
     with directory.exclusive():
         directory.create(campaign, planned)
         directory.remove_stale_temporaries()
+        # After the stale temporaries became partial recordings: a killed client's runs resume first.
+        todo = submission_order(todo, reuse, _partial_densities(directory, todo),
+                                {name: cost.run_seconds(spec) for name, spec in specs.items()})
         backend = DaskCluster(scheduler, workers_write=workers_write) if scheduler else LocalPool(workers)
         print(f"campaign {campaign.name}: {_selection(planned, selected)}, {finished} finished or failed (skipped), "
               f"{len(todo)} to run{_reuse_note(reuse)} on a {backend.kind} of {backend.workers} worker(s)", file=echo)
@@ -81,6 +82,33 @@ def run(table, out, *, beds=None, m=None, scheduler: str | None = None, workers:
         paths = report_module.write(directory)
         print(f"summary: {paths['summary']}; {len(paths['figures'])} figure(s) in {directory.figures_dir}", file=echo)
     return counts
+
+
+def submission_order(todo, reuse, partial, seconds) -> list:
+    """The runs of `todo` in the order they are submitted. Runs that resume a partial recording (`partial`:
+    name -> the density it reached) come first, the furthest compacted first: their compaction is part done,
+    and a campaign that spans sessions would otherwise start new runs while the part-done ones wait (what
+    they cost so far earns nothing until they finish). Then the other compactions, longest first by `seconds`
+    (name -> estimated seconds), which gives the shortest wall time. The runs whose recording exists (`reuse`)
+    are only analysed: last. Ties keep the table's order."""
+    def rank(p):
+        name = p["name"]
+        if name in reuse:
+            return (2, 0.0)
+        if name in partial:
+            return (0, -partial[name])
+        return (1, -seconds[name])
+    return sorted(todo, key=rank)
+
+
+def _partial_densities(directory, todo) -> dict:
+    """name -> the density of its partial recording, for the runs of `todo` that resume one."""
+    reached = {}
+    for p in todo:
+        progress = directory.progress(p["name"], running=False) if directory.partial(p["name"]).exists() else None
+        if progress is not None:
+            reached[p["name"]] = progress["rho"]
+    return reached
 
 
 def _selection(planned, selected) -> str:
