@@ -19,14 +19,12 @@ threshold, the ratio N_c / (3 N_nr), the bulk Z without rattlers and the rattler
 from __future__ import annotations
 
 import argparse
-import json
-import os
 
 import numpy as np
 
 import compacta
-from compacta.campaign.store import CampaignDirectory
 from compacta.stats import coordination as coord
+from done_runs import runs
 
 GAP_IN_RADII = 4.0   # SPEC 5: bulk
 
@@ -38,21 +36,6 @@ def count(rec, k: int, eps: float) -> dict:
                            float(rec.parameters["die_radius"]), float(obs["lower_punch_z"][k]),
                            float(obs["upper_punch_z"][k]), eps, GAP_IN_RADII * float(radii.mean()))
     return {"ratio": c.isostatic_ratio, "z": c.z_non_rattlers, "rattlers": c.n_rattlers / radii.size}
-
-
-def runs(sources):
-    """(name, analysis, recording path) of each source: a campaign directory (its done runs) or an analysis
-    JSON of `compacta analyze` beside its recording (same name, .h5)."""
-    for source in sources:
-        if os.path.isdir(source):
-            directory = CampaignDirectory(source)
-            for run, state in directory.states():
-                if state == "done":
-                    yield (run["name"], directory.load_analysis(run["name"], run["hash"]),
-                           str(directory.recording(run["name"])))
-        else:
-            with open(source) as f:
-                yield os.path.basename(source)[:-len(".json")], json.load(f), source[:-len(".json")] + ".h5"
 
 
 def main():

@@ -1,0 +1,120 @@
+"""Where in the die does the jamming density change with the bed's size: in the interior, or near the walls?
+
+The whole bed's density at the jamming onset (the first loaded state) is a mix of two zones: the bulk (centres
+at least 4 mean radii from the die wall and both punches, SPEC 5) and the wall zone, where the walls order
+the spheres into looser layers. The Laguerre cells tile the die exactly, so the bed's density is
+
+    rho = f_b rho_b + (1 - f_b) rho_w,
+
+f_b the bulk cells' share of the die's volume, rho_b and rho_w each zone's spheres' volume over its cells'
+volume (a sphere counts whole in its own cell's zone, as rho counts it whole in the die: past the onset,
+where spheres overlap, this is the nominal density the study's rho is, not the solid fraction). This
+script computes the three at the deposited state, at the last unjammed and the first loaded record, and at
+the last record, for each done run; then it prints each bed's mean and SD over its runs, and splits the
+difference of the first loaded state between the smallest bed and each larger one into its three parts
+(midpoint rule: exact for this bilinear form):
+
+    d rho = d f_b (rho_b - rho_w) + f_b d rho_b + (1 - f_b) d rho_w       (f_b, rho_b, rho_w at the midpoints)
+
+The runs of one bed that share a seed share their deposited bed, so such runs are not independent samples.
+
+    PYTHONPATH=build/python:py /usr/bin/python3 bench/interior_jamming.py study/
+"""
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+import compacta
+from compacta.stats import coordination as coord
+from compacta.stats.laguerre import LaguerreCells
+from done_runs import runs
+
+GAP_IN_RADII = 4.0   # SPEC 5: bulk
+STATES = ("deposited", "last unjammed", "first loaded", "last")
+
+
+def zones(rec, k: int, cells: LaguerreCells) -> dict:
+    """The bed's density, the bulk cells' volume share and each zone's density at record k."""
+    radii, obs = np.asarray(rec.radii, float), rec.observables
+    positions = rec.positions(k)
+    die_radius = float(rec.parameters["die_radius"])
+    lower, upper = float(obs["lower_punch_z"][k]), float(obs["upper_punch_z"][k])
+    cells.compute(positions=positions, radii=radii, die_radius=die_radius, lower_z=lower, upper_z=upper)
+    bulk = coord.bulk_mask(positions, die_radius, lower, upper, GAP_IN_RADII * float(radii.mean()))
+    volume, solid = np.asarray(cells.volume), np.asarray(cells.sphere_volume)
+    if np.asarray(cells.hidden).any():
+        raise RuntimeError(f"record {k}: {int(np.sum(cells.hidden))} spheres without a cell")
+    return {"rho": float(obs["density"][k]), "f_b": volume[bulk].sum() / volume.sum(),
+            "rho_b": solid[bulk].sum() / volume[bulk].sum(), "rho_w": solid[~bulk].sum() / volume[~bulk].sum(),
+            "tiling": solid.sum() / volume.sum() - float(obs["density"][k])}
+
+
+def records(analysis, n_records: int) -> dict:
+    """The records of the four states of STATES."""
+    steps = analysis["steps"]
+    onset = analysis["jamming"]["onset"]
+    by_rho = dict(zip(steps["rho"], steps["record"]))
+    return {"deposited": 0, "last unjammed": by_rho[onset["last_unjammed_rho"]],
+            "first loaded": by_rho[onset["first_loaded_rho"]], "last": n_records - 1}
+
+
+def _bed(name: str) -> str:
+    return name.split("-", 1)[0]
+
+
+def _mean_sd(values) -> str:
+    v = np.asarray(values, float)
+    return f"{v.mean():.4f} ± {v.std(ddof=1):.4f}" if v.size > 1 else f"{v.mean():.4f}"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("sources", nargs="+", help="campaign directories or analysis JSON files")
+    args = ap.parse_args()
+    cells = LaguerreCells()
+    table = {}
+    print("| run | state | record | ρ | f_b | ρ_b (bulk) | ρ_w (wall zone) |")
+    print("|---|---|---|---|---|---|---|")
+    for name, analysis, path in runs(args.sources):
+        with compacta.open(path) as rec:
+            for state, k in records(analysis, len(rec)).items():
+                z = zones(rec, k, cells)
+                # The die wall is a polygon of 1024 sides: its area differs from the circle's by ~6e-6.
+                if abs(z["tiling"]) > 2e-5:
+                    raise RuntimeError(f"{name} record {k}: the cells miss the bed's density by {z['tiling']:.1e}")
+                table.setdefault(_bed(name), {}).setdefault(state, []).append(z)
+                print(f"| {name.rsplit('-', 1)[0]} | {state} | {k} | {z['rho']:.4f} | {z['f_b']:.4f} | "
+                      f"{z['rho_b']:.4f} | {z['rho_w']:.4f} |", flush=True)
+    print()
+    print("Per bed: mean ± SD over its runs.")
+    print()
+    print("| bed | runs | state | ρ | f_b | ρ_b (bulk) | ρ_w (wall zone) |")
+    print("|---|---|---|---|---|---|---|")
+    for bed, states in table.items():
+        for state in STATES:
+            rows = states[state]
+            print(f"| {bed} | {len(rows)} | {state} | " +
+                  " | ".join(_mean_sd([r[key] for r in rows]) for key in ("rho", "f_b", "rho_b", "rho_w")) + " |")
+    beds = sorted(table, key=lambda b: np.mean([r["f_b"] for r in table[b]["first loaded"]]))
+    print()
+    print("The first loaded state: the difference of each larger bed from the smallest, in its three parts.")
+    print()
+    print("| beds | d ρ | wall share: d f_b (ρ_b − ρ_w) | bulk: f_b d ρ_b | wall zone: (1 − f_b) d ρ_w |")
+    print("|---|---|---|---|---|")
+    means = {b: {key: np.mean([r[key] for r in table[b]["first loaded"]]) for key in ("rho", "f_b", "rho_b", "rho_w")}
+             for b in beds}
+    small = means[beds[0]]
+    for bed in beds[1:]:
+        large = means[bed]
+        mid = {key: 0.5 * (small[key] + large[key]) for key in small}
+        parts = ((large["f_b"] - small["f_b"]) * (mid["rho_b"] - mid["rho_w"]),
+                 mid["f_b"] * (large["rho_b"] - small["rho_b"]),
+                 (1 - mid["f_b"]) * (large["rho_w"] - small["rho_w"]))
+        print(f"| {beds[0]} → {bed} | {large['rho'] - small['rho']:+.4f} | " +
+              " | ".join(f"{p:+.4f}" for p in parts) + " |")
+
+
+if __name__ == "__main__":
+    main()
