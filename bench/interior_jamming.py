@@ -18,15 +18,23 @@ difference of the first loaded state between the smallest bed and each larger on
 
 The runs of one bed that share a seed share their deposited bed, so such runs are not independent samples.
 
-    PYTHONPATH=build/python:py /usr/bin/python3 bench/interior_jamming.py study/
+--predict PRESET (a bed not yet run, e.g. 40k): f_b at the onset from the die's geometry, a bulk region of
+the die of height H = N V_sphere / (rho_c pi D^2 / 4) whose boundary sits g radii from the walls,
+f_b = (1 - 2gR/D)^2 (1 - 2gR/H), with g fitted to the smallest bed's f_b (checked against the other beds);
+then rho_c = f_b rho_b + (1 - f_b) rho_w over the range of rho_b of the beds run and of rho_w from the
+largest bed's to its linear trend in 2R/D.
+
+    PYTHONPATH=build/python:py /usr/bin/python3 bench/interior_jamming.py study/ [--predict 40k]
 """
 from __future__ import annotations
 
 import argparse
 
 import numpy as np
+from scipy.optimize import brentq
 
 import compacta
+from compacta.presets import PRESETS
 from compacta.stats import coordination as coord
 from compacta.stats.laguerre import LaguerreCells
 from done_runs import runs
@@ -46,7 +54,8 @@ def zones(rec, k: int, cells: LaguerreCells) -> dict:
     volume, solid = np.asarray(cells.volume), np.asarray(cells.sphere_volume)
     if np.asarray(cells.hidden).any():
         raise RuntimeError(f"record {k}: {int(np.sum(cells.hidden))} spheres without a cell")
-    return {"rho": float(obs["density"][k]), "f_b": volume[bulk].sum() / volume.sum(),
+    return {"rho": float(obs["density"][k]), "n": radii.size, "radius": float(radii.mean()),
+            "die_diameter": 2 * die_radius, "f_b": volume[bulk].sum() / volume.sum(),
             "rho_b": solid[bulk].sum() / volume[bulk].sum(), "rho_w": solid[~bulk].sum() / volume[~bulk].sum(),
             "tiling": solid.sum() / volume.sum() - float(obs["density"][k])}
 
@@ -58,6 +67,38 @@ def records(analysis, n_records: int) -> dict:
     by_rho = dict(zip(steps["rho"], steps["record"]))
     return {"deposited": 0, "last unjammed": by_rho[onset["last_unjammed_rho"]],
             "first loaded": by_rho[onset["first_loaded_rho"]], "last": n_records - 1}
+
+
+def geometric_share(gap: float, n: int, die_diameter: float, radius: float, rho: float) -> float:
+    """The bulk region's share of a die holding n spheres of `radius` at density rho, its boundary `gap`
+    radii from the die wall and both punches."""
+    height = n * 4.0 / 3.0 * np.pi * radius ** 3 / (rho * np.pi * die_diameter ** 2 / 4.0)
+    return (1 - 2 * gap * radius / die_diameter) ** 2 * (1 - 2 * gap * radius / height)
+
+
+def predict(means: dict, beds: list, preset: str) -> None:
+    """Print f_b and rho_c of the bed `preset` from the zones of the beds run (see the module's doc)."""
+    def geometry(b):
+        m = means[b]
+        return m["n"], m["die_diameter"], m["radius"], m["rho"]
+    gap = brentq(lambda g: geometric_share(g, *geometry(beds[0])) - means[beds[0]]["f_b"], 0.5, 8.0)
+    print()
+    print(f"Bulk boundary fitted to the {beds[0]} bed: {gap:.3f} radii from the walls.")
+    for b in beds[1:]:
+        print(f"- {b}: f_b {geometric_share(gap, *geometry(b)):.4f} from the geometry, {means[b]['f_b']:.4f} measured")
+    spec = PRESETS[preset]
+    inverse = [2 * means[b]["radius"] / means[b]["die_diameter"] for b in beds]
+    slope = np.polyfit(inverse, [means[b]["rho_w"] for b in beds], 1)[0] if len(beds) > 1 else 0.0
+    target = 2 * spec["radius"] / spec["die_diameter"]
+    rho_w = sorted((means[beds[-1]]["rho_w"], means[beds[-1]]["rho_w"] + slope * (target - inverse[-1])))
+    rho_b = sorted((min(means[b]["rho_b"] for b in beds), max(means[b]["rho_b"] for b in beds)))
+    rho_c = np.mean([means[b]["rho"] for b in beds])
+    for _ in range(20):                       # f_b depends on rho_c through the height: iterate
+        f_b = geometric_share(gap, spec["n"], spec["die_diameter"], spec["radius"], rho_c)
+        low, high = (f_b * rb + (1 - f_b) * rw for rb, rw in zip(rho_b, rho_w))
+        rho_c = 0.5 * (low + high)
+    print(f"- {preset} (2R/D = {target:.4f}): f_b {f_b:.3f}; with rho_b {rho_b[0]:.4f}-{rho_b[1]:.4f} and "
+          f"rho_w {rho_w[0]:.4f}-{rho_w[1]:.4f}: rho_c {low:.4f}-{high:.4f}")
 
 
 def _bed(name: str) -> str:
@@ -72,6 +113,7 @@ def _mean_sd(values) -> str:
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("sources", nargs="+", help="campaign directories or analysis JSON files")
+    ap.add_argument("--predict", metavar="PRESET", choices=sorted(PRESETS), help="a preset bed not yet run")
     args = ap.parse_args()
     cells = LaguerreCells()
     table = {}
@@ -103,8 +145,8 @@ def main():
     print()
     print("| beds | d ρ | wall share: d f_b (ρ_b − ρ_w) | bulk: f_b d ρ_b | wall zone: (1 − f_b) d ρ_w |")
     print("|---|---|---|---|---|")
-    means = {b: {key: np.mean([r[key] for r in table[b]["first loaded"]]) for key in ("rho", "f_b", "rho_b", "rho_w")}
-             for b in beds}
+    means = {b: {key: np.mean([r[key] for r in table[b]["first loaded"]])
+                 for key in ("rho", "f_b", "rho_b", "rho_w", "n", "radius", "die_diameter")} for b in beds}
     small = means[beds[0]]
     for bed in beds[1:]:
         large = means[bed]
@@ -114,6 +156,8 @@ def main():
                  (1 - mid["f_b"]) * (large["rho_w"] - small["rho_w"]))
         print(f"| {beds[0]} → {bed} | {large['rho'] - small['rho']:+.4f} | " +
               " | ".join(f"{p:+.4f}" for p in parts) + " |")
+    if args.predict:
+        predict(means, beds, args.predict)
 
 
 if __name__ == "__main__":
