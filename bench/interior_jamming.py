@@ -24,7 +24,11 @@ f_b = (1 - 2gR/D)^2 (1 - 2gR/H), with g fitted to the smallest bed's f_b (checke
 then rho_c = f_b rho_b + (1 - f_b) rho_w over the range of rho_b of the beds run and of rho_w from the
 largest bed's to its linear trend in 2R/D.
 
+--recording PATH (a recording without an analysis, e.g. a compaction stopped before its onset): the zones
+of its deposited state and of its last three records.
+
     PYTHONPATH=build/python:py /usr/bin/python3 bench/interior_jamming.py study/ [--predict 40k]
+        [--recording new40k_m1.h5]
 """
 from __future__ import annotations
 
@@ -114,6 +118,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("sources", nargs="+", help="campaign directories or analysis JSON files")
     ap.add_argument("--predict", metavar="PRESET", choices=sorted(PRESETS), help="a preset bed not yet run")
+    ap.add_argument("--recording", help="also the zones of this recording's first and last three records")
     args = ap.parse_args()
     cells = LaguerreCells()
     table = {}
@@ -158,6 +163,16 @@ def main():
               " | ".join(f"{p:+.4f}" for p in parts) + " |")
     if args.predict:
         predict(means, beds, args.predict)
+    if args.recording:
+        print()
+        print(f"{args.recording}: the deposited state and the last three records.")
+        print()
+        print("| record | ρ | f_b | ρ_b (bulk) | ρ_w (wall zone) |")
+        print("|---|---|---|---|---|")
+        with compacta.open(args.recording) as rec:
+            for k in (0, len(rec) - 3, len(rec) - 2, len(rec) - 1):
+                z = zones(rec, k, cells)
+                print(f"| {k} | {z['rho']:.4f} | {z['f_b']:.4f} | {z['rho_b']:.4f} | {z['rho_w']:.4f} |")
 
 
 if __name__ == "__main__":
