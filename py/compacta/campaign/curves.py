@@ -3,7 +3,8 @@ beside the fits.
 
 - `run_curve`: a done run's loading branch as the analysis has it (ρ, the fitted pressure, Z̄ with and without
   rattlers and whether the state is loaded, per record) with its ρ_c and the bed's initial density, and the
-  bulk crystalline fraction of each analysed state. The report's curve figures (curve_figures.py) draw these.
+  bulk crystalline fraction and the zones' densities (Laguerre cells) of each analysed state. The report's
+  curve figures (curve_figures.py) draw these.
 - `seed_spread`: for every bed and m with runs of two or more seeds, the mean, the standard deviation and the
   standard error of the mean over the seeds of each headline statistic. A difference between exponents or
   between beds is judged against this spread, since one compaction path is one sample of a chaotic process;
@@ -14,7 +15,8 @@ from __future__ import annotations
 
 import statistics
 
-SPREAD_KEYS = ("onset", "rho_c", "Z_c", "theta", "beta", "K_over_kappa", "crystalline_final", "Z_network_onset")
+SPREAD_KEYS = ("onset", "rho_c", "Z_c", "theta", "beta", "K_over_kappa", "crystalline_final", "Z_network_onset",
+               "rho_bulk_onset", "rho_wall_onset")
 
 
 def run_curve(row: dict, analysis: dict) -> dict:
@@ -26,10 +28,12 @@ def run_curve(row: dict, analysis: dict) -> dict:
     rho_c = (analysis.get("jamming", {}).get("rho_c") or {}).get("value")
     structure = [{"rho": s["rho"], "crystalline_fraction_bulk": s.get("crystalline_fraction_bulk")}
                  for s in analysis.get("structure", {}).get("states", [])]
+    zones = [{"rho": s["rho"], **s["zones"]} for s in analysis.get("laguerre", {}).get("states", []) if "zones" in s]
     return {"name": row["name"], "m": row["m"], "seed": row["seed"], "rho_c": rho_c,
             "initial_density": analysis.get("compaction_equations", {}).get("initial_density"),
             "pressure": pressure_key, "rho": pick("rho"), "sigma": pick(pressure_key), "Z": pick("Z"),
-            "Z_non_rattlers": pick("Z_non_rattlers"), "loaded": pick("loaded"), "structure": structure}
+            "Z_non_rattlers": pick("Z_non_rattlers"), "loaded": pick("loaded"), "structure": structure,
+            "zones": zones}
 
 
 def headline(row: dict, curve: dict | None) -> dict:
@@ -42,13 +46,19 @@ def headline(row: dict, curve: dict | None) -> dict:
     states = (curve or {}).get("structure") or []
     out["crystalline_final"] = states[-1]["crystalline_fraction_bulk"] if states else None
     out["Z_network_onset"] = (row.get("network_at_onset") or {}).get("Z")
+    # The zones at the first loaded state (the top of the onset bracket), when the analysis has its cells.
+    first_loaded = onset.get("first_loaded_rho")
+    at_onset = [z for z in (curve or {}).get("zones") or [] if first_loaded is not None and z["rho"] == first_loaded]
+    out["rho_bulk_onset"] = at_onset[0]["bulk_density"] if at_onset else None
+    out["rho_wall_onset"] = at_onset[0]["wall_density"] if at_onset else None
     return out
 
 
 def seed_spread(rows: list, curves: dict) -> list:
     """One entry per (bed, m) with two or more done seeds: bed, m, seeds and, per statistic of SPREAD_KEYS,
     {mean, std, sem, n} over the seeds that have it (crystalline_final: at the last analysed state;
-    Z_network_onset: the bulk Z of the force network at the first loaded state, analysis.py)."""
+    Z_network_onset: the bulk Z of the force network at the first loaded state, analysis.py; rho_bulk_onset,
+    rho_wall_onset: the zones' densities of the Laguerre cells at the first loaded state, laguerre.zones)."""
     groups = {}
     for row in rows:
         if row["state"] == "done":
@@ -83,8 +93,9 @@ def spread_table(spread: list) -> list:
     lines = ["Seed-to-seed spread: mean ± standard error of the mean over the seeds (standard deviation in "
              "brackets).", "",
              "| bed | m | seeds | onset (last unjammed ρ) | ρ_c | Z̄_c | θ | β | K/κ | bulk crystalline fraction, "
-             "last analysed state | Z̄ of the force network, first loaded state |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "last analysed state | Z̄ of the force network, first loaded state | ρ of the bulk, first loaded "
+             "state | ρ of the wall zone, first loaded state |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for entry in spread:
         cells = []
         for key in SPREAD_KEYS:

@@ -7,8 +7,9 @@ from __future__ import annotations
 from .plotting import colour_by_m, pyplot
 from .sizes import TITLES
 
-PANELS = ("onset", "rho_c", "Z_c", "Z_network_onset", "theta", "beta", "K_over_kappa", "crystalline_final",
-          "forces_pp_alpha_first", "forces_pp_alpha_last", "fabric_strong_a20_last", "fabric_all_a20_last")
+PANELS = ("onset", "rho_c", "rho_bulk_onset", "rho_wall_onset", "Z_c", "Z_network_onset", "theta", "beta",
+          "K_over_kappa", "crystalline_final", "forces_pp_alpha_first", "forces_pp_alpha_last",
+          "fabric_strong_a20_last", "fabric_all_a20_last")
 
 
 def sizes_vs_wall_share(summary, path) -> bool:
@@ -19,7 +20,7 @@ def sizes_vs_wall_share(summary, path) -> bool:
     plt = pyplot()
     share = {b["bed"]: 1.0 / b["D_over_2R"] for b in comparison["beds"]}
     colour = colour_by_m(plt, [entry["m"] for entry in comparison["by_m"]])
-    columns = 6
+    columns = 7
     rows = (len(PANELS) + columns - 1) // columns
     fig, axes = plt.subplots(rows, columns, figsize=(3.2 * columns, 2.8 * rows), squeeze=False)
     for ax, key in zip(axes.flat, PANELS):

@@ -33,7 +33,8 @@ from .curves import SPREAD_KEYS, STATE_COLUMNS, headline, moments
 
 STATE_KEYS = tuple(f"{key}_{param}_{where}" for where in ("first", "last") for key, param, _ in STATE_COLUMNS)
 TITLES = {"onset": "onset", "rho_c": "ρ_c", "Z_c": "Z̄_c", "theta": "θ", "beta": "β", "K_over_kappa": "K/κ",
-          "crystalline_final": "crystalline (last)", "Z_network_onset": "Z̄ network (onset)"}
+          "crystalline_final": "crystalline (last)", "Z_network_onset": "Z̄ network (onset)",
+          "rho_bulk_onset": "ρ bulk (onset)", "rho_wall_onset": "ρ wall zone (onset)"}
 TITLES.update({f"{key}_{param}_{where}": f"{title} ({where})" for where in ("first", "last")
                for key, param, title in STATE_COLUMNS})
 KEYS = SPREAD_KEYS + STATE_KEYS

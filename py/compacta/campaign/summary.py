@@ -26,11 +26,11 @@ summary.json (format "compacta-campaign-summary", version 1)::
              no longer fits), the fitted k and its KS distance, and the median pore hole radius / R (absent
              otherwise)
   curves   per bed, per done run: its loading branch (rho, the fitted pressure sigma, Z, Z_non_rattlers,
-           loaded per record), rho_c, the initial density and the bulk crystalline fraction of each analysed
-           state (curves.py)
+           loaded per record), rho_c, the initial density, and the bulk crystalline fraction and the zones'
+           densities (Laguerre cells) of each analysed state (curves.py)
   spread   per bed and m with two or more done seeds: mean, std, sem and n over the seeds of the onset, rho_c,
-           Z_c, theta, beta, K_over_kappa, the last analysed state's bulk crystalline fraction and the force
-           network's bulk Z at the first loaded state
+           Z_c, theta, beta, K_over_kappa, the last analysed state's bulk crystalline fraction, and the force
+           network's bulk Z and the bulk's and the wall zone's density at the first loaded state
   sizes    when two beds have done runs at one m: the beds side by side (sizes.py): beds {bed, D_over_2R},
            pooled_seed_std, by_m [{m, beds {bed: {statistic: {mean, n}}}, pairs [{from, to, statistic:
            {delta, z}}]}] and overall [{from, to, m_count, statistic: {mean_z, min_z, max_z, n}}] (absent

@@ -293,8 +293,8 @@ def _laguerre_lines(j) -> list:
     if not states:
         return []
     lines = ["  Laguerre cells (local density = sphere in cell / cell; violating: V_sphere > V_cell):",
-             "    record    rho   solid   local density bulk / near-wall   k bulk, v_min fitted (KS D)   "
-             "pore hole r/R median   violating"]
+             "    record    rho   solid   local density bulk / near-wall   zones: rho bulk / wall (bulk share)   "
+             "k bulk, v_min fitted (KS D)   pore hole r/R median   violating"]
     show = lambda v, f: "n/a" if v is None else format(v, f)  # noqa: E731
     for s in map(laguerre.headline, states):
         if "error" in s:
@@ -303,7 +303,8 @@ def _laguerre_lines(j) -> list:
         k = f"{show(s['k_free_v_min'], '.3g')} ({show(s['k_free_v_min_ks'], '.2g')})"
         lines.append(f"    {s['record']:6d}  {s['rho']:.4f}  {show(s['solid_fraction'], '.4f')}   "
                      f"{show(s['local_density_bulk'], '.4f')} / {show(s['local_density_near_wall'], '.4f')}"
-                     f"                {k:<29} {show(s['pore_hole_median_over_R'], '.3f'):>8}"
+                     f"                {show(s['bulk_density'], '.4f')} / {show(s['wall_density'], '.4f')} "
+                     f"({show(s['bulk_share'], '.3f')})         {k:<29} {show(s['pore_hole_median_over_R'], '.3f'):>8}"
                      f"              {_percent(s['violating_fraction'])}")
     return lines
 

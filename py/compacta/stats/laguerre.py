@@ -242,6 +242,7 @@ def summary(cells: LaguerreCells, bulk: np.ndarray | None = None, bins: int = DE
            "local_density": {"bulk": _quantiles(phi[bulk & visible]), "near_wall": _quantiles(phi[~bulk & visible])},
            "profiles": density_profiles(cells, bins) if cells.box is None else None,
            "seconds": cells.seconds}
+    out["zones"] = zones(cells, bulk)
     out["volume_fit"] = volume_fits(cells.volume[bulk & visible], mean_radius)
     hole = cells.pore_hole
     out["pores"] = {"tetrahedra_in_die": int(cells.pore_power.size), "open": int(hole.size),
@@ -260,10 +261,30 @@ def summary(cells: LaguerreCells, bulk: np.ndarray | None = None, bins: int = DE
     return out
 
 
+def zones(cells: LaguerreCells, bulk: np.ndarray) -> dict:
+    """The bed's density split between the bulk and the wall zone, which the cells tile exactly:
+    bulk_share f_b (the bulk cells' share of the cells' volume), bulk_density rho_b and wall_density rho_w
+    (each zone's sphere volume over its cells' volume), so that f_b rho_b + (1 - f_b) rho_w is the nominal
+    density of the cells' die (sum of 4/3 pi R^3 over its volume). A sphere counts whole in its own cell's zone,
+    as the nominal density rho counts it whole in the die: past the onset, where spheres overlap, rho_b and
+    rho_w are nominal densities like rho, not solid fractions. A hidden sphere (no cell) counts in its zone
+    with its volume. None for a zone without cells (the wall zone of a periodic box)."""
+    cells._need()
+    bulk = np.asarray(bulk, bool)
+    total = float(cells.volume.sum())
+
+    def density(region):
+        volume = float(cells.volume[region].sum())
+        return float(cells.sphere_volume[region].sum()) / volume if volume > 0 else None
+    return {"bulk_share": float(cells.volume[bulk].sum()) / total if total > 0 else None,
+            "bulk_density": density(bulk), "wall_density": density(~bulk)}
+
+
 def headline(block: dict) -> dict:
     """The scalars of one state's block (summary's, with the record and rho that compacta analyze adds) that
-    the tables show: solid fraction, mean local density in the bulk and near the walls, the violating fraction,
-    k of the bulk cell volumes with v_min fitted and that fit's KS distance, the median pore hole radius / R.
+    the tables show: solid fraction, mean local density in the bulk and near the walls, the zones' densities
+    and the bulk's share (zones), the violating fraction, k of the bulk cell volumes with v_min fitted and that
+    fit's KS distance, the median pore hole radius / R.
     A block whose cells could not be made gives its record, rho and error."""
     head = {"record": block.get("record"), "rho": block.get("rho")}
     if "error" in block:
@@ -273,6 +294,7 @@ def headline(block: dict) -> dict:
     return {**head, "solid_fraction": block.get("solid_fraction"),
             "local_density_bulk": phi.get("bulk", {}).get("mean"),
             "local_density_near_wall": phi.get("near_wall", {}).get("mean"),
+            **{key: block.get("zones", {}).get(key) for key in ("bulk_share", "bulk_density", "wall_density")},
             "violating_fraction": block.get("local_law", {}).get("violating_fraction"),
             "k_free_v_min": fit.get("k_mle"), "k_free_v_min_ks": fit.get("ks_statistic"),
             "pore_hole_median_over_R": block.get("pores", {}).get("hole_radius_over_R", {}).get("median")}
@@ -300,6 +322,9 @@ DEFINITIONS = {
     "local_density": "volume of the sphere inside its own cell over the cell volume (the union of the spheres "
                      "within the cell: overlaps are counted once)",
     "solid_fraction": "sum of the spheres inside their cells over die_volume (the union of the spheres in the die)",
+    "zones": "the bed's nominal density split exactly between the bulk (the region of Z) and the wall zone: "
+             "bulk_share = bulk cells' volume / all cells' volume; bulk_density, wall_density = the zone's "
+             "sphere volumes 4/3 pi R^3 over its cells' volume (a sphere counts whole in its cell's zone)",
     "volume_fit": "k-Gamma form of the bulk cell volumes, x = (V - v_min)/(<V> - v_min): v_min at the "
                   "dodecahedron 5.5503 R^3 (dodecahedron) or fitted (free_v_min); k_moments = (<V> - v_min)^2 / "
                   "var V, k_mle maximum likelihood, KS distance and p-value",

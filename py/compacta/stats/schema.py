@@ -28,7 +28,8 @@ Version 2, top level::
                              crystalline_fraction_bulk, crystalline_fraction_wall, layered_bond_fraction,
                              q6bar_mean, ..., layering, g_r, q6bar_histogram}]} (structure.summary)
   laguerre                   {facets, definitions, states: [{record, step, rho, die_volume, tiling_error,
-                             solid_fraction, hidden, local_density {bulk, near_wall}, profiles {axial, radial},
+                             solid_fraction, hidden, local_density {bulk, near_wall}, zones {bulk_share,
+                             bulk_density, wall_density}, profiles {axial, radial},
                              volume_fit, pores, local_law, seconds}]} (laguerre.summary; added within version 2)
   timing                     {seconds, ...}
   branch, reliability        the loading branch the curve fits use; the reliability rules and verdicts

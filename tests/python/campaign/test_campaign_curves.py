@@ -5,7 +5,7 @@ import math
 import pytest
 
 from compacta.campaign import curve_figures, figures
-from compacta.campaign.curves import run_curve, seed_spread, spread_table, states_table
+from compacta.campaign.curves import headline, run_curve, seed_spread, spread_table, states_table
 
 
 def analysis(rho_c, beta, crystalline, peak=5):
@@ -18,7 +18,12 @@ def analysis(rho_c, beta, crystalline, peak=5):
             "jamming": {"rho_c": {"value": rho_c, "ci95": [rho_c - 1e-3, rho_c]}},
             "compaction_equations": {"initial_density": 0.5},
             "structure": {"states": [{"rho": rho_c, "crystalline_fraction_bulk": 0.01},
-                                     {"rho": rho_c + 0.1, "crystalline_fraction_bulk": crystalline}]}}
+                                     {"rho": rho_c + 0.1, "crystalline_fraction_bulk": crystalline}]},
+            "laguerre": {"states": [{"rho": rho_c, "zones": {"bulk_share": 0.5, "bulk_density": rho_c + 0.02,
+                                                             "wall_density": rho_c - 0.02}},
+                                    {"rho": rho_c + 0.1, "zones": {"bulk_share": 0.4, "bulk_density": 0.9,
+                                                                   "wall_density": 0.8}},
+                                    {"rho": 0.99, "error": "cells not made"}]}}
 
 
 def row(name, m, seed, rho_c, beta, theta):
@@ -53,6 +58,16 @@ def test_curve_is_the_loading_branch(summary):
     assert curve["pressure"] == "sigma_upper" and curve["sigma"][3] == pytest.approx(1e9 * 0.01 ** 1.70)
     assert curve["rho_c"] == 0.612 and curve["initial_density"] == 0.5
     assert [s["crystalline_fraction_bulk"] for s in curve["structure"]] == [0.01, 0.60]
+    assert [z["bulk_density"] for z in curve["zones"]] == [0.632, 0.9]    # a state without cells is left out
+
+
+def test_the_zones_at_the_onset_are_those_of_the_first_loaded_state(summary):
+    (entry,) = summary["spread"]
+    assert entry["rho_bulk_onset"]["mean"] == pytest.approx(0.633) and entry["rho_bulk_onset"]["n"] == 2
+    assert entry["rho_wall_onset"]["mean"] == pytest.approx(0.593)
+    # no analysed state at the first loaded density: no value rather than another state's
+    moved = {**row("a", 1, 1, 0.612, 1.7, 0.5), "onset": {"first_loaded_rho": 0.6125}}
+    assert headline(moved, run_curve(moved, analysis(0.612, 1.7, 0.6)))["rho_bulk_onset"] is None
 
 
 def test_spread_over_the_seeds_of_one_m(summary):

@@ -109,6 +109,38 @@ def test_state_cells_tile_the_die(tmp_path):
         assert sum(axial["cells"]) == s.n
 
 
+def test_zones_of_a_simple_cubic_crystal_are_its_density():
+    """Every cell of a periodic simple cubic crystal is a cube of the lattice constant a: both zones have the
+    crystal's density 4/3 pi R^3 / a^3, and the bulk's share is its share of the spheres."""
+    a, radius, k = 1.0, 0.45, 4
+    grid = (np.indices((k, k, k)).reshape(3, -1).T + 0.5) * a
+    cells = laguerre.LaguerreCells().compute(positions=grid, radii=np.full(k ** 3, radius), box=(k * a,) * 3)
+    bulk = grid[:, 2] < a                       # one layer of 16 of the 64 spheres
+    z = laguerre.zones(cells, bulk)
+    density = 4 / 3 * math.pi * radius ** 3 / a ** 3
+    assert z["bulk_share"] == pytest.approx(0.25, rel=1e-12)
+    assert z["bulk_density"] == pytest.approx(density, rel=1e-12)
+    assert z["wall_density"] == pytest.approx(density, rel=1e-12)
+    assert laguerre.zones(cells, np.ones(k ** 3, bool))["wall_density"] is None
+
+
+def test_zones_split_a_die_state_exactly(tmp_path):
+    """In a die the two zones recombine to the nominal density of the faceted die, which is the recording's rho
+    up to the facets' shortfall of the cylinder (6.3e-6 at 1024 sides). The synthetic centres keep a radius
+    clear of the walls, so the wall zone is the looser."""
+    path = make_compaction(str(tmp_path / "run.h5"), n_records=3)     # 24 radii high: a bulk at rho = 0.85
+    with compacta.open(path) as rec:
+        s = rec[-1]
+        z = laguerre.summary(s.laguerre, bulk=s.bulk)["zones"]
+        cells = s.laguerre
+        nominal = cells.sphere_volume.sum() / cells.volume.sum()
+        assert z["bulk_share"] * z["bulk_density"] + (1 - z["bulk_share"]) * z["wall_density"] == \
+            pytest.approx(nominal, rel=1e-12)
+        assert nominal == pytest.approx(s.rho, rel=1e-5)
+        assert 0 < z["bulk_share"] < 1
+        assert z["wall_density"] < z["bulk_density"]
+
+
 def test_wall_area_columns_are_the_punches_and_the_die_wall():
     """wall_area's columns, by the compiled module's wall labels: the cells on each punch cover its faceted disc,
     those on the die wall the faceted side."""
@@ -133,6 +165,8 @@ def test_headline_takes_its_figures_from_the_block(tmp_path):
     assert row == {"record": s.record, "rho": s.rho, "solid_fraction": block["solid_fraction"],
                    "local_density_bulk": block["local_density"]["bulk"]["mean"],
                    "local_density_near_wall": block["local_density"]["near_wall"]["mean"],
+                   "bulk_share": block["zones"]["bulk_share"], "bulk_density": block["zones"]["bulk_density"],
+                   "wall_density": block["zones"]["wall_density"],
                    "violating_fraction": block["local_law"]["violating_fraction"],
                    "k_free_v_min": fit.get("k_mle"), "k_free_v_min_ks": fit.get("ks_statistic"),
                    "pore_hole_median_over_R": block["pores"]["hole_radius_over_R"]["median"]}
