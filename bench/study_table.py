@@ -43,7 +43,8 @@ def rows(summary: dict) -> list:
 
 
 # The statistics of the report's bed-size table, as the summary's sizes table names them; "(last)": at rho_max.
-SIZE_ROWS = (("onset", "onset", 4), ("rho_c", "ρ_c", 4), ("Z_c", "Z̄_c", 3),
+SIZE_ROWS = (("onset", "onset", 4), ("rho_c", "ρ_c", 4), ("rho_bulk_onset", "ρ bulk (onset)", 4),
+             ("rho_wall_onset", "ρ wall zone (onset)", 4), ("Z_c", "Z̄_c", 3),
              ("Z_network_onset", "Z̄ network (onset)", 3), ("theta", "θ", 3), ("beta", "β", 3),
              ("K_over_kappa", "K/κ", 3), ("crystalline_final", "crystalline (last)", 3),
              ("forces_pp_alpha_last", "α forces pp (last)", 3), ("forces_pw_alpha_last", "α forces pw (last)", 3),

@@ -31,7 +31,7 @@ The estimate is crude, and says how:
   point), so describe() calls the estimate of such runs a lower bound, unless SCHEDULE_MEASURED holds them;
 - the default path (all compaction settings at their defaults but rho_max) on a preset where it was run to
   rho = 0.95, SCHEDULE_MEASURED: the mean of those runs, whatever m (their spread between m is the jamming
-  point's, path to path, not a trend: 4 777-9 540 s at m = 11-17 on the 20k bed), scaled for rho_max as
+  point's, path to path, not a trend: 4 777-9 540 s at m = 10-17 on the 20k bed), scaled for rho_max as
   above. The 20k values are the solve seconds summed over the steps of the study's runs (studies/study.md,
   "Bed size": wall seconds on a core shared with the other worker; the runs resumed across clients, so their
   CPU counters cover only part of them);
@@ -81,8 +81,8 @@ ANALYSIS_STATE_SECONDS = (0.3, 1.5e-4)    # per analysed state: constant, per sp
 CLIENT_SECONDS = 1.4
 WORKER_START_SECONDS = 0.5
 SCHEDULE_MEASURED_N = PRESET_N["6k"]  # the largest bed whose schedule cost the extrapolation reproduces
-# seconds of the default path to rho = 0.95 where it was run on a larger preset (m = 11, 13, 15, 17 on the 20k bed)
-SCHEDULE_MEASURED = {"20k": (9540.0, 9093.0, 4777.0, 7621.0)}
+# seconds of the default path to rho = 0.95 where it was run on a larger preset (m = 10, 11, 13, 15, 17 on 20k)
+SCHEDULE_MEASURED = {"20k": (6435.0, 9540.0, 9093.0, 4777.0, 7621.0)}
 DEFAULT_PATH = {"strain_increment": REFERENCE_STRAIN, "jamming_increment": SCHEDULE_REFERENCE_INCREMENT,
                 "relaxation": "lbfgs", "tol": 1e-9}
 
