@@ -7,8 +7,9 @@ the spheres into looser layers. The Laguerre cells tile the die exactly, so the 
     rho = f_b rho_b + (1 - f_b) rho_w,
 
 f_b the bulk cells' share of the die's volume, rho_b and rho_w each zone's spheres' volume over its cells'
-volume (a sphere counts whole in its own cell's zone, as rho counts it whole in the die: past the onset,
-where spheres overlap, this is the nominal density the study's rho is, not the solid fraction). This
+volume (compacta.stats.laguerre.zones, which compacta analyze reports per analysed state: a sphere counts
+whole in its own cell's zone, as rho counts it whole in the die, so past the onset these are nominal
+densities like rho, not solid fractions). This
 script computes the three at the deposited state, at the last unjammed and the first loaded record, and at
 the last record, for each done run; then it prints each bed's mean and SD over its runs, and splits the
 difference of the first loaded state between the smallest bed and each larger one into its three parts
@@ -40,6 +41,7 @@ from scipy.optimize import brentq
 import compacta
 from compacta.presets import PRESETS
 from compacta.stats import coordination as coord
+from compacta.stats import laguerre
 from compacta.stats.laguerre import LaguerreCells
 from done_runs import runs
 
@@ -48,20 +50,18 @@ STATES = ("deposited", "last unjammed", "first loaded", "last")
 
 
 def zones(rec, k: int, cells: LaguerreCells) -> dict:
-    """The bed's density, the bulk cells' volume share and each zone's density at record k."""
+    """The bed's density, the bulk cells' volume share and each zone's density at record k (laguerre.zones)."""
     radii, obs = np.asarray(rec.radii, float), rec.observables
     positions = rec.positions(k)
     die_radius = float(rec.parameters["die_radius"])
     lower, upper = float(obs["lower_punch_z"][k]), float(obs["upper_punch_z"][k])
     cells.compute(positions=positions, radii=radii, die_radius=die_radius, lower_z=lower, upper_z=upper)
     bulk = coord.bulk_mask(positions, die_radius, lower, upper, GAP_IN_RADII * float(radii.mean()))
+    split = laguerre.zones(cells, bulk)
     volume, solid = np.asarray(cells.volume), np.asarray(cells.sphere_volume)
-    if np.asarray(cells.hidden).any():
-        raise RuntimeError(f"record {k}: {int(np.sum(cells.hidden))} spheres without a cell")
     return {"rho": float(obs["density"][k]), "n": radii.size, "radius": float(radii.mean()),
-            "die_diameter": 2 * die_radius, "f_b": volume[bulk].sum() / volume.sum(),
-            "rho_b": solid[bulk].sum() / volume[bulk].sum(), "rho_w": solid[~bulk].sum() / volume[~bulk].sum(),
-            "tiling": solid.sum() / volume.sum() - float(obs["density"][k])}
+            "die_diameter": 2 * die_radius, "f_b": split["bulk_share"], "rho_b": split["bulk_density"],
+            "rho_w": split["wall_density"], "tiling": solid.sum() / volume.sum() - float(obs["density"][k])}
 
 
 def records(analysis, n_records: int) -> dict:
