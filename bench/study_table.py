@@ -8,7 +8,7 @@ each cell "smaller bed, larger bed (z)", z from the summary's sizes table (the d
 the pooled seed-to-seed standard deviation; doc/campaign.md).
 
     build/bin/compacta campaign report study/
-    PYTHONPATH=build/python:py /usr/bin/python3 bench/study_table.py study/summary.json [--sizes]
+    PYTHONPATH=build/python:py /usr/bin/python3 bench/study_table.py study/summary.json [--sizes 6k 20k]
 """
 from __future__ import annotations
 
