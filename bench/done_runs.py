@@ -20,3 +20,11 @@ def runs(sources):
         else:
             with open(source) as f:
                 yield os.path.basename(source)[:-len(".json")], json.load(f), source[:-len(".json")] + ".h5"
+
+
+def onset_records(analysis) -> tuple:
+    """The records of the last unjammed and the first loaded state: the ends of the onset bracket (the
+    analysis gives their densities, taken from its own per-record table, so they match it exactly)."""
+    steps, onset = analysis["steps"], analysis["jamming"]["onset"]
+    by_rho = dict(zip(steps["rho"], steps["record"]))
+    return by_rho[onset["last_unjammed_rho"]], by_rho[onset["first_loaded_rho"]]

@@ -43,7 +43,7 @@ from compacta.presets import PRESETS
 from compacta.stats import coordination as coord
 from compacta.stats import laguerre
 from compacta.stats.laguerre import LaguerreCells
-from done_runs import runs
+from done_runs import onset_records, runs
 
 GAP_IN_RADII = 4.0   # SPEC 5: bulk
 STATES = ("deposited", "last unjammed", "first loaded", "last")
@@ -58,19 +58,16 @@ def zones(rec, k: int, cells: LaguerreCells) -> dict:
     cells.compute(positions=positions, radii=radii, die_radius=die_radius, lower_z=lower, upper_z=upper)
     bulk = coord.bulk_mask(positions, die_radius, lower, upper, GAP_IN_RADII * float(radii.mean()))
     split = laguerre.zones(cells, bulk)
-    volume, solid = np.asarray(cells.volume), np.asarray(cells.sphere_volume)
-    return {"rho": float(obs["density"][k]), "n": radii.size, "radius": float(radii.mean()),
-            "die_diameter": 2 * die_radius, "f_b": split["bulk_share"], "rho_b": split["bulk_density"],
-            "rho_w": split["wall_density"], "tiling": solid.sum() / volume.sum() - float(obs["density"][k])}
+    f_b, rho_b, rho_w = split["bulk_share"], split["bulk_density"], split["wall_density"]
+    rho = float(obs["density"][k])
+    return {"rho": rho, "n": radii.size, "radius": float(radii.mean()), "die_diameter": 2 * die_radius,
+            "f_b": f_b, "rho_b": rho_b, "rho_w": rho_w, "tiling": f_b * rho_b + (1 - f_b) * rho_w - rho}
 
 
 def records(analysis, n_records: int) -> dict:
     """The records of the four states of STATES."""
-    steps = analysis["steps"]
-    onset = analysis["jamming"]["onset"]
-    by_rho = dict(zip(steps["rho"], steps["record"]))
-    return {"deposited": 0, "last unjammed": by_rho[onset["last_unjammed_rho"]],
-            "first loaded": by_rho[onset["first_loaded_rho"]], "last": n_records - 1}
+    last_unjammed, first_loaded = onset_records(analysis)
+    return {"deposited": 0, "last unjammed": last_unjammed, "first loaded": first_loaded, "last": n_records - 1}
 
 
 def geometric_share(gap: float, n: int, die_diameter: float, radius: float, rho: float) -> float:

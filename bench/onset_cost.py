@@ -16,7 +16,7 @@ import argparse
 import numpy as np
 
 import compacta
-from done_runs import runs
+from done_runs import onset_records, runs
 
 
 def main():
@@ -30,9 +30,7 @@ def main():
     for name, analysis, path in runs(args.sources):
         if args.beds and name.split("-", 1)[0] not in args.beds:
             continue
-        steps = analysis["steps"]
-        by_rho = dict(zip(steps["rho"], steps["record"]))
-        last_unjammed = by_rho[analysis["jamming"]["onset"]["last_unjammed_rho"]]
+        last_unjammed, _ = onset_records(analysis)
         with compacta.open(path) as rec:
             seconds = np.asarray(rec.observables["solve_seconds"], float)
             iterations = np.asarray(rec.observables["iterations"], float)

@@ -103,12 +103,9 @@ def submission_order(todo, reuse, partial, seconds) -> list:
 
 def _partial_densities(directory, todo) -> dict:
     """name -> the density of its partial recording, for the runs of `todo` that resume one."""
-    reached = {}
-    for p in todo:
-        progress = directory.progress(p["name"], running=False) if directory.partial(p["name"]).exists() else None
-        if progress is not None:
-            reached[p["name"]] = progress["rho"]
-    return reached
+    progress = {p["name"]: directory.progress(p["name"], running=False)
+                for p in todo if directory.partial(p["name"]).exists()}
+    return {name: reached["rho"] for name, reached in progress.items() if reached is not None}
 
 
 def _selection(planned, selected) -> str:
